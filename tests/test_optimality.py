@@ -31,12 +31,13 @@ def random_scene(tmp_path, rng, db: SyntheticDb, mode: int, n_pieces: int, swaps
     )
 
 
-def compare(scene_path, encoding="auto", via="auto"):
+def compare(scene_path, encoding="auto", via="auto", planner="optimal"):
     scene = pickplan.load_scene(scene_path)
     db = pickplan.load_database(scene.database)
     expected = optimal_makespan(scene, db)
     try:
-        solution = pickplan.solve(scene, database=db, planner="optimal", time_limit=300, encoding=encoding, via=via)
+        solution = pickplan.solve(scene, database=db, planner=planner, time_limit=300, encoding=encoding,
+                                 via=via)
     except pickplan.InputError as exc:
         # rejected before planning: the reference must agree that no plan exists
         assert expected is None, f"pickplan refused a solvable scene ({expected} steps): {exc}"
@@ -57,19 +58,21 @@ CASES = [  # (seed, mode, layers, pieces)
 ]
 
 
-# (encoding, swaps, route): the random cells have swap-capable pairs, so swaps forbidden
-# exercise the swap rule of both encodings (joint: its swap guards). joint is solved both by
-# Fast Downward's translator (files) and by pickplan's own grounding (sas).
-ROUTES = [("substep", "forbid", "files"), ("substep", "allow", "files"), ("joint", "allow", "files"),
-          ("joint", "allow", "sas"), ("joint", "forbid", "files"), ("joint", "forbid", "sas")]
+# (encoding, swaps, route, planner): the random cells have swap-capable pairs, so swaps
+# forbidden exercise the swap rule of both encodings (joint: its swap guards). joint is solved
+# both by Fast Downward's translator (files) and by pickplan's own grounding (sas), in both of
+# its collision forms: SymK reads the one with axioms, blind A* the one with areas.
+ROUTES = [("substep", "forbid", "files", "optimal"), ("substep", "allow", "files", "optimal"),
+          ("joint", "allow", "files", "optimal"), ("joint", "forbid", "files", "optimal"),
+          *((("joint", swaps, "sas", planner) for swaps in ("allow", "forbid") for planner in ("symk-bd", "blind")))]
 
 
-@pytest.mark.parametrize("encoding,swaps,via", ROUTES)
+@pytest.mark.parametrize("encoding,swaps,via,planner", ROUTES)
 @pytest.mark.parametrize("seed,mode,layers,pieces", CASES)
-def test_random_cells_match_exhaustive_search(tmp_path, seed, mode, layers, pieces, encoding, swaps, via):
+def test_random_cells_match_exhaustive_search(tmp_path, seed, mode, layers, pieces, encoding, swaps, via, planner):
     rng = np.random.default_rng(seed)
     db = random_db(rng, nx=2, ny=3 if layers > 1 else 4, nz=layers)
-    compare(random_scene(tmp_path, rng, db, mode, pieces, swaps), encoding, via)
+    compare(random_scene(tmp_path, rng, db, mode, pieces, swaps), encoding, via, planner)
 
 
 def test_joint_without_swap_capable_pairs(tmp_path):
@@ -81,7 +84,8 @@ def test_joint_without_swap_capable_pairs(tmp_path):
     scene = random_scene(tmp_path, rng, db, 2, 2)
     assert pickplan.prepare(scene).pddl.encoding == "joint"
     compare(scene, "joint", "files")
-    compare(scene, "joint", "sas")
+    compare(scene, "joint", "sas", "symk-bd")
+    compare(scene, "joint", "sas", "blind")
 
 
 def corridor_db() -> SyntheticDb:
@@ -91,10 +95,11 @@ def corridor_db() -> SyntheticDb:
     return db
 
 
-@pytest.mark.parametrize("encoding,via", [("joint", "sas"), ("joint", "files"), ("joint", "up"),
-                                          ("substep", "files")])
+@pytest.mark.parametrize("encoding,via,planner", [("joint", "sas", "symk-bd"), ("joint", "sas", "blind"),
+                                                  ("joint", "files", "optimal"), ("joint", "up", "optimal"),
+                                                  ("substep", "files", "optimal")])
 @pytest.mark.parametrize("swaps", ["forbid", "allow"])
-def test_swap_rule(tmp_path, swaps, encoding, via):
+def test_swap_rule(tmp_path, swaps, encoding, via, planner):
     # right at j=1 must carry a part to j=2 while left sits at j=2 and must carry one to j=1:
     # with swaps allowed the arms can exchange places in one step.
     db = corridor_db()
@@ -105,7 +110,7 @@ def test_swap_rule(tmp_path, swaps, encoding, via):
         pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(0, 3)},
                 {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 0)}],
     )
-    assert compare(scene, encoding, via) is not None
+    assert compare(scene, encoding, via, planner) is not None
 
 
 def test_swaps_matter_somewhere(tmp_path):

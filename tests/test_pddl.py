@@ -102,7 +102,7 @@ def test_own_grounding_has_the_translators_actions(seed_db, tmp_path, mode):
     def operators(sas_text):
         return sorted(block.split("\n", 1)[0] for block in sas_text.split("begin_operator\n")[1:])
 
-    grounded = joint_sas(prepared.task, group_first_arm_cells=False)
+    grounded = joint_sas(prepared.task, collisions="waypoints")
     ours = operators(grounded.text)
     assert grounded.n_operators == len(ours)
     assert len(ours) > 1000

@@ -18,8 +18,8 @@ from .errors import InputError, PickplanError
 from .fileformat import write_files  # noqa: F401  (part of the pipeline's API: pickplan.write_files)
 from .pddl import PddlFiles, render
 from .plan import Plan, PlannerInfo, plan_from_steps, steps_from_actions
-from .planner import CONFIGS, Outcome, SearchResult, run_planner
-from .sas import joint_sas
+from .planner import CONFIGS, Outcome, SearchResult, planner_config, run_planner
+from .sas import SasTask, joint_sas
 from .scene import Scene, load_scene
 from .task import Task, build_task
 from .validate import check
@@ -105,12 +105,15 @@ def solve(
     timings = dict(prepared.timings)
     if via == "auto":
         via = "sas" if prepared.pddl.encoding == "joint" else "files"
-    sas = None
+    grounded: dict[str, SasTask] = {}  # pickplan's own grounding, in each form a planner member reads
     if via == "sas":
         if prepared.pddl.encoding != "joint":
             raise InputError("--via sas: pickplan grounds only the joint encoding (use --via files)")
         start = time.perf_counter()
-        sas = joint_sas(prepared.task)
+        for member in planner_config(planner).members_for(prepared.task.mode):
+            form = CONFIGS[member].sas_collisions
+            if form not in grounded:
+                grounded[form] = joint_sas(prepared.task, form)
         timings["ground_s"] = time.perf_counter() - start
     if via == "up":
         start = time.perf_counter()
@@ -126,10 +129,12 @@ def solve(
     def makespan(actions: list[str]) -> int:  # idle steps are actions, but no steps of the plan
         return len(steps_from_actions(prepared.task, prepared.pddl.encoding, actions))
 
-    result = run_planner(prepared.pddl, planner, time_limit, memory_limit_mb, via, sas and sas.text,
+    result = run_planner(prepared.pddl, planner, time_limit, memory_limit_mb, via,
+                         {form: g.text for form, g in grounded.items()} if grounded else None,
                          report if on_plan else None, prepared.task.mode, makespan)
-    if sas is not None:
-        result.stats["ground_actions"] = sas.n_operators
+    winner = CONFIGS.get(result.stats.get("winner"))
+    if winner is not None and winner.sas_collisions in grounded:
+        result.stats["ground_actions"] = grounded[winner.sas_collisions].n_operators
     timings["planner_s"] = result.time_s
     plan = None
     if result.actions is not None:

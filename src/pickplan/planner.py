@@ -54,6 +54,9 @@ class SearchConfig:
     proves_optimal: bool = False  # optimal search (admissible A* or symbolic uniform-cost) on a unit-cost task
     iterated: bool = False  # reports ever better plans (plan files .1, .2, ...) until it stops
     h2_preprocess: bool = False  # SymK's h2 preprocessor first: mutexes for the backward search, fewer operators
+    # The form of pickplan's own grounding it reads on the sas route (pickplan.sas.joint_sas):
+    # "axioms" for searches that handle derived variables well, "areas" for the rest.
+    sas_collisions: str = "axioms"
 
     @property
     def label(self) -> str:
@@ -64,16 +67,16 @@ CONFIGS = {c.name: c for c in (
     SearchConfig("symk-bd", "symk", search="sym_bd(silent=true)", proves_optimal=True),
     SearchConfig("symk-bd-h2", "symk", search="sym_bd(silent=true)", proves_optimal=True, h2_preprocess=True),
     SearchConfig("symk-fw", "symk", search="sym_fw(silent=true)", proves_optimal=True),
-    SearchConfig("blind", "fast-downward", search="astar(blind())", proves_optimal=True),
-    SearchConfig("ipdb", "fast-downward", search="astar(ipdb(max_time=10))", proves_optimal=True),
-    SearchConfig("lmcut", "fast-downward", search="astar(lmcut())", proves_optimal=True),
-    SearchConfig("ms", "fast-downward", proves_optimal=True, search=(
+    SearchConfig("blind", "fast-downward", sas_collisions="areas", search="astar(blind())", proves_optimal=True),
+    SearchConfig("ipdb", "fast-downward", sas_collisions="areas", search="astar(ipdb(max_time=10))", proves_optimal=True),
+    SearchConfig("lmcut", "fast-downward", sas_collisions="areas", search="astar(lmcut())", proves_optimal=True),
+    SearchConfig("ms", "fast-downward", proves_optimal=True, sas_collisions="areas", search=(
         "astar(merge_and_shrink(shrink_strategy=shrink_bisimulation(greedy=false),"
         "merge_strategy=merge_sccs(order_of_sccs=topological,merge_selector=score_based_filtering("
         "scoring_functions=[goal_relevance(),dfp(),total_order()])),"
         "label_reduction=exact(before_shrinking=true,before_merging=false),max_states=50000,"
         "threshold_before_merge=1))")),
-    SearchConfig("cartesian", "fast-downward", proves_optimal=True,
+    SearchConfig("cartesian", "fast-downward", proves_optimal=True, sas_collisions="areas",
                  search="astar(cegar(subtasks=[landmarks(),goals()],max_time=10))"),
     SearchConfig("lama-first", "fast-downward", alias="lama-first"),
     SearchConfig("lama", "fast-downward", alias="seq-sat-lama-2011", iterated=True),
@@ -159,12 +162,13 @@ def run_planner(
     time_limit: float | None = None,
     memory_limit_mb: int | None = None,
     via: str = "files",
-    sas: str | None = None,
+    sas: dict[str, str] | None = None,
     on_plan: PlanCallback | None = None,
     mode: int | None = None,
     makespan: Callable[[list[str]], int] = len,
 ) -> SearchResult:
-    """Solve the rendered task. via="sas" needs `sas`, pickplan's own grounding of it (pickplan.sas).
+    """Solve the rendered task. via="sas" needs `sas`: pickplan's own grounding of it (pickplan.sas.joint_sas)
+    in the form each member reads (SearchConfig.sas_collisions -> SAS text).
 
     The planner's members run side by side (see PlannerConfig); `on_plan` is called in this
     process with every plan shorter than all before it, as soon as its file is complete.
@@ -185,18 +189,27 @@ def run_planner(
     share = int(memory_limit_mb / len(members)) if memory_limit_mb else None
     if via == "sas" and sas is None:
         raise InputError("via: the sas route needs the task grounded by pickplan.sas.joint_sas")
-    inputs = {"task.sas": sas} if via == "sas" else {"domain.pddl": pddl.domain, "problem.pddl": pddl.problem}
     with tempfile.TemporaryDirectory(prefix="pickplan-") as tmp:
-        paths = []
-        for name, text in inputs.items():  # one copy for all members: they only read it
-            paths.append(Path(tmp) / name)
-            paths[-1].write_text(text)
-        runs = [_Run.start(m, _engine(m, share), paths, Path(tmp) / f"{n}-{m.name}") for n, m in enumerate(members)]
+        # one copy of each input for all members: they only read it
+        if via == "sas":
+            inputs = {m.name: [_write(Path(tmp) / f"task-{m.sas_collisions}.sas", sas[m.sas_collisions])]
+                      for m in members}
+        else:
+            pddl_paths = [_write(Path(tmp) / "domain.pddl", pddl.domain), _write(Path(tmp) / "problem.pddl", pddl.problem)]
+            inputs = {m.name: pddl_paths for m in members}
+        runs = [_Run.start(m, _engine(m, share), inputs[m.name], Path(tmp) / f"{n}-{m.name}")
+                for n, m in enumerate(members)]
         try:
             return _race(runs, start, time_limit, on_plan, f"{'+'.join(m.name for m in members)} ({via})", makespan)
         finally:
             for run in runs:
                 run.kill()
+
+
+def _write(path: Path, text: str) -> Path:
+    if not path.exists():
+        path.write_text(text)
+    return path
 
 
 def _engine(config: SearchConfig, memory_limit_mb: int | None):

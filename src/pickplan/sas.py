@@ -16,7 +16,8 @@ finite-domain variables the way the translator groups mutex facts:
     lying[part], delivered[part], vacant[target waypoint]   yes | no
     into            none | from w               (next-into first w' w): only when a swap is possible
     column, pillar  the first arm's X column and (X, Y) pillar (redundant with its pos; see
-                    joint_sas: they let one operator stand for many)
+                    joint_sas: they let one operator stand for many)   collisions="areas" only
+    blocked[w]      yes | no, derived by rules from the first arm's pos  collisions="axioms" only
 
 Operator names are the PDDL ground actions (with grouped cells, a second-arm
 operator names the first arm's column or pillar where the PDDL names a waypoint),
@@ -38,6 +39,7 @@ from .task import Task, arm_moves
 class _Var:
     name: str
     values: list[str]
+    layer: int = -1
 
 
 class _Builder:
@@ -46,10 +48,17 @@ class _Builder:
     def __init__(self):
         self.vars: list[_Var] = []
         self.ops: list[str] = []
+        self.rules: list[str] = []
 
-    def var(self, name: str, values: list[str]) -> int:
-        self.vars.append(_Var(name, values))
+    def var(self, name: str, values: list[str], layer: int = -1) -> int:
+        """layer >= 0: a derived variable (its value comes from the rules, its default is its init value)."""
+        self.vars.append(_Var(name, values, layer))
         return len(self.vars) - 1
+
+    def rule(self, conditions: list[tuple[int, int]], var: int, default: int, value: int) -> None:
+        """The derived variable takes `value` (instead of `default`) in every state meeting the conditions."""
+        self.rules.append("\n".join(["begin_rule", str(len(conditions)), *(f"{v} {x}" for v, x in conditions),
+                                     f"{var} {default} {value}", "end_rule"]))
 
     def op(self, name: str, prevail: list[tuple[int, int]], effects: list[tuple[int, int, int]]) -> None:
         """effects: (var, value before or -1 for any, value after)."""
@@ -63,13 +72,13 @@ class _Builder:
     def text(self, init: list[int], goal: list[tuple[int, int]], mutexes: list[list[tuple[int, int]]]) -> str:
         out = ["begin_version", "3", "end_version", "begin_metric", "0", "end_metric", str(len(self.vars))]
         for v in self.vars:
-            out += ["begin_variable", v.name, "-1", str(len(v.values)), *v.values, "end_variable"]
+            out += ["begin_variable", v.name, str(v.layer), str(len(v.values)), *v.values, "end_variable"]
         out.append(str(len(mutexes)))
         for group in mutexes:
             out += ["begin_mutex_group", str(len(group)), *(f"{v} {x}" for v, x in group), "end_mutex_group"]
         out += ["begin_state", *map(str, init), "end_state"]
         out += ["begin_goal", str(len(goal)), *(f"{v} {x}" for v, x in goal), "end_goal"]
-        out += [str(len(self.ops)), *self.ops, "0"]
+        out += [str(len(self.ops)), *self.ops, str(len(self.rules)), *self.rules]
         return "\n".join(out) + "\n"
 
 
@@ -79,15 +88,23 @@ class SasTask:
     n_operators: int
 
 
-def joint_sas(task: Task, group_first_arm_cells: bool = True) -> SasTask:
-    """The SAS task equivalent to the joint encoding's rendered PDDL for this task. Without
-    grouped cells its operators are the translator's ground actions plus the few the
-    translator proves unreachable (tests compare them on the published database, which has
-    no swap guards; the guards' (not (at ...)) is split per value here as there); with them
-    (default), second-arm operators that differ only in the first arm's declared waypoint
-    are merged per column or pillar of the grid (their names then give the area instead
-    of a waypoint: plans decode the same way, as decoding reads only the acting arm's
-    arguments)."""
+COLLISION_FORMS = ("axioms", "areas", "waypoints")
+
+
+def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
+    """The SAS task equivalent to the joint encoding's rendered PDDL for this task.
+    `collisions` says how a second-arm operator knows that it ends clear of the first arm:
+    - "waypoints": one operator per first-arm waypoint it may end beside, as the PDDL
+      declares it: the translator's ground actions plus the few it proves unreachable
+      (tests compare them on the published database, which has no swap guards; the
+      guards' (not (at ...)) is split per value here as there);
+    - "areas": those operators merged per column or pillar of the grid (names give the
+      area instead of a waypoint: plans decode the same way, as decoding reads only the
+      acting arm's arguments);
+    - "axioms": one operator, whose precondition is a derived variable (blocked t) that
+      rules set from the first arm's waypoint (names say "clear"). Symbolic search
+      (SymK) and the FF/landmark heuristics handle axioms well; explicit-state search
+      pays an axiom evaluation per state, so blind A* runs on "areas"."""
     assert len(task.arms) == 2, "the joint encoding has two arms"
     grid = task.grid
     first, second = task.arms
@@ -174,7 +191,7 @@ def joint_sas(task: Task, group_first_arm_cells: bool = True) -> SasTask:
     # instead of one per waypoint: 3.4x fewer operators in mode 4 on the published database,
     # the same states and plans (operators that differ only in the declared waypoint, merged).
     areas = {}
-    if group_first_arm_cells:
+    if collisions == "areas":
         ijk = np.array([grid.cell(c) for c in cells[a]])
         for kind, key in (("column", ijk[:, :1]), ("pillar", ijk[:, :2])):
             labels = sorted({tuple(k) for k in key})
@@ -231,12 +248,31 @@ def joint_sas(task: Task, group_first_arm_cells: bool = True) -> SasTask:
         for wa in np.flatnonzero(free[:, t]):  # every first-arm waypoint this step may end beside
             yield waypoint_name(grid.cell(wa)), (pos[a], cell_value(a, wa))
 
+    # With axioms, one derived variable per second-arm waypoint t says whether the first
+    # arm's waypoint collides with t (a rule per colliding pair; colliding pairs are few),
+    # and every second-arm action needs one operator: 10-40x fewer operators than areas.
+    BLOCKED, CLEAR = 0, 1
+    blocked = {}
+    if collisions == "axioms":
+        for t in cells[x]:
+            hit = np.flatnonzero(~free[cells[a], t])
+            if len(hit):
+                name = waypoint_name(grid.cell(t))
+                blocked[t] = b.var(f"blocked-{name}", [f"Atom blocked({name})", f"NegatedAtom blocked({name})"],
+                                   layer=0)
+                for c in hit:
+                    b.rule([(pos[a], int(c))], blocked[t], CLEAR, BLOCKED)
+
+    def clear_of_first(t: int):
+        yield "clear", (blocked[t], CLEAR) if t in blocked else None
+
+    beside = {"waypoints": free_waypoints, "areas": free_areas, "axioms": clear_of_first}[collisions]
     for kind, args, f, t, prevail, effects in options(second):
         moved = [(pos[x], cell_value(x, f), cell_value(x, t))] if f != t else []
         stays = [] if f != t else [(pos[x], cell_value(x, f))]
-        for where, condition in (free_areas(t) if group_first_arm_cells else free_waypoints(t)):
+        for where, condition in beside(t):
             b.op(f"second-{kind} {a} {where} {x} {' '.join(args)}",
-                 [condition, *plain, *stays, *prevail], [(turn, 1, 0), *moved, *effects])
+                 [*filter(None, [condition]), *plain, *stays, *prevail], [(turn, 1, 0), *moved, *effects])
 
     vacant_at_start = {grid.flat(c) for c in task.initially_vacant_targets()}
     init = [0]
@@ -246,8 +282,9 @@ def joint_sas(task: Task, group_first_arm_cells: bool = True) -> SasTask:
     init += [YES if p.delivered_at_start else NO for p in task.pieces]
     init += [YES if w in vacant_at_start else NO for w in targets]
     init += [0] if guards else []
-    if group_first_arm_cells:
+    if areas:
         init += [int(value[cell_value(a, grid.flat(first.start))]) for _, value, _ in areas.values()]
+    init += [CLEAR] * len(blocked)
     goal = [(turn, 0), *((delivered[p], YES) for p in parts), *((hand[arm.name], 0) for arm in task.arms)]
     # Facts of which at most one holds in any reachable state (the translator would find these
     # by invariant synthesis; SymK's backward search uses them to skip impossible states):
