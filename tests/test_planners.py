@@ -52,7 +52,7 @@ def test_every_satisficing_configuration_finds_a_valid_plan_without_claiming_opt
 def test_portfolio_reports_the_winner_and_the_other_members(tmp_path):
     solution = pickplan.solve(small_scene(tmp_path), planner="optimal", time_limit=120)
     members = solution.search.stats["members"]
-    assert set(members) == set(PLANNERS["optimal"].members_for(2))
+    assert set(members) == set(PLANNERS["optimal"].members)
     assert members[solution.search.stats["winner"]] == "solved-optimally"
     assert solution.search.config == CONFIGS[solution.search.stats["winner"]].label
 

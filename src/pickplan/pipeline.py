@@ -110,7 +110,7 @@ def solve(
         if prepared.pddl.encoding != "joint":
             raise InputError("--via sas: pickplan grounds only the joint encoding (use --via files)")
         start = time.perf_counter()
-        for member in planner_config(planner).members_for(prepared.task.mode):
+        for member in planner_config(planner).members:
             form = CONFIGS[member].sas_collisions
             if form not in grounded:
                 grounded[form] = joint_sas(prepared.task, form)
@@ -131,7 +131,7 @@ def solve(
 
     result = run_planner(prepared.pddl, planner, time_limit, memory_limit_mb, via,
                          {form: g.text for form, g in grounded.items()} if grounded else None,
-                         report if on_plan else None, prepared.task.mode, makespan)
+                         report if on_plan else None, makespan)
     winner = CONFIGS.get(result.stats.get("winner"))
     if winner is not None and winner.sas_collisions in grounded:
         result.stats["ground_actions"] = grounded[winner.sas_collisions].n_operators

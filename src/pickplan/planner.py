@@ -53,19 +53,24 @@ class SearchConfig:
     alias: str | None = None
     proves_optimal: bool = False  # optimal search (admissible A* or symbolic uniform-cost) on a unit-cost task
     iterated: bool = False  # reports ever better plans (plan files .1, .2, ...) until it stops
-    h2_preprocess: bool = False  # SymK's h2 preprocessor first: mutexes for the backward search, fewer operators
+    # SymK's preprocessor first: it orders the variables along the causal graph (the order
+    # SymK's own BDD variable ordering starts from) and, on tasks without axioms, adds h2
+    # mutexes for the backward search and drops operators h2 proves useless.
+    preprocess: bool = False
     # The form of pickplan's own grounding it reads on the sas route (pickplan.sas.joint_sas):
     # "axioms" for searches that handle derived variables well, "areas" for the rest.
     sas_collisions: str = "axioms"
 
     @property
     def label(self) -> str:
-        return f"{self.engine}: {'h2 preprocessor, ' if self.h2_preprocess else ''}{self.search or '--alias ' + self.alias}"
+        return f"{self.engine}: {'preprocessor, ' if self.preprocess else ''}{self.search or '--alias ' + self.alias}"
 
 
 CONFIGS = {c.name: c for c in (
     SearchConfig("symk-bd", "symk", search="sym_bd(silent=true)", proves_optimal=True),
-    SearchConfig("symk-bd-h2", "symk", search="sym_bd(silent=true)", proves_optimal=True, h2_preprocess=True),
+    SearchConfig("symk-bd-pre", "symk", search="sym_bd(silent=true)", proves_optimal=True, preprocess=True),
+    SearchConfig("symk-bd-h2", "symk", search="sym_bd(silent=true)", proves_optimal=True, preprocess=True,
+                 sas_collisions="areas"),
     SearchConfig("symk-fw", "symk", search="sym_fw(silent=true)", proves_optimal=True),
     SearchConfig("blind", "fast-downward", sas_collisions="areas", search="astar(blind())", proves_optimal=True),
     SearchConfig("ipdb", "fast-downward", sas_collisions="areas", search="astar(ipdb(max_time=10))", proves_optimal=True),
@@ -95,26 +100,17 @@ class PlannerConfig:
     name: str
     description: str
     members: tuple[str, ...]
-    members_by_mode: dict[int, tuple[str, ...]] = field(default_factory=dict)  # where a mode has its own best
-
-    def members_for(self, mode: int | None) -> tuple[str, ...]:
-        return self.members_by_mode.get(mode, self.members)
 
     @property
     def label(self) -> str:
-        """The members and, where a mode has its own, those too."""
-        text = " | ".join(CONFIGS[m].label for m in self.members)
-        for mode, members in sorted(self.members_by_mode.items()):
-            text += f"; mode {mode}: " + " | ".join(CONFIGS[m].label for m in members)
-        return text
+        return " | ".join(CONFIGS[m].label for m in self.members)
 
 
 PLANNERS = {p.name: p for p in (
-    # SymK's h2 preprocessor halves its search in the bottom layer (modes 1-2: 4-6k operators)
-    # but costs more than it saves on the 46-90k operators of modes 3-4 (docs/benchmarks.md).
-    PlannerConfig("optimal", "proves the least makespan: symbolic bidirectional search (SymK) and blind A* "
-                  "side by side, the first proof wins", ("symk-bd", "blind"),
-                  {1: ("symk-bd-h2", "blind"), 2: ("symk-bd-h2", "blind")}),
+    # SymK's time on one task swings 3x with the variable order its BDD ordering starts from
+    # (docs/benchmarks.md), and neither order wins everywhere: the two cores run both.
+    PlannerConfig("optimal", "proves the least makespan: symbolic bidirectional search (SymK) from two "
+                  "variable orders side by side, the first proof wins", ("symk-bd", "symk-bd-pre")),
     PlannerConfig("fast", "LAMA, first plan: satisficing, no optimality guarantee", ("lama-first",)),
     PlannerConfig("anytime", "prints and writes every better plan as it is found (LAMA, iterated) while "
                   "SymK proves the optimum; stops at the proof or the time limit", ("lama", "symk-bd")),
@@ -164,7 +160,6 @@ def run_planner(
     via: str = "files",
     sas: dict[str, str] | None = None,
     on_plan: PlanCallback | None = None,
-    mode: int | None = None,
     makespan: Callable[[list[str]], int] = len,
 ) -> SearchResult:
     """Solve the rendered task. via="sas" needs `sas`: pickplan's own grounding of it (pickplan.sas.joint_sas)
@@ -172,14 +167,13 @@ def run_planner(
 
     The planner's members run side by side (see PlannerConfig); `on_plan` is called in this
     process with every plan shorter than all before it, as soon as its file is complete.
-    The memory limit is shared: each member gets an equal part of it. `mode` (the navigation
-    mode) picks the planner's members where they depend on it; `makespan` ranks plans (the
+    The memory limit is shared: each member gets an equal part of it. `makespan` ranks plans (the
     number of actions unless the caller knows better: idle steps are actions but no steps)."""
     if via not in ROUTES:
         raise InputError(f"via: unknown route '{via}' (known: {', '.join(ROUTES)})")
     config = planner_config(planner)
     start = time.perf_counter()
-    members = [CONFIGS[m] for m in config.members_for(mode)]
+    members = [CONFIGS[m] for m in config.members]
     if via == "up":
         # UP's solve() blocks and returns one final plan, so the route runs the planner's first member alone
         if members[0].iterated:
@@ -235,10 +229,10 @@ def _engine(config: SearchConfig, memory_limit_mb: int | None):
                 cmd = super()._get_cmd(domain_filename, problem_filename, plan_filename)
             options = ["--sas-file", str(Path(plan_filename).with_name("output.sas"))]
             # components to run: SymK's driver runs only the search on a SAS file, and
-            # translator + h2 preprocessor + search on PDDL files, whatever the configuration
-            if config.engine == "symk" and problem_filename is None and config.h2_preprocess:
+            # translator + preprocessor + search on PDDL files, whatever the configuration
+            if config.engine == "symk" and problem_filename is None and config.preprocess:
                 options += ["--preprocess", "--search"]
-            elif config.engine == "symk" and problem_filename is not None and not config.h2_preprocess:
+            elif config.engine == "symk" and problem_filename is not None and not config.preprocess:
                 options += ["--translate", "--search"]
             if memory_limit_mb:
                 options += ["--overall-memory-limit", f"{int(memory_limit_mb)}M"]
