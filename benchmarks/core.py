@@ -26,7 +26,7 @@ import numpy as np
 
 import pickplan
 from pickplan.pipeline import PlanRejected
-from pickplan.scene import SeedCsvDatabase
+from pickplan.scene import ComputedDatabase, SeedCsvDatabase
 
 SEED_DB = Path(os.environ.get("PICKPLAN_SEED_DB", Path(__file__).resolve().parents[2] / "shared/reference/seed-db"))
 DATABASE = SeedCsvDatabase(kind="seed-csv", joints=SEED_DB / "db_joint_cfg.csv", collision=SEED_DB / "db_collision.csv")
@@ -75,6 +75,11 @@ def peak_mb(stats: dict) -> float | None:
     """The largest peak memory a planner process reported (translator or search)."""
     peaks = [stats[k] for k in ("translator_peak_mb", "search_peak_mb") if k in stats]
     return max(peaks) if peaks else None
+
+
+def database_spec(name: str):
+    """`published` (the RobotStudio study's database) or a shipped cell's computed database."""
+    return DATABASE if name == "published" else ComputedDatabase(kind="computed", cell=name)
 
 
 def write_results(args, markdown_text: str, machine: dict, rows: list[dict]) -> None:

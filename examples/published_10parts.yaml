@@ -1,6 +1,6 @@
 # The published 10-part instance (the authors' PDDL task files; the first N parts
-# give their N-part instances). Navigation mode 1. Hard for optimal search today;
-# try: pickplan solve examples/published_10parts.yaml -o out --planner fast
+# give their N-part instances). Navigation mode 1: --planner optimal proves 88 steps in
+# about 14 s here (docs/benchmarks.md); --planner fast or batched give a plan sooner.
 schema: pickplan.scene/1
 database:
   kind: seed-csv

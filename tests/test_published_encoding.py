@@ -47,7 +47,8 @@ def test_swaps_forbidden_where_none_can_happen(tmp_path):
     free = db.dist >= 50
     db.dist[free & free.T & (np.arange(8)[:, None] < np.arange(8)[None, :])] = 10
     scene = random_scene(tmp_path, rng, db, 2, 2)
-    solution = pickplan.solve(scene, encoding="published", via="files", time_limit=300)
+    # blind A*: Fast Downward's own search, which also reports its expansions
+    solution = pickplan.solve(scene, encoding="published", via="files", planner="blind", time_limit=300)
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
     assert solution.plan.makespan == compare(scene, "joint", "sas")  # joint == exhaustive search
     stats = solution.search.stats  # what benchmarks/compare.py reports

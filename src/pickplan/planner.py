@@ -181,8 +181,9 @@ def run_planner(
                              "as they are found: use --via sas or files")
         return _run_through_up(_engine(members[0], memory_limit_mb), pddl, members[0], time_limit)
     share = int(memory_limit_mb / len(members)) if memory_limit_mb else None
-    if via == "sas" and sas is None:
-        raise InputError("via: the sas route needs the task grounded by pickplan.sas.joint_sas")
+    if via == "sas" and (sas is None or any(m.sas_collisions not in sas for m in members)):
+        forms = ", ".join(sorted({m.sas_collisions for m in members}))
+        raise InputError(f"via: the sas route needs the task grounded by pickplan.sas.joint_sas (forms: {forms})")
     with tempfile.TemporaryDirectory(prefix="pickplan-") as tmp:
         # one copy of each input for all members: they only read it
         if via == "sas":
@@ -284,6 +285,10 @@ class _Run:
 
     def outcome(self, has_plan: bool) -> Outcome:
         outcome = _EXIT_CODES.get(self.retval, Outcome.ERROR)
+        if outcome == Outcome.NO_PLAN and self.config.proves_optimal:
+            # SymK ends an exhausted (complete, unlimited) search with "stopped without finding a
+            # solution", exit 12, where Fast Downward's A* says "provably unsolvable", exit 11
+            outcome = Outcome.UNSOLVABLE
         if outcome == Outcome.SOLVED and not has_plan:
             return Outcome.ERROR
         if outcome == Outcome.SOLVED and self.retval == 0 and self.config.proves_optimal:

@@ -106,6 +106,8 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
       (SymK) and the FF/landmark heuristics handle axioms well; explicit-state search
       pays an axiom evaluation per state, so blind A* runs on "areas"."""
     assert len(task.arms) == 2, "the joint encoding has two arms"
+    if collisions not in COLLISION_FORMS:
+        raise ValueError(f"collisions: '{collisions}' is none of {', '.join(COLLISION_FORMS)}")
     grid = task.grid
     first, second = task.arms
     parts = [p.name for p in task.pieces]
