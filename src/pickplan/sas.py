@@ -232,7 +232,7 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
     free = task.free(0, 1)
 
     def free_areas(t: int):
-        """(name, precondition) covering the first-arm cells free beside second-arm cell t:
+        """(name, preconditions) covering the first-arm cells free beside second-arm cell t:
         whole columns, else whole pillars, else single waypoints."""
         ok = free[cells[a], t]
         left = ok.copy()
@@ -241,14 +241,14 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
             for v in np.unique(value[left]):
                 members = value == v
                 if ok[members].all():
-                    yield f"{kind}-{'-'.join(map(str, labels[v]))}", (var, int(v))
+                    yield f"{kind}-{'-'.join(map(str, labels[v]))}", [(var, int(v))]
                     left &= ~members
         for c in np.flatnonzero(left):
-            yield waypoint_name(grid.cell(cells[a][c])), (pos[a], int(c))
+            yield waypoint_name(grid.cell(cells[a][c])), [(pos[a], int(c))]
 
     def free_waypoints(t: int):
         for wa in np.flatnonzero(free[:, t]):  # every first-arm waypoint this step may end beside
-            yield waypoint_name(grid.cell(wa)), (pos[a], cell_value(a, wa))
+            yield waypoint_name(grid.cell(wa)), [(pos[a], cell_value(a, wa))]
 
     # With axioms, one derived variable per second-arm waypoint t says whether the first
     # arm's waypoint collides with t (a rule per colliding pair; colliding pairs are few),
@@ -266,15 +266,15 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
                     b.rule([(pos[a], int(c))], blocked[t], CLEAR, BLOCKED)
 
     def clear_of_first(t: int):
-        yield "clear", (blocked[t], CLEAR) if t in blocked else None
+        yield "clear", [(blocked[t], CLEAR)] if t in blocked else []  # no rule: t never collides
 
     beside = {"waypoints": free_waypoints, "areas": free_areas, "axioms": clear_of_first}[collisions]
     for kind, args, f, t, prevail, effects in options(second):
         moved = [(pos[x], cell_value(x, f), cell_value(x, t))] if f != t else []
         stays = [] if f != t else [(pos[x], cell_value(x, f))]
-        for where, condition in beside(t):
+        for where, clear in beside(t):
             b.op(f"second-{kind} {a} {where} {x} {' '.join(args)}",
-                 [*filter(None, [condition]), *plain, *stays, *prevail], [(turn, 1, 0), *moved, *effects])
+                 [*clear, *plain, *stays, *prevail], [(turn, 1, 0), *moved, *effects])
 
     vacant_at_start = {grid.flat(c) for c in task.initially_vacant_targets()}
     init = [0]
