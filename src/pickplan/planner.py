@@ -7,21 +7,25 @@ are killed (PlannerConfig, _race). Three routes, same planners:
 - "sas": pickplan's own grounding of the task (pickplan.sas) goes straight to
   Fast Downward's search; the translator, tens of seconds in modes 3-4, is
   skipped. Only for the "joint" encoding.
-- "files": UP's Fast Downward engine builds the command line and runs the
-  translator and search on the files pickplan rendered. This skips UP's PDDL
-  parse/write round trip, which costs seconds on large tasks.
-- "up": the UP Problem (parsed from the rendered text) is solved by the same
-  UP engine's solve(), as a researcher would with OneshotPlanner (the planner's
-  first configuration only: solve() blocks).
+- "files": the driver runs the translator and search on the files pickplan
+  rendered. This skips UP's PDDL parse/write round trip, which costs seconds on
+  large tasks.
+- "up": the UP Problem (parsed from the rendered text) is solved by UP's Fast
+  Downward or SymK engine's solve(), as a researcher would with OneshotPlanner
+  (the planner's first configuration only: solve() blocks).
+The sas and files routes run the drivers bundled with up-fast-downward and up-symk
+directly (driver_command) and never import unified-planning, which costs 1.5 s.
 All return the plan as ground action strings "(name arg ...)".
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -179,7 +183,7 @@ def run_planner(
         if members[0].iterated:
             raise InputError(f"via: the up route returns only a final plan; --planner {planner} reports plans "
                              "as they are found: use --via sas or files")
-        return _run_through_up(_engine(members[0], memory_limit_mb), pddl, members[0], time_limit)
+        return _run_through_up(_up_engine(members[0], memory_limit_mb), pddl, members[0], time_limit)
     share = int(memory_limit_mb / len(members)) if memory_limit_mb else None
     if via == "sas" and (sas is None or any(m.sas_collisions not in sas for m in members)):
         forms = ", ".join(sorted({m.sas_collisions for m in members}))
@@ -192,7 +196,7 @@ def run_planner(
         else:
             pddl_paths = [_write(Path(tmp) / "domain.pddl", pddl.domain), _write(Path(tmp) / "problem.pddl", pddl.problem)]
             inputs = {m.name: pddl_paths for m in members}
-        runs = [_Run.start(m, _engine(m, share), inputs[m.name], Path(tmp) / f"{n}-{m.name}")
+        runs = [_Run.start(m, inputs[m.name], Path(tmp) / f"{n}-{m.name}", share)
                 for n, m in enumerate(members)]
         try:
             return _race(runs, start, time_limit, on_plan, f"{'+'.join(m.name for m in members)} ({via})", makespan)
@@ -207,39 +211,50 @@ def _write(path: Path, text: str) -> Path:
     return path
 
 
-def _engine(config: SearchConfig, memory_limit_mb: int | None):
-    """UP's Fast Downward or SymK engine, with three changes: the driver's intermediate task
-    goes next to the plan file instead of ./output.sas (so runs sharing a working directory
-    never clash), an optional memory limit for the whole planner, and a single SAS file as
-    input (the driver then runs the search alone)."""
+# The driver scripts the two packages bundle, found without importing the packages:
+# importing them imports unified-planning, about 1.5 s per process.
+_DRIVERS = {"fast-downward": ("up_fast_downward", "downward"), "symk": ("up_symk", "symk")}
+
+
+def driver_command(config: SearchConfig, inputs: list[Path], plan_file: Path,
+                   memory_limit_mb: int | None = None) -> list[str]:
+    """The Fast Downward (or SymK) driver's command line for one configuration: PDDL domain and
+    problem files (translator, then search), or a single SAS file (search alone). The driver's
+    intermediate task goes next to the plan file instead of ./output.sas, so that runs sharing
+    a working directory never clash."""
+    package, folder = _DRIVERS[config.engine]
+    driver = Path(importlib.util.find_spec(package).submodule_search_locations[0]) / folder / "fast-downward.py"
+    cmd = [sys.executable, str(driver), "--plan-file", str(plan_file),
+           "--sas-file", str(plan_file.with_name("output.sas")), "--log-level", "info"]
+    # components to run: SymK's driver runs only the search on a SAS file, and
+    # translator + preprocessor + search on PDDL files, whatever the configuration
+    if config.engine == "symk" and len(inputs) == 1 and config.preprocess:
+        cmd += ["--preprocess", "--search"]
+    elif config.engine == "symk" and len(inputs) > 1 and not config.preprocess:
+        cmd += ["--translate", "--search"]
+    if memory_limit_mb:
+        cmd += ["--overall-memory-limit", f"{int(memory_limit_mb)}M"]
+    if config.alias:
+        cmd += ["--alias", config.alias]
+    cmd += [str(p) for p in inputs]
+    if config.search:
+        cmd += ["--search-options", "--search", config.search]
+    return cmd
+
+
+def _up_engine(config: SearchConfig, memory_limit_mb: int | None):
+    """UP's Fast Downward or SymK engine, running the driver as driver_command() says."""
     if config.engine == "symk":
         from up_symk import SymKOptimalPDDLPlanner as Base
-
-        params = {"symk_search_config": config.search}
     else:
         from up_fast_downward.fast_downward import FastDownwardPDDLPlanner as Base
 
-        params = {"fast_downward_alias": config.alias} if config.alias else {"fast_downward_search_config": config.search}
-
     class Engine(Base):
-        def _get_cmd(self, domain_filename, problem_filename=None, plan_filename=None):
-            if problem_filename is None:  # a SAS task: drop the problem file from the command
-                cmd = super()._get_cmd(domain_filename, "", plan_filename)
-                cmd.remove("")
-            else:
-                cmd = super()._get_cmd(domain_filename, problem_filename, plan_filename)
-            options = ["--sas-file", str(Path(plan_filename).with_name("output.sas"))]
-            # components to run: SymK's driver runs only the search on a SAS file, and
-            # translator + preprocessor + search on PDDL files, whatever the configuration
-            if config.engine == "symk" and problem_filename is None and config.preprocess:
-                options += ["--preprocess", "--search"]
-            elif config.engine == "symk" and problem_filename is not None and not config.preprocess:
-                options += ["--translate", "--search"]
-            if memory_limit_mb:
-                options += ["--overall-memory-limit", f"{int(memory_limit_mb)}M"]
-            return cmd[:2] + options + cmd[2:]  # driver options go before the input files
+        def _get_cmd(self, domain_filename, problem_filename, plan_filename):
+            return driver_command(config, [Path(domain_filename), Path(problem_filename)], Path(plan_filename),
+                                  memory_limit_mb)
 
-    return Engine(**params)
+    return Engine()
 
 
 @dataclass
@@ -254,10 +269,9 @@ class _Run:
     retval: int | None = None
 
     @classmethod
-    def start(cls, config: SearchConfig, engine, paths: list[Path], folder: Path) -> "_Run":
+    def start(cls, config: SearchConfig, paths: list[Path], folder: Path, memory_limit_mb: int | None) -> "_Run":
         folder.mkdir(parents=True)
-        problem = str(paths[1]) if len(paths) > 1 else None  # None: a single SAS task
-        cmd = engine._get_cmd(str(paths[0]), problem, str(folder / "plan.txt"))
+        cmd = driver_command(config, paths, folder / "plan.txt", memory_limit_mb)
         with open(folder / "log.txt", "w") as log:
             # its own process group, so that killing it also ends the driver's children
             process = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=folder, start_new_session=True)
