@@ -20,8 +20,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import up_fast_downward.fast_downward  # noqa: F401  (imported here, so that no timed run pays unified-planning's import)
-import up_symk  # noqa: F401
 
 import pickplan
 from pickplan.planner import CONFIGS, run_planner

@@ -119,7 +119,6 @@ def main() -> None:
     machine = machine_info(limits=f"{args.time_limit:g} s, {args.memory_limit} MB per planner run",
                            planners={p: pickplan.planner.planner_config(p).label for p in args.planners})
     db = pickplan.load_database(DATABASE)
-    import up_fast_downward, up_symk  # noqa: F401  (one-off import time out of the first case's total)
 
     rows = []
     print(" | ".join(COLUMNS), flush=True)

@@ -4,15 +4,20 @@ finite-domain (SAS) task so that the planner skips its Python translator.
 pickplan knows the reachable ground actions exactly (every move, every
 collision-free pair) and numpy enumerates them in milliseconds, where the
 translator needs tens of seconds in modes 3-4. The task is the same as the
-rendered PDDL (templates/joint/domain.pddl.j2), fact for fact, grouped into
-finite-domain variables the way the translator groups mutex facts:
+rendered PDDL (templates/joint/domain.pddl.j2): the same states and plans, its
+facts grouped into finite-domain variables the way the translator groups mutex
+facts, and facts that others imply folded into them:
 
     turn            first | second              (first-turn) / (second-turn)
     pos[arm]        one value per usable cell   (at arm w); the first arm's value
                                                  during a step is its (next arm w)
-    ready[arm]      yes | no
     hand[arm]       empty | busy | holding p    (empty arm) / (holding arm p)
-    stage[arm]      none | pick-descended p | pick-closed p | drop-descended p | drop-opened p
+    stage[arm]      none | pick-descended | pick-closed | drop-descended | drop-opened
+                    (ready arm) is stage none, and the part is implied: the arm stays at
+                    the part's pick waypoint while picking (picks are distinct) and holds
+                    it while dropping. Two variables fewer per arm and a 5-valued stage
+                    instead of 1 + 4 x parts values: SymK's BDDs shrink, 1.5-4x faster
+                    searches on 8-10 parts (docs/benchmarks.md).
     lying[part], delivered[part], vacant[target waypoint]   yes | no
     into            none | from w               (next-into first w' w): only when a swap is possible
     column, pillar  the first arm's X column and (X, Y) pillar (redundant with its pos; see
@@ -89,6 +94,7 @@ class SasTask:
 
 
 COLLISION_FORMS = ("axioms", "areas", "waypoints")
+STAGES = ("pick-descended", "pick-closed", "drop-descended", "drop-opened")
 
 
 def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
@@ -114,17 +120,14 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
     b = _Builder()
     # Value names follow the translator's "Atom pred(args)" form: FD's landmark code parses them.
     turn = b.var("turn", ["Atom first-turn()", "Atom second-turn()"])
-    cells, pos, ready, hand, stage = {}, {}, {}, {}, {}
+    cells, pos, hand, stage = {}, {}, {}, {}
     for arm in task.arms:
         cells[arm.name] = np.flatnonzero(arm.usable)
         pos[arm.name] = b.var(f"pos-{arm.name}", [f"Atom at({arm.name}, {waypoint_name(grid.cell(c))})"
                                                   for c in cells[arm.name]])
-        ready[arm.name] = b.var(f"ready-{arm.name}", [f"Atom ready({arm.name})", f"NegatedAtom ready({arm.name})"])
         hand[arm.name] = b.var(f"hand-{arm.name}", [f"Atom empty({arm.name})", "<none of those>",
                                                     *(f"Atom holding({arm.name}, {p})" for p in parts)])
-        stage[arm.name] = b.var(f"stage-{arm.name}", ["<none of those>", *(
-            f"Atom {s}({arm.name}, {p})" for p in parts
-            for s in ("pick-descended", "pick-closed", "drop-descended", "drop-opened"))])
+        stage[arm.name] = b.var(f"stage-{arm.name}", ["<none of those>", *(f"Atom {s}({arm.name})" for s in STAGES)])
     lying = {p: b.var(f"lying-{p}", [f"Atom lying({p})", f"NegatedAtom lying({p})"]) for p in parts}
     delivered = {p: b.var(f"delivered-{p}", [f"Atom delivered({p})", f"NegatedAtom delivered({p})"]) for p in parts}
     targets = sorted({grid.flat(p.place) for p in task.pieces if not p.delivered_at_start})
@@ -137,8 +140,8 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
         assert value < len(cells[arm]) and cells[arm][value] == flat, "a cell the arm cannot use"
         return value
 
-    def stage_value(kind: str, part: str) -> int:
-        return 1 + 4 * parts.index(part) + ("pick-descended", "pick-closed", "drop-descended", "drop-opened").index(kind)
+    def stage_value(kind: str) -> int:
+        return 1 + STAGES.index(kind)
 
     def hold(part: str) -> int:
         return 2 + parts.index(part)
@@ -147,9 +150,9 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
     def options(arm):
         name = arm.name
         for f, t in arm_moves(task.moves, arm):
-            yield "move", [waypoint_name(grid.cell(f)), waypoint_name(grid.cell(t))], f, t, [(ready[name], YES)], []
+            yield "move", [waypoint_name(grid.cell(f)), waypoint_name(grid.cell(t))], f, t, [(stage[name], 0)], []
         for c in cells[name]:
-            yield "stay", [waypoint_name(grid.cell(c))], c, c, [(ready[name], YES)], []
+            yield "stay", [waypoint_name(grid.cell(c))], c, c, [(stage[name], 0)], []
         for piece in task.pieces:
             p = piece.name
             pick, place = grid.flat(piece.pick), grid.flat(piece.place)
@@ -161,23 +164,21 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
             # the pick frees the part's source waypoint, which may be another part's target
             freed = [(vacant[pick], -1, YES)] if pick in vacant else []
             yield ("pick-descend", at_pick, pick, pick, [],
-                   [(ready[name], YES, NO), (hand[name], 0, 1), (lying[p], YES, NO),
-                    (stage[name], 0, stage_value("pick-descended", p))])
+                   [(hand[name], 0, 1), (lying[p], YES, NO),
+                    (stage[name], 0, stage_value("pick-descended"))])
             yield ("pick-close", at_pick, pick, pick, [],
-                   [(stage[name], stage_value("pick-descended", p), stage_value("pick-closed", p))])
+                   [(stage[name], stage_value("pick-descended"), stage_value("pick-closed"))])
             yield ("pick-rise", at_pick, pick, pick, [],
-                   [(stage[name], stage_value("pick-closed", p), 0), (hand[name], 1, hold(p)),
-                    (ready[name], NO, YES), *freed])
+                   [(stage[name], stage_value("pick-closed"), 0), (hand[name], 1, hold(p)), *freed])
             if not (arm.grip[place] and arm.usable[place]):
                 continue
             yield ("drop-descend", at_place, place, place, [(hand[name], hold(p))],
-                   [(ready[name], YES, NO), (vacant[place], YES, NO),
-                    (stage[name], 0, stage_value("drop-descended", p))])
+                   [(vacant[place], YES, NO),
+                    (stage[name], 0, stage_value("drop-descended"))])
             yield ("drop-open", at_place, place, place, [(hand[name], hold(p))],
-                   [(stage[name], stage_value("drop-descended", p), stage_value("drop-opened", p))])
+                   [(stage[name], stage_value("drop-descended"), stage_value("drop-opened"))])
             yield ("drop-rise", at_place, place, place, [],
-                   [(stage[name], stage_value("drop-opened", p), 0), (hand[name], hold(p), 0),
-                    (ready[name], NO, YES), (delivered[p], NO, YES)])
+                   [(stage[name], stage_value("drop-opened"), 0), (hand[name], hold(p), 0), (delivered[p], NO, YES)])
 
     a, x = first.name, second.name
     guards = task.swap_guards()
@@ -220,14 +221,14 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
         names = f"{a} {x} {waypoint_name(grid.cell(f))} {waypoint_name(grid.cell(t))}"
         moved = first_moved(f, t)
         for elsewhere in cells[x][cells[x] != t]:  # (not (at x to)): one operator per other value
-            b.op(f"first-move-past {names}", [(pos[x], cell_value(x, elsewhere)), (ready[a], YES)],
+            b.op(f"first-move-past {names}", [(pos[x], cell_value(x, elsewhere)), (stage[a], 0)],
                  [(turn, 0, 1), *moved])
         if task.arms[1].usable[t]:
-            b.op(f"first-move-into {names}", [(pos[x], cell_value(x, t)), (ready[a], YES)],
+            b.op(f"first-move-into {names}", [(pos[x], cell_value(x, t)), (stage[a], 0)],
                  [(turn, 0, 1), *moved, (into, 0, 1 + n)])
             for w in away:
                 b.op(f"second-escape {a} {waypoint_name(grid.cell(t))} {waypoint_name(grid.cell(f))} {x} "
-                     f"{waypoint_name(grid.cell(w))}", [(pos[a], cell_value(a, t)), (ready[x], YES)],
+                     f"{waypoint_name(grid.cell(w))}", [(pos[a], cell_value(a, t)), (stage[x], 0)],
                      [(turn, 1, 0), (into, 1 + n, 0), (pos[x], cell_value(x, t), cell_value(x, w))])
     free = task.free(0, 1)
 
@@ -279,7 +280,7 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
     vacant_at_start = {grid.flat(c) for c in task.initially_vacant_targets()}
     init = [0]
     for arm in task.arms:
-        init += [cell_value(arm.name, grid.flat(arm.start)), YES, 0, 0]
+        init += [cell_value(arm.name, grid.flat(arm.start)), 0, 0]
     init += [NO if p.delivered_at_start else YES for p in task.pieces]
     init += [YES if p.delivered_at_start else NO for p in task.pieces]
     init += [YES if w in vacant_at_start else NO for w in targets]
@@ -292,9 +293,7 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
     # by invariant synthesis; SymK's backward search uses them to skip impossible states):
     # a part is lying, being picked, held (also while being dropped) or delivered; a target
     # is vacant, or the part that lay there is still lying, or its own part is delivered.
-    mutexes = [[(lying[p], YES), (delivered[p], YES), *((hand[arm], hold(p)) for arm in hand),
-                *((stage[arm], stage_value(kind, p)) for arm in stage for kind in ("pick-descended", "pick-closed"))]
-               for p in parts]
+    mutexes = [[(lying[p], YES), (delivered[p], YES), *((hand[arm], hold(p)) for arm in hand)] for p in parts]
     for w in targets:
         mutexes.append([(vacant[w], YES), *((lying[p.name], YES) for p in task.pieces if grid.flat(p.pick) == w),
                         *((delivered[p.name], YES) for p in task.pieces if grid.flat(p.place) == w)])
