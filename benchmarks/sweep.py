@@ -6,7 +6,7 @@ scene file to a validated plan by every configuration given, side by side in one
 
     python benchmarks/sweep.py --modes 1 4 --parts 8 10 --seeds 2 --planners optimal blind symk-bd
 
-A planner is a --planner name (optimal, fast, anytime) or one configuration of
+A planner is a --planner name (optimal, fast, anytime, batched, split) or one configuration of
 pickplan.planner.CONFIGS (blind, ipdb, symk-bd, ...). Per case: outcome, makespan, proven,
 total s (pickplan.solve, scene file to validated plan, wall clock), cpu s (the CPU time of
 pickplan and of the planner processes that ran to their end: on a shared machine the
@@ -113,11 +113,10 @@ def main() -> None:
     parser.add_argument("--markdown", type=Path)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    for planner in args.planners:
-        pickplan.planner.planner_config(planner)  # unknown names fail before the first case
-
-    machine = machine_info(limits=f"{args.time_limit:g} s, {args.memory_limit} MB per planner run",
-                           planners={p: pickplan.planner.planner_config(p).label for p in args.planners})
+    composite = pickplan.planner.COMPOSITE_PLANNERS
+    labels = {p: p if p in composite else pickplan.planner.planner_config(p).label  # unknown names fail here
+              for p in args.planners}
+    machine = machine_info(limits=f"{args.time_limit:g} s, {args.memory_limit} MB per planner run", planners=labels)
     db = pickplan.load_database(DATABASE)
 
     rows = []

@@ -130,3 +130,45 @@ def test_batched_refuses_parts_waiting_for_each_other(tmp_path, capsys):
     code = main(["solve", str(path), "-o", str(tmp_path / "out"), "--planner", "batched"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "cycle" in err and len(err.splitlines()) == 1, err
+
+
+def test_split_coordinates_each_arms_optimal_tour_into_a_valid_plan(tmp_path, seed_db):
+    """Each arm's tour alone is optimal; coordinated, the arms wait where the tours would
+    collide: the plan is valid for the full scene, never shorter than the optimum."""
+    path = write_scene(tmp_path / "published4.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS)
+    scene = pickplan.load_scene(path)
+    db = pickplan.load_database(scene.database)
+    best = pickplan.solve(scene, database=db).plan.makespan
+    solution = pickplan.solve(scene, database=db, planner="split", time_limit=120)
+    assert solution.outcome == pickplan.Outcome.SOLVED and not solution.plan.optimal
+    pickplan.check(solution.plan, scene, db)
+    tours = solution.search.stats["tours"]
+    assert solution.plan.makespan >= best > max(tours) > 0  # the tours collide: some arm waits
+    assert any(frame.arms[a.name].action == "stay" for frame in solution.plan.frames for a in scene.arms)
+    assert solution.plan.lower_bound <= best
+
+
+@pytest.mark.parametrize("cells", [[((0, 1), (1, 2)), ((1, 0), (0, 3))],
+                                   [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))]])
+def test_split_never_beats_the_exhaustive_optimum(tmp_path, cells):
+    # the second cell: c's place is a's pick, so c's drop must wait for a's pick (carried by either arm)
+    path = open_scene(tmp_path, cells)
+    scene = pickplan.load_scene(path)
+    db = pickplan.load_database(scene.database)
+    solution = pickplan.solve(scene, database=db, planner="split", time_limit=120)
+    assert solution.outcome == pickplan.Outcome.SOLVED
+    pickplan.check(solution.plan, scene, db)
+    assert solution.plan.makespan >= optimal_makespan(scene, db)
+
+
+def test_split_says_no_plan_when_a_parked_arm_blocks_the_other_for_good(tmp_path, capsys):
+    # the part goes to the right arm (both could carry it, equally far); the left arm, with
+    # nothing to do, stays at its start, which is the part's place: the tours never fit
+    path = open_scene(tmp_path, [((0, 1), (1, 3))])
+    scene = pickplan.load_scene(path)
+    assert optimal_makespan(scene, pickplan.load_database(scene.database)) is not None  # a plan exists
+    out = tmp_path / "out"
+    code = main(["solve", str(path), "-o", str(out), "--planner", "split"])
+    err = capsys.readouterr().err.strip()
+    assert code == 6 and "without a plan" in err, err
+    assert not (out / "plan.json").exists()

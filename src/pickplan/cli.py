@@ -16,7 +16,7 @@ from .errors import PickplanError
 from .export import FORMATS as EXPORT_FORMATS
 from .motion import TIMINGS
 from .pddl import ENCODING_CHOICES
-from .planner import PLANNERS, ROUTES, Outcome
+from .planner import COMPOSITE_PLANNERS, PLANNERS, ROUTES, Outcome
 
 EXIT_BY_OUTCOME = {
     Outcome.SOLVED_OPTIMALLY: 0, Outcome.SOLVED: 0, Outcome.UNSOLVABLE: 3, Outcome.TIMEOUT: 4,
@@ -48,10 +48,11 @@ def _parser() -> argparse.ArgumentParser:
     solve = sub.add_parser("solve", help="plan, validate and write plan.json, domain.pddl, problem.pddl")
     solve.add_argument("scene")
     solve.add_argument("-o", "--out", required=True, help="output folder")
-    solve.add_argument("--planner", choices=sorted([*PLANNERS, "batched"]), default="optimal",
+    solve.add_argument("--planner", choices=sorted([*PLANNERS, *COMPOSITE_PLANNERS]), default="optimal",
                        help="; ".join(f"{k}: {v.description}" for k, v in PLANNERS.items()) +
                        "; batched: --batch-size parts at a time, each batch optimal, the plans chained "
-                       "(many parts; valid, not optimal)")
+                       "(many parts; valid, not optimal); split: each arm's parts planned optimally alone, "
+                       "the two tours coordinated (valid, not optimal)")
     solve.add_argument("--batch-size", type=_positive(int), default=2, metavar="N",
                        help="parts per batch for --planner batched (default 2)")
     solve.add_argument("--time-limit", type=_positive(float), metavar="S",

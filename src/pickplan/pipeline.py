@@ -102,6 +102,10 @@ def solve(
         from .batches import solve_in_batches
 
         return solve_in_batches(prepared, batch_size, time_limit, memory_limit_mb, via)
+    if planner == "split":  # each arm's tour alone, then the tours coordinated (pickplan.split)
+        from .split import solve_split
+
+        return solve_split(prepared, time_limit, memory_limit_mb, via)
     timings = dict(prepared.timings)
     if via == "auto":
         via = "sas" if prepared.pddl.encoding == "joint" else "files"
@@ -110,10 +114,7 @@ def solve(
         if prepared.pddl.encoding != "joint":
             raise InputError("--via sas: pickplan grounds only the joint encoding (use --via files)")
         start = time.perf_counter()
-        for member in planner_config(planner).members:
-            form = CONFIGS[member].sas_collisions
-            if form not in grounded:
-                grounded[form] = joint_sas(prepared.task, form)
+        grounded = ground_forms(prepared.task, planner)
         timings["ground_s"] = time.perf_counter() - start
     if via == "up":
         start = time.perf_counter()
@@ -142,6 +143,12 @@ def solve(
                            stats=result.stats)
         plan = _checked_plan(prepared, result.actions, result.outcome == Outcome.SOLVED_OPTIMALLY, info, timings)
     return Solution(result.outcome, plan, prepared, result, timings)
+
+
+def ground_forms(task: Task, planner: str) -> dict[str, SasTask]:
+    """pickplan's own grounding of the task in each collision form the planner's members read."""
+    forms = dict.fromkeys(CONFIGS[m].sas_collisions for m in planner_config(planner).members)
+    return {form: joint_sas(task, form) for form in forms}
 
 
 def _checked_plan(prepared: Prepared, actions: list[str], optimal: bool, info: PlannerInfo, timings: dict) -> Plan:

@@ -121,6 +121,11 @@ PLANNERS = {p.name: p for p in (
 )}
 
 
+# Planners that solve several smaller tasks with "optimal" and combine the plans, run by
+# pickplan.pipeline.solve (pickplan.batches, pickplan.split) rather than by run_planner.
+COMPOSITE_PLANNERS = ("batched", "split")
+
+
 def planner_config(name: str) -> PlannerConfig:
     """A user-facing planner, or any single configuration of CONFIGS (for benchmarks)."""
     if name in PLANNERS:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import itertools
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -224,6 +224,21 @@ def _moves(grid: Grid, mode: int, usable: np.ndarray) -> np.ndarray:
         )
     moves = np.concatenate(pairs) if pairs else np.zeros((0, 2), int)
     return moves[np.lexsort((moves[:, 1], moves[:, 0]))]
+
+
+def alone(task: Task, arm: int, pieces: list[str]) -> Task:
+    """The task of one arm by itself, for planning the arms one at a time (pickplan.split):
+    only the named parts, the other arm parked at its start (it may not move or grip) and
+    no collisions between them. Its plans are this arm's tours, not plans of the task."""
+    assert len(task.arms) == 2, "two arms"
+    other = task.arms[1 - arm]
+    parked = np.zeros_like(other.usable)
+    parked[task.grid.flat(other.start)] = True
+    arms = list(task.arms)
+    arms[1 - arm] = replace(other, usable=parked, grip=np.zeros_like(other.grip))
+    n = task.grid.n_cells
+    return replace(task, arms=tuple(arms), pieces=tuple(p for p in task.pieces if p.name in pieces),
+                   clear={(0, 1): np.ones((n, n), bool)}, clear_unless_swap={(0, 1): np.zeros((n, n), bool)})
 
 
 def arm_moves(moves: np.ndarray, arm: TaskArm) -> np.ndarray:
