@@ -132,20 +132,31 @@ def test_batched_refuses_parts_waiting_for_each_other(tmp_path, capsys):
     assert code == 2 and "cycle" in err and len(err.splitlines()) == 1, err
 
 
-def test_split_coordinates_each_arms_optimal_tour_into_a_valid_plan(tmp_path, seed_db):
-    """Each arm's tour alone is optimal; coordinated, the arms wait where the tours would
-    collide: the plan is valid for the full scene, never shorter than the optimum."""
+def test_split_plans_the_other_arm_around_the_busier_arms_tour(tmp_path, seed_db):
     path = write_scene(tmp_path / "published4.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS)
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
     best = pickplan.solve(scene, database=db).plan.makespan
     solution = pickplan.solve(scene, database=db, planner="split", time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED and not solution.plan.optimal
+    assert "around" in solution.search.config
+    pickplan.check(solution.plan, scene, db)
+    assert solution.plan.makespan >= best >= solution.search.stats["leader_tour"] > 0
+    assert solution.plan.lower_bound <= best
+
+
+def test_split_coordinates_two_tours_where_it_cannot_plan_around_one(tmp_path, seed_db):
+    """Through the files route the SAS task's tour-following is not available: both arms'
+    optimal tours, coordinated; the arms wait where the tours would collide."""
+    path = write_scene(tmp_path / "published4.yaml", seed_db, mode=1, **PUBLISHED_4_PARTS)
+    scene = pickplan.load_scene(path)
+    db = pickplan.load_database(scene.database)
+    solution = pickplan.solve(scene, database=db, planner="split", via="files", time_limit=120)
+    assert solution.outcome == pickplan.Outcome.SOLVED and "coordinated" in solution.search.config
     pickplan.check(solution.plan, scene, db)
     tours = solution.search.stats["tours"]
-    assert solution.plan.makespan >= best > max(tours) > 0  # the tours collide: some arm waits
+    assert solution.plan.makespan >= 46 > max(tours) > 0  # 46: the optimum; the tours collide, some arm waits
     assert any(frame.arms[a.name].action == "stay" for frame in solution.plan.frames for a in scene.arms)
-    assert solution.plan.lower_bound <= best
 
 
 @pytest.mark.parametrize("cells", [[((0, 1), (1, 2)), ((1, 0), (0, 3))],

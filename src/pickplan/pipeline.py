@@ -145,10 +145,11 @@ def solve(
     return Solution(result.outcome, plan, prepared, result, timings)
 
 
-def ground_forms(task: Task, planner: str) -> dict[str, SasTask]:
-    """pickplan's own grounding of the task in each collision form the planner's members read."""
+def ground_forms(task: Task, planner: str, follow=None) -> dict[str, SasTask]:
+    """pickplan's own grounding of the task in each collision form the planner's members read
+    (follow: see pickplan.sas.joint_sas)."""
     forms = dict.fromkeys(CONFIGS[m].sas_collisions for m in planner_config(planner).members)
-    return {form: joint_sas(task, form) for form in forms}
+    return {form: joint_sas(task, form, follow) for form in forms}
 
 
 def _checked_plan(prepared: Prepared, actions: list[str], optimal: bool, info: PlannerInfo, timings: dict) -> Plan:

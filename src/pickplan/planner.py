@@ -162,7 +162,7 @@ PlanCallback = Callable[[list[str], str], None]  # (ground actions, name of the 
 
 
 def run_planner(
-    pddl: PddlFiles,
+    pddl: PddlFiles | None,
     planner: str = "optimal",
     time_limit: float | None = None,
     memory_limit_mb: int | None = None,
@@ -172,7 +172,7 @@ def run_planner(
     makespan: Callable[[list[str]], int] = len,
 ) -> SearchResult:
     """Solve the rendered task. via="sas" needs `sas`: pickplan's own grounding of it (pickplan.sas.joint_sas)
-    in the form each member reads (SearchConfig.sas_collisions -> SAS text).
+    in the form each member reads (SearchConfig.sas_collisions -> SAS text); `pddl` is then not read (may be None).
 
     The planner's members run side by side (see PlannerConfig); `on_plan` is called in this
     process with every plan shorter than all before it, as soon as its file is complete.

@@ -97,7 +97,11 @@ COLLISION_FORMS = ("axioms", "areas", "waypoints")
 STAGES = ("pick-descended", "pick-closed", "drop-descended", "drop-opened")
 
 
-def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
+BUSY_KINDS = ("pick-descend", "pick-close", "drop-descend", "drop-open")  # an arm after these cannot wait
+FollowStep = tuple[str, "str | None", int]  # (PDDL action kind, part or None, flat cell after the step)
+
+
+def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] | None = None) -> SasTask:
     """The SAS task equivalent to the joint encoding's rendered PDDL for this task.
     `collisions` says how a second-arm operator knows that it ends clear of the first arm:
     - "waypoints": one operator per first-arm waypoint it may end beside, as the PDDL
@@ -110,7 +114,11 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
     - "axioms": one operator, whose precondition is a derived variable (blocked t) that
       rules set from the first arm's waypoint (names say "clear"). Symbolic search
       (SymK) and the FF/landmark heuristics handle axioms well; explicit-state search
-      pays an axiom evaluation per state, so blind A* runs on "areas"."""
+      pays an axiom evaluation per state, so blind A* runs on "areas".
+    `follow`, if given, ties the second arm to those steps, in order, with waits where it
+    may wait (not between the phases of a pick or drop): its position variable becomes the
+    number of steps done, and the first arm plans around it (pickplan.split). Not with
+    swap guards."""
     assert len(task.arms) == 2, "the joint encoding has two arms"
     if collisions not in COLLISION_FORMS:
         raise ValueError(f"collisions: '{collisions}' is none of {', '.join(COLLISION_FORMS)}")
@@ -124,7 +132,8 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
     for arm in task.arms:
         cells[arm.name] = np.flatnonzero(arm.usable)
         pos[arm.name] = b.var(f"pos-{arm.name}", [f"Atom at({arm.name}, {waypoint_name(grid.cell(c))})"
-                                                  for c in cells[arm.name]])
+                                                  for c in cells[arm.name]]) if arm is first or follow is None else \
+            b.var(f"progress-{arm.name}", [f"Atom done-steps({arm.name}, {n})" for n in range(len(follow) + 1)])
         hand[arm.name] = b.var(f"hand-{arm.name}", [f"Atom empty({arm.name})", "<none of those>",
                                                     *(f"Atom holding({arm.name}, {p})" for p in parts)])
         stage[arm.name] = b.var(f"stage-{arm.name}", ["<none of those>", *(f"Atom {s}({arm.name})" for s in STAGES)])
@@ -147,7 +156,8 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
         return 2 + parts.index(part)
 
     # Per arm, every way to spend a step: (pddl kind, pddl arguments, from cell, to cell, prevail, effects).
-    def options(arm):
+    def options(arm, skip=frozenset()):
+        """skip: parts the arm never picks."""
         name = arm.name
         for f, t in arm_moves(task.moves, arm):
             yield "move", [waypoint_name(grid.cell(f)), waypoint_name(grid.cell(t))], f, t, [(stage[name], 0)], []
@@ -158,7 +168,7 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
             pick, place = grid.flat(piece.pick), grid.flat(piece.place)
             # as in the PDDL: any arm that can grip at the part may pick it; only an arm that
             # could pick it can ever drop it
-            if piece.delivered_at_start or not (arm.grip[pick] and arm.usable[pick]):
+            if piece.delivered_at_start or not (arm.grip[pick] and arm.usable[pick]) or p in skip:
                 continue
             at_pick, at_place = [p, waypoint_name(piece.pick)], [p, waypoint_name(piece.place)]
             # the pick frees the part's source waypoint, which may be another part's target
@@ -182,6 +192,9 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
 
     a, x = first.name, second.name
     guards = task.swap_guards()
+    if follow is not None and guards:
+        raise ValueError("follow: the task has swap guards (swaps forbidden where the arms could swap)")
+    followed = frozenset(part for _, part, _ in follow or [] if part is not None)
     swap_moves = {(f, t) for f, t, _ in guards}
     # After first-move-into, (next-into a w from) replaces (next a w): into = the move's origin.
     into = b.var(f"into-{a}", ["<none of those>", *(f"Atom next-into({a}, {waypoint_name(grid.cell(t))}, "
@@ -211,7 +224,7 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
                 changed.append((var, before, after))
         return changed
 
-    for kind, args, f, t, prevail, effects in options(first):
+    for kind, args, f, t, prevail, effects in options(first, skip=followed):
         if (f, t) in swap_moves:
             continue  # declared by first-move-past / first-move-into below
         moved = first_moved(f, t) if f != t else []
@@ -269,18 +282,36 @@ def joint_sas(task: Task, collisions: str = "axioms") -> SasTask:
     def clear_of_first(t: int):
         yield "clear", [(blocked[t], CLEAR)] if t in blocked else []  # no rule: t never collides
 
+    def free_second():
+        """The second arm's steps: (kind, arguments, cell after, preconditions, effects)."""
+        for kind, args, f, t, prevail, effects in options(second):
+            moved = [(pos[x], cell_value(x, f), cell_value(x, t))] if f != t else []
+            stays = [] if f != t else [(pos[x], cell_value(x, f))]
+            yield kind, args, t, [*stays, *prevail], [*moved, *effects]
+
+    def following_second():
+        """The same, along `follow`: step n needs n steps done; a wait after any step but a busy one."""
+        step_of = {(kind, f, t, args[0] if kind not in ("move", "stay") else None): (args, prevail, effects)
+                   for kind, args, f, t, prevail, effects in options(second)}
+        along = [grid.flat(second.start), *(cell for _, _, cell in follow)]
+        for n, (kind, part, _) in enumerate(follow):
+            args, prevail, effects = step_of[(kind, along[n], along[n + 1], part)]
+            yield kind, args, along[n + 1], [(pos[x], n), *prevail], [(pos[x], n, n + 1), *effects]
+        for n, cell in enumerate(along):
+            if n == 0 or follow[n - 1][0] not in BUSY_KINDS:
+                args, prevail, effects = step_of[("stay", cell, cell, None)]
+                yield "stay", args, cell, [(pos[x], n), *prevail], effects
+
     beside = {"waypoints": free_waypoints, "areas": free_areas, "axioms": clear_of_first}[collisions]
-    for kind, args, f, t, prevail, effects in options(second):
-        moved = [(pos[x], cell_value(x, f), cell_value(x, t))] if f != t else []
-        stays = [] if f != t else [(pos[x], cell_value(x, f))]
+    for kind, args, t, prevail, effects in free_second() if follow is None else following_second():
         for where, clear in beside(t):
-            b.op(f"second-{kind} {a} {where} {x} {' '.join(args)}",
-                 [*clear, *plain, *stays, *prevail], [(turn, 1, 0), *moved, *effects])
+            b.op(f"second-{kind} {a} {where} {x} {' '.join(args)}", [*clear, *plain, *prevail],
+                 [(turn, 1, 0), *effects])
 
     vacant_at_start = {grid.flat(c) for c in task.initially_vacant_targets()}
     init = [0]
     for arm in task.arms:
-        init += [cell_value(arm.name, grid.flat(arm.start)), 0, 0]
+        init += [cell_value(arm.name, grid.flat(arm.start)) if arm is first or follow is None else 0, 0, 0]
     init += [NO if p.delivered_at_start else YES for p in task.pieces]
     init += [YES if p.delivered_at_start else NO for p in task.pieces]
     init += [YES if w in vacant_at_start else NO for w in targets]

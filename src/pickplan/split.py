@@ -25,15 +25,17 @@ import time
 from collections import deque
 
 from .errors import InputError
-from .plan import PlannerInfo, steps_from_actions
-from .planner import Outcome, SearchResult
-from .task import Task, alone, move_distances
+from .plan import KINDS, PlannerInfo, steps_from_actions
+from .planner import Outcome, SearchResult, run_planner
+from .task import Task, alone, arms_reversed, move_distances
+
+PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
 
 Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.steps_from_actions gives them
 
 
-def assign(task: Task) -> list[list[str]]:
-    """Per arm, the names of the parts it carries."""
+def assign(task: Task) -> tuple[list[list[str]], list[float]]:
+    """Per arm, the names of the parts it carries, and its estimated load (moves and steps)."""
     load = [0.0, 0.0]
     parts: list[list[str]] = [[], []]
     index = {arm.name: n for n, arm in enumerate(task.arms)}
@@ -45,7 +47,7 @@ def assign(task: Task) -> list[list[str]]:
         n = min((index[name] for name in piece.carriers), key=lambda n: load[n] + cost(n))
         load[n] += cost(n)
         parts[n].append(piece.name)
-    return parts
+    return parts, load
 
 
 def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
@@ -108,36 +110,34 @@ def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
 
 
 def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int | None = None, via: str = "auto"):
-    from .pipeline import Solution, _checked_steps, ground_forms  # pipeline dispatches here
-    from .pddl import render
-    from .planner import run_planner
+    from .pipeline import Solution, _checked_steps  # pipeline dispatches here
 
     task = prepared.task
     if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
         raise InputError("--planner split plans two arms in the joint encoding (--encoding joint)")
     via = "sas" if via == "auto" else via
     started = time.perf_counter()
-    tours, makespans = [], []
-    for n, parts in enumerate(assign(task)):
-        if not parts:
-            tours.append([])
-            makespans.append(0)
-            continue
-        sub = alone(task, n, parts)
-        left = None if time_limit is None else max(time_limit - (time.perf_counter() - started), 0.1)
-        grounded = ground_forms(sub, "optimal") if via == "sas" else {}
-        result = run_planner(render(sub, "joint"), "optimal", left, memory_limit_mb, via,
-                             {form: g.text for form, g in grounded.items()} or None)
-        if result.actions is None:
-            search = SearchResult(result.outcome, None, "split", result.config, time.perf_counter() - started,
-                                  {"tours": makespans}, result.log)
-            return Solution(result.outcome, None, prepared, search, dict(prepared.timings))
-        tours.append([step[task.arms[n].name] for step in steps_from_actions(sub, "joint", result.actions)])
-        makespans.append(len(tours[-1]))
-    steps = coordinate(task, tours)
+    parts, load = assign(task)
+    # the busier arm leads; the other plans around the leader's tour where the SAS task can say so
+    leader = int(load[1] > load[0])
+    follow = via == "sas" and not task.swap_guards()
+    tours: list[list[Step] | None] = [None, None]
+    for n in ((leader,) if follow else (0, 1)):
+        result = _tour(task, n, parts[n], _left(time_limit, started), memory_limit_mb, via)
+        if isinstance(result, SearchResult):
+            return _without_plan(prepared, result, started)
+        tours[n] = result
+    config = ("the busier arm's parts solved alone, the other arm's plan made around that tour, both by --planner "
+              "optimal" if follow else "each arm's parts solved alone by --planner optimal, the tours coordinated")
+    stats = {"leader": task.arms[leader].name, "leader_tour": len(tours[leader])} if follow else \
+        {"tours": [len(t) for t in tours]}
+    if follow:
+        steps = _around(task, leader, tours[leader], _left(time_limit, started), memory_limit_mb)
+        if isinstance(steps, SearchResult):
+            return _without_plan(prepared, steps, started)
+    else:
+        steps = coordinate(task, tours)
     elapsed = time.perf_counter() - started
-    config = "each arm's parts solved alone by --planner optimal, the two tours coordinated"
-    stats = {"tours": makespans}
     if steps is None:
         search = SearchResult(Outcome.NO_PLAN, None, "split", config, elapsed, stats)
         return Solution(Outcome.NO_PLAN, None, prepared, search, dict(prepared.timings))
@@ -146,3 +146,44 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     plan = _checked_steps(prepared, steps, info, timings)
     return Solution(Outcome.SOLVED, plan, prepared, SearchResult(Outcome.SOLVED, None, "split", config, elapsed,
                                                                  stats), timings)
+
+
+def _left(time_limit: float | None, started: float) -> float | None:
+    return None if time_limit is None else max(time_limit - (time.perf_counter() - started), 0.1)
+
+
+def _tour(task: Task, arm: int, parts: list[str], time_limit, memory_limit_mb, via) -> list[Step] | SearchResult:
+    """The arm's optimal tour over its parts, alone; the planner's result if it found none."""
+    from .pddl import render
+    from .pipeline import ground_forms
+
+    if not parts:
+        return []
+    sub = alone(task, arm, parts)
+    sas = {form: g.text for form, g in ground_forms(sub, "optimal").items()} if via == "sas" else None
+    result = run_planner(None if via == "sas" else render(sub, "joint"), "optimal", time_limit, memory_limit_mb,
+                         via, sas)
+    if result.actions is None:
+        return result
+    return [step[task.arms[arm].name] for step in steps_from_actions(sub, "joint", result.actions)]
+
+
+def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_mb) -> list[dict] | SearchResult:
+    """The other arm's optimal plan (its parts, around the leader's tour with waits), as plan steps."""
+    from .pipeline import ground_forms
+
+    ordered = task if leader == 1 else arms_reversed(task)  # the SAS task ties its second arm to a tour
+    follow = [(PDDL_KINDS[(kind, phase)], part, task.grid.flat(cell)) for kind, phase, part, cell in tour]
+    sas = {form: g.text for form, g in ground_forms(ordered, "optimal", follow).items()}
+    result = run_planner(None, "optimal", time_limit, memory_limit_mb, "sas", sas)
+    if result.actions is None:
+        return result
+    return steps_from_actions(ordered, "joint", result.actions)
+
+
+def _without_plan(prepared, result: SearchResult, started: float):
+    from .pipeline import Solution
+
+    search = SearchResult(result.outcome, None, "split", result.config, time.perf_counter() - started, {},
+                          result.log)
+    return Solution(result.outcome, None, prepared, search, dict(prepared.timings))

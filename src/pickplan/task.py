@@ -236,9 +236,19 @@ def alone(task: Task, arm: int, pieces: list[str]) -> Task:
     parked[task.grid.flat(other.start)] = True
     arms = list(task.arms)
     arms[1 - arm] = replace(other, usable=parked, grip=np.zeros_like(other.grip))
-    n = task.grid.n_cells
+    anywhere = np.outer(arms[0].usable, arms[1].usable)
+    used = arms[0].usable | arms[1].usable
     return replace(task, arms=tuple(arms), pieces=tuple(p for p in task.pieces if p.name in pieces),
-                   clear={(0, 1): np.ones((n, n), bool)}, clear_unless_swap={(0, 1): np.zeros((n, n), bool)})
+                   moves=task.moves[used[task.moves[:, 0]] & used[task.moves[:, 1]]],
+                   clear={(0, 1): anywhere}, clear_unless_swap={(0, 1): np.zeros_like(anywhere)})
+
+
+def arms_reversed(task: Task) -> Task:
+    """The same task with the two arms in the other order (the joint encoding's first arm
+    acts first in each step, and the SAS task can tie only the second to a tour)."""
+    assert len(task.arms) == 2, "two arms"
+    return replace(task, arms=task.arms[::-1], clear={(0, 1): task.clear[(0, 1)].T},
+                   clear_unless_swap={(0, 1): task.clear_unless_swap[(0, 1)].T})
 
 
 def arm_moves(moves: np.ndarray, arm: TaskArm) -> np.ndarray:
