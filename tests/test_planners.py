@@ -139,9 +139,9 @@ def test_split_plans_the_other_arm_around_the_busier_arms_tour(tmp_path, seed_db
     best = pickplan.solve(scene, database=db).plan.makespan
     solution = pickplan.solve(scene, database=db, planner="split", time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED and not solution.plan.optimal
-    assert "around" in solution.search.config
+    assert "made around" in solution.search.config
     pickplan.check(solution.plan, scene, db)
-    assert solution.plan.makespan >= best >= solution.search.stats["leader_tour"] > 0
+    assert solution.plan.makespan >= best >= max(t for t in solution.search.stats["tours"] if t is not None) > 0
     assert solution.plan.lower_bound <= best
 
 

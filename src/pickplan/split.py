@@ -118,25 +118,33 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     via = "sas" if via == "auto" else via
     started = time.perf_counter()
     parts, load = assign(task)
-    # the busier arm leads; the other plans around the leader's tour where the SAS task can say so
-    leader = int(load[1] > load[0])
-    follow = via == "sas" and not task.swap_guards()
     tours: list[list[Step] | None] = [None, None]
-    for n in ((leader,) if follow else (0, 1)):
-        result = _tour(task, n, parts[n], _left(time_limit, started), memory_limit_mb, via)
-        if isinstance(result, SearchResult):
-            return _without_plan(prepared, result, started)
-        tours[n] = result
-    config = ("the busier arm's parts solved alone, the other arm's plan made around that tour, both by --planner "
-              "optimal" if follow else "each arm's parts solved alone by --planner optimal, the tours coordinated")
-    stats = {"leader": task.arms[leader].name, "leader_tour": len(tours[leader])} if follow else \
-        {"tours": [len(t) for t in tours]}
-    if follow:
-        steps = _around(task, leader, tours[leader], _left(time_limit, started), memory_limit_mb)
-        if isinstance(steps, SearchResult):
-            return _without_plan(prepared, steps, started)
-    else:
-        steps = coordinate(task, tours)
+
+    def tour(n: int) -> SearchResult | None:
+        """Solve arm n's tour into tours[n]; the planner's result if it found none."""
+        if tours[n] is None:
+            result = _tour(task, n, parts[n], _left(time_limit, started), memory_limit_mb, via)
+            if isinstance(result, SearchResult):
+                return result
+            tours[n] = result
+        return None
+
+    # The busier arm leads; the other arm's plan is made around the leader's tour where the SAS
+    # task can say so (and a plan exists), else the two tours are coordinated.
+    leader = int(load[1] > load[0])
+    steps = None
+    if via == "sas" and not task.swap_guards():
+        if (failed := tour(leader)) is not None:
+            return _without_plan(prepared, failed, started)
+        around = _around(task, leader, tours[leader], _left(time_limit, started), memory_limit_mb)
+        if not isinstance(around, SearchResult):
+            steps, how = around, f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour"
+    if steps is None:
+        if (failed := tour(0) or tour(1)) is not None:
+            return _without_plan(prepared, failed, started)
+        steps, how = coordinate(task, tours), "the two tours coordinated"
+    config = f"each arm's parts solved alone by --planner optimal, {how}"
+    stats = {"tours": [None if t is None else len(t) for t in tours]}
     elapsed = time.perf_counter() - started
     if steps is None:
         search = SearchResult(Outcome.NO_PLAN, None, "split", config, elapsed, stats)
@@ -182,8 +190,9 @@ def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_
 
 
 def _without_plan(prepared, result: SearchResult, started: float):
+    """A part task without a plan: no proof about the scene (the part tasks are not relaxations of it)."""
     from .pipeline import Solution
 
-    search = SearchResult(result.outcome, None, "split", result.config, time.perf_counter() - started, {},
-                          result.log)
-    return Solution(result.outcome, None, prepared, search, dict(prepared.timings))
+    outcome = Outcome.NO_PLAN if result.outcome == Outcome.UNSOLVABLE else result.outcome
+    search = SearchResult(outcome, None, "split", result.config, time.perf_counter() - started, {}, result.log)
+    return Solution(outcome, None, prepared, search, dict(prepared.timings))
