@@ -51,8 +51,8 @@ def _parser() -> argparse.ArgumentParser:
     solve.add_argument("--planner", choices=sorted([*PLANNERS, *COMPOSITE_PLANNERS]), default="optimal",
                        help="; ".join(f"{k}: {v.description}" for k, v in PLANNERS.items()) +
                        "; batched: --batch-size parts at a time, each batch optimal, the plans chained "
-                       "(many parts; valid, not optimal); split: each arm's parts planned optimally alone, "
-                       "the two tours coordinated (valid, not optimal)")
+                       "(many parts; valid, not optimal); split: the busier arm's tour optimal alone, the other "
+                       "arm's plan optimal around it (up to about 10 parts; valid, not optimal)")
     solve.add_argument("--batch-size", type=_positive(int), default=2, metavar="N",
                        help="parts per batch for --planner batched (default 2)")
     solve.add_argument("--time-limit", type=_positive(float), metavar="S",

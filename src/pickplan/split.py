@@ -1,22 +1,25 @@
-"""One arm at a time (`--planner split`): each arm's tour planned optimally alone, then the
-two tours coordinated.
+"""One arm at a time (`--planner split`): a good plan for up to about ten parts from small
+optimal searches.
 
 1. Every part goes to one arm: a part only one arm can carry to that arm, the others to
    the arm whose load (its parts' pick-to-place moves, plus the six pick and drop steps
    each) stays the smaller.
-2. Each arm's tour over its parts is solved optimally (--planner optimal) on the task of
-   that arm alone (pickplan.task.alone: the other arm parked, no collisions). These
-   tasks are small: a state has one arm's position and parts.
-3. The tours are coordinated: the shortest schedule in which, step by step, both arms
-   advance along their tours or one waits (only between pick and drop phases, as a
-   stay), every step ending collision-free, without swaps where the scene forbids them,
-   and no drop onto a waypoint where the other arm's part still lies. A breadth-first
-   search over the pairs (steps done by the first arm, by the second) finds it exactly.
+2. The busier arm's tour over its parts is solved optimally (--planner optimal) on the
+   task of that arm alone (pickplan.task.alone: the other arm parked, no collisions).
+3. The other arm's plan is solved optimally around that tour: the joint SAS task in which
+   the leader follows its tour, waiting wherever it may (pickplan.sas.joint_sas, follow).
+4. Where step 3 is not available (swap guards; the files and up routes) or finds no plan,
+   the other arm's tour is solved alone as well and the two tours are coordinated
+   (coordinate): the shortest schedule in which, step by step, both arms advance along
+   their tours or one waits (only between pick and drop phases, as a stay), every step
+   ending collision-free, without swaps where the scene forbids them, and no drop onto a
+   waypoint where the other arm's part still lies; a breadth-first search over the pairs
+   (steps done by the first arm, by the second) finds it exactly.
 
-The plan is checked against the full scene like every other plan. It is not optimal:
-the tours are each optimal alone but chosen blind to each other, so the arms may wait
-where other tours would not have to (the published 10-part instance, mode 4: 85 steps
-against the optimum 73). It comes with the full task's lower bound.
+The plan is checked against the full scene like every other plan. It is not optimal
+(the leader's tour is chosen blind to the other arm, the assignment is a guess), but
+close on most instances: the published 10-part instance in mode 4 gets 76 steps, the
+optimum is 73 (docs/benchmarks.md). It comes with the full task's lower bound.
 """
 
 from __future__ import annotations
