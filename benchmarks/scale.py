@@ -37,6 +37,8 @@ def main() -> None:
     parser.add_argument("--memory-limit", type=int, default=4000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--batch-size", type=int, default=2, help="parts per batch of --planner batched")
+    parser.add_argument("--batch-planner", default="optimal", choices=["optimal", "split"],
+                        help="how --planner batched solves each batch")
     parser.add_argument("--layers", type=int, help="travel layers the planner may use (default: all); the plan "
                         "is then checked against the scene with all layers, and the gap is to that scene's bound")
     parser.add_argument("--markdown", type=Path)
@@ -54,9 +56,10 @@ def main() -> None:
             started = time.perf_counter()
             solution = pickplan.solve(scene.model_copy(update={"layers": args.layers}), database=db,
                                       planner=planner, time_limit=args.time_limit, memory_limit_mb=args.memory_limit,
-                                      batch_size=args.batch_size)
+                                      batch_size=args.batch_size, batch_planner=args.batch_planner)
             plan = solution.plan
-            row = {"case": f"{case} mode 4", "planner": planner, "outcome": solution.outcome.value,
+            name = f"{planner} ({args.batch_size} x {args.batch_planner})" if planner == "batched" else planner
+            row = {"case": f"{case} mode 4", "planner": name, "outcome": solution.outcome.value,
                    "total s": f"{time.perf_counter() - started:.1f}"}
             if plan is not None:
                 check(plan, scene, db)  # raises unless valid in the scene with all travel layers

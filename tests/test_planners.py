@@ -183,3 +183,14 @@ def test_split_says_no_plan_when_a_parked_arm_blocks_the_other_for_good(tmp_path
     err = capsys.readouterr().err.strip()
     assert code == 6 and "without a plan" in err, err
     assert not (out / "plan.json").exists()
+
+
+def test_batched_with_split_batches_is_valid_for_the_full_scene(tmp_path):
+    path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
+    scene = pickplan.load_scene(path)
+    db = pickplan.load_database(scene.database)
+    solution = pickplan.solve(scene, database=db, planner="batched", batch_size=2, batch_planner="split",
+                              time_limit=120)
+    assert solution.outcome == pickplan.Outcome.SOLVED and "split" in solution.search.config
+    pickplan.check(solution.plan, scene, db)
+    assert solution.plan.makespan >= optimal_makespan(scene, db)

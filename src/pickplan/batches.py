@@ -5,8 +5,9 @@ where a later one still lies (a part whose pick waypoint is another part's place
 goes first). Each batch is a scene of its own: the arms start where the previous
 batch left them, and only the batch's parts are in it. The other parts cannot be
 in the way: parts never block arms in the step model, and the order keeps every
-place vacant when its part arrives. Each batch is solved optimally and the steps
-are chained; the whole plan is then checked against the full scene.
+place vacant when its part arrives. Each batch is solved by --planner optimal
+(or split, which takes bigger batches: pickplan.split) and the steps are
+chained; the whole plan is then checked against the full scene.
 
 The plan is valid but not optimal (the arms never work on two batches at once),
 and it comes with the full task's lower bound. Each batch's task is small, so
@@ -18,7 +19,7 @@ from __future__ import annotations
 import time
 
 from .errors import InputError
-from .plan import PlannerInfo, steps_from_actions
+from .plan import PlannerInfo, steps_of
 from .planner import Outcome, SearchResult
 
 
@@ -38,11 +39,13 @@ def batch_order(task) -> list[str]:
 
 
 def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, memory_limit_mb: int | None = None,
-                     via: str = "auto"):
+                     via: str = "auto", planner: str = "optimal"):
     from .pipeline import Solution, _checked_steps, solve  # pipeline dispatches here
 
     if size < 1:
         raise InputError(f"batch size must be at least 1, got {size}")
+    if planner not in ("optimal", "split"):
+        raise InputError(f"--batch-planner: '{planner}' is neither optimal nor split")
     scene, task = prepared.scene, prepared.task
     order = batch_order(task)
     specs = {p.name: p for p in scene.pieces}
@@ -56,17 +59,17 @@ def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, m
             "pieces": [specs[n] for n in names],
         })
         left = None if time_limit is None else max(time_limit - (time.perf_counter() - started), 0.1)
-        batch = solve(sub, database=prepared.database, planner="optimal", time_limit=left,
+        batch = solve(sub, database=prepared.database, planner=planner, time_limit=left,
                       memory_limit_mb=memory_limit_mb, via=via)
         if batch.plan is None:
             search = SearchResult(batch.outcome, None, "batched", batch.search.config,
                                   time.perf_counter() - started, {"batches": makespans}, batch.search.log)
             return Solution(batch.outcome, None, prepared, search, dict(prepared.timings))
-        steps += steps_from_actions(batch.task, batch.pddl.encoding, batch.search.actions)
+        steps += steps_of(batch.plan)
         makespans.append(batch.plan.makespan)
         start_mm = {name: frame.cell_mm for name, frame in batch.plan.frames[-1].arms.items()}
     elapsed = time.perf_counter() - started
-    config = f"{size} parts per batch, each solved by --planner optimal"
+    config = f"{size} parts per batch, each solved by --planner {planner}"
     stats = {"batches": makespans, "order": order}
     info = PlannerInfo(engine="batched", config=config, time_s=round(elapsed, 3), stats=stats)
     timings = dict(prepared.timings) | {"planner_s": elapsed}

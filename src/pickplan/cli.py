@@ -55,6 +55,9 @@ def _parser() -> argparse.ArgumentParser:
                        "arm's plan optimal around it (up to about 10 parts; valid, not optimal)")
     solve.add_argument("--batch-size", type=_positive(int), default=2, metavar="N",
                        help="parts per batch for --planner batched (default 2)")
+    solve.add_argument("--batch-planner", choices=["optimal", "split"], default="optimal",
+                       help="how --planner batched solves each batch (default optimal; split takes bigger "
+                       "batches, e.g. --batch-size 8)")
     solve.add_argument("--time-limit", type=_positive(float), metavar="S",
                        help="seconds for the Fast Downward run (translate + search; not pickplan's own grounding)")
     solve.add_argument("--memory-limit", type=_positive(int), metavar="MB",
@@ -152,7 +155,8 @@ def _solve(args) -> int:
 
     solution = solve(prepared, planner=args.planner, time_limit=args.time_limit,
                      memory_limit_mb=args.memory_limit, via=args.via,
-                     on_plan=write_better if args.planner == "anytime" else None, batch_size=args.batch_size)
+                     on_plan=write_better if args.planner == "anytime" else None, batch_size=args.batch_size,
+                     batch_planner=args.batch_planner)
     plan = solution.plan
     summary = {"ok": plan is not None, "outcome": solution.outcome.value, "planner": args.planner,
                "encoding": solution.pddl.encoding, "engine": solution.search.engine,

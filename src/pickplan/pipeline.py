@@ -89,6 +89,7 @@ def solve(
     via: str = "auto",
     on_plan: Callable[[Plan], None] | None = None,
     batch_size: int = 2,
+    batch_planner: str = "optimal",
 ) -> Solution:
     """Plan, decode and validate. Solution.plan is None unless a plan was found (see outcome).
     `scene` may also be the result of prepare() (then database and encoding are its own).
@@ -98,10 +99,10 @@ def solve(
     them; plan.planner.time_s is the time since the planner started). The last call may
     still say optimal=False: Solution.plan is the final word."""
     prepared = scene if isinstance(scene, Prepared) else prepare(scene, database, encoding)
-    if planner == "batched":  # batch_size parts at a time, each batch solved optimally (pickplan.batches)
+    if planner == "batched":  # batch_size parts at a time, each batch solved by batch_planner (pickplan.batches)
         from .batches import solve_in_batches
 
-        return solve_in_batches(prepared, batch_size, time_limit, memory_limit_mb, via)
+        return solve_in_batches(prepared, batch_size, time_limit, memory_limit_mb, via, batch_planner)
     if planner == "split":  # each arm's tour alone, then the tours coordinated (pickplan.split)
         from .split import solve_split
 

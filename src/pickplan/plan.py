@@ -144,6 +144,12 @@ def decode(task: Task, encoding: str, actions: list[str], optimal: bool, planner
     return plan_from_steps(task, steps_from_actions(task, encoding, actions), optimal, planner, lower_bound)
 
 
+def steps_of(plan: Plan) -> list[dict]:
+    """The plan's steps as plan_from_steps takes them (its inverse)."""
+    return [{arm: (f.action, f.phase, f.piece, tuple(f.cell)) for arm, f in frame.arms.items()}
+            for frame in plan.frames[1:]]
+
+
 def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: PlannerInfo, lower_bound: int) -> Plan:
     """The plan of a sequence of steps (steps_from_actions) from the task's start."""
     grid, db = task.grid, task.database
