@@ -16,13 +16,15 @@ facts, and facts that others imply folded into them:
                     (ready arm) is stage none, and the part is implied: the arm stays at
                     the part's pick waypoint while picking (picks are distinct) and holds
                     it while dropping. Two variables fewer per arm and a 5-valued stage
-                    instead of 1 + 4 x parts values: SymK's BDDs shrink, 1.5-4x faster
-                    searches on 8-10 parts (docs/benchmarks.md).
+                    instead of 1 + 4 x parts values (SymK's times moved both ways with
+                    it, 3x either way: the variable order; docs/benchmarks.md).
     lying[part], delivered[part], vacant[target waypoint]   yes | no
     into            none | from w               (next-into first w' w): only when a swap is possible
     column, pillar  the first arm's X column and (X, Y) pillar (redundant with its pos; see
                     joint_sas: they let one operator stand for many)   collisions="areas" only
     blocked[w]      yes | no, derived by rules from the first arm's pos  collisions="axioms" only
+    progress        0 .. n: steps of its tour the second arm has done   with follow= only,
+                    in place of the second arm's pos
 
 Operator names are the PDDL ground actions (with grouped cells, a second-arm
 operator names the first arm's column or pillar where the PDDL names a waypoint),

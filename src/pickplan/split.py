@@ -42,13 +42,12 @@ def assign(task: Task) -> tuple[list[list[str]], list[float]]:
     load = [0.0, 0.0]
     parts: list[list[str]] = [[], []]
     index = {arm.name: n for n, arm in enumerate(task.arms)}
+    grid = task.grid
     for piece in sorted((p for p in task.pieces if not p.delivered_at_start), key=lambda p: len(p.carriers)):
-        def cost(n: int) -> float:
-            arm = task.arms[n]
-            return move_distances(task.grid, task.moves, arm, task.grid.flat(piece.pick))[task.grid.flat(piece.place)] + 6
-
-        n = min((index[name] for name in piece.carriers), key=lambda n: load[n] + cost(n))
-        load[n] += cost(n)
+        cost = {index[name]: move_distances(grid, task.moves, task.arms[index[name]], grid.flat(piece.pick))[
+            grid.flat(piece.place)] + 6 for name in piece.carriers}
+        n = min(cost, key=lambda n: load[n] + cost[n])
+        load[n] += cost[n]
         parts[n].append(piece.name)
     return parts, load
 
