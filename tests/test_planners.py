@@ -45,8 +45,11 @@ def test_every_optimal_configuration_proves_the_exhaustive_optimum(tmp_path, nam
 def test_every_satisficing_configuration_finds_a_valid_plan_without_claiming_optimality(tmp_path, name):
     path = small_scene(tmp_path)
     solution = pickplan.solve(path, planner=name, time_limit=120)
-    assert solution.outcome == pickplan.Outcome.SOLVED, solution.search.log[-2000:]
-    assert not solution.plan.optimal and solution.plan.makespan >= solution.plan.lower_bound
+    assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY), solution.search.log[-2000:]
+    # optimal only where the plan meets the admissible lower bound, which proves it
+    assert solution.plan.makespan >= solution.plan.lower_bound
+    assert solution.plan.optimal == (solution.plan.makespan == solution.plan.lower_bound)
+    assert (solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY) == solution.plan.optimal
 
 
 def test_portfolio_reports_the_winner_and_the_other_members(tmp_path):
@@ -118,7 +121,8 @@ def test_batched_chains_valid_batches_in_an_order_that_keeps_places_free(tmp_pat
         solution = pickplan.solve(scene, database=db, planner="batched", batch_size=size, time_limit=120)
         order = solution.search.stats["order"]
         assert order.index("a") < order.index("c")
-        assert solution.outcome == pickplan.Outcome.SOLVED and not solution.plan.optimal
+        assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
+        assert solution.plan.optimal == (solution.plan.makespan == solution.plan.lower_bound)
         assert solution.plan.makespan == sum(solution.search.stats["batches"]) >= best
         pickplan.check(solution.plan, scene, db)  # the chained plan is a plan of the full scene
         makespans[size] = solution.plan.makespan
@@ -194,3 +198,14 @@ def test_batched_with_split_batches_is_valid_for_the_full_scene(tmp_path):
     assert solution.outcome == pickplan.Outcome.SOLVED and "split" in solution.search.config
     pickplan.check(solution.plan, scene, db)
     assert solution.plan.makespan >= optimal_makespan(scene, db)
+
+
+def test_a_plan_that_meets_the_lower_bound_is_reported_optimal(tmp_path, capsys):
+    # one part, nothing in the way: split's plan is as short as the bound, which proves it optimal
+    path = open_scene(tmp_path, [((0, 1), (0, 2))], arms=((0, 0), (1, 3)))
+    scene = pickplan.load_scene(path)
+    solution = pickplan.solve(scene, planner="split")
+    assert solution.plan.makespan == solution.plan.lower_bound == optimal_makespan(scene, pickplan.load_database(scene.database))
+    assert solution.plan.optimal and solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
+    assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--planner", "split"]) == 0
+    assert "optimal (proven: it meets the lower bound)" in capsys.readouterr().out

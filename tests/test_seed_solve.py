@@ -74,7 +74,7 @@ def test_fast_planner_gives_a_valid_plan(optimal_by_mode, seed_db, tmp_path):
     scene = write_scene(tmp_path / "m2.yaml", seed_db, mode=2, arms=ARMS, pieces=PIECES)
     fast = pickplan.solve(scene, planner="fast")
     assert fast.outcome == pickplan.Outcome.SOLVED
-    assert not fast.plan.optimal
+    assert not fast.plan.optimal and fast.plan.makespan > fast.plan.lower_bound
     assert fast.plan.makespan >= optimal_by_mode[2][1].plan.makespan
 
 

@@ -40,7 +40,7 @@ def batch_order(task) -> list[str]:
 
 def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, memory_limit_mb: int | None = None,
                      via: str = "auto", planner: str = "optimal"):
-    from .pipeline import Solution, _checked_steps, solve  # pipeline dispatches here
+    from .pipeline import Solution, _checked_steps, solve, solved  # pipeline dispatches here
 
     if size < 1:
         raise InputError(f"batch size must be at least 1, got {size}")
@@ -74,5 +74,5 @@ def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, m
     info = PlannerInfo(engine="batched", config=config, time_s=round(elapsed, 3), stats=stats)
     timings = dict(prepared.timings) | {"planner_s": elapsed}
     plan = _checked_steps(prepared, steps, info, timings)
-    return Solution(Outcome.SOLVED, plan, prepared, SearchResult(Outcome.SOLVED, None, "batched", config, elapsed,
-                                                                 stats), timings)
+    return Solution(solved(plan), plan, prepared, SearchResult(solved(plan), None, "batched", config, elapsed, stats),
+                    timings)

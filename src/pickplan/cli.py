@@ -187,7 +187,7 @@ def _solve(args) -> int:
 
 def _distance(plan) -> str:
     if plan.optimal:
-        return "optimal (proven)"
+        return "optimal (proven: it meets the lower bound)" if plan.makespan == plan.lower_bound else "optimal (proven)"
     return (f"not proven optimal, lower bound {plan.lower_bound} (at most {plan.makespan - plan.lower_bound} "
             f"steps from the best)")
 

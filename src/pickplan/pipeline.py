@@ -143,7 +143,14 @@ def solve(
         info = PlannerInfo(engine=result.engine, config=result.config, time_s=round(result.time_s, 3),
                            stats=result.stats)
         plan = _checked_plan(prepared, result.actions, result.outcome == Outcome.SOLVED_OPTIMALLY, info, timings)
-    return Solution(result.outcome, plan, prepared, result, timings)
+    return Solution(solved(plan) or result.outcome, plan, prepared, result, timings)
+
+
+def solved(plan: Plan | None) -> Outcome | None:
+    """The outcome a plan stands for (None without one): optimal when proven so."""
+    if plan is None:
+        return None
+    return Outcome.SOLVED_OPTIMALLY if plan.optimal else Outcome.SOLVED
 
 
 def ground_forms(task: Task, planner: str, follow=None) -> dict[str, SasTask]:
@@ -162,6 +169,8 @@ def _checked_plan(prepared: Prepared, actions: list[str], optimal: bool, info: P
 def _checked_steps(prepared: Prepared, steps: list[dict], info: PlannerInfo, timings: dict,
                    optimal: bool = False) -> Plan:
     start = time.perf_counter()
+    # a plan as short as the admissible lower bound is optimal, whichever planner found it
+    optimal = optimal or len(steps) == prepared.lower_bound
     plan = plan_from_steps(prepared.task, steps, optimal, info, prepared.lower_bound)
     timings["decode_s"] = time.perf_counter() - start
     start = time.perf_counter()

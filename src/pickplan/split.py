@@ -112,7 +112,7 @@ def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
 
 
 def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int | None = None, via: str = "auto"):
-    from .pipeline import Solution, _checked_steps  # pipeline dispatches here
+    from .pipeline import Solution, _checked_steps, solved  # pipeline dispatches here
 
     task = prepared.task
     if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
@@ -154,8 +154,8 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     info = PlannerInfo(engine="split", config=config, time_s=round(elapsed, 3), stats=stats)
     timings = dict(prepared.timings) | {"planner_s": elapsed}
     plan = _checked_steps(prepared, steps, info, timings)
-    return Solution(Outcome.SOLVED, plan, prepared, SearchResult(Outcome.SOLVED, None, "split", config, elapsed,
-                                                                 stats), timings)
+    return Solution(solved(plan), plan, prepared, SearchResult(solved(plan), None, "split", config, elapsed, stats),
+                    timings)
 
 
 def _left(time_limit: float | None, started: float) -> float | None:
