@@ -8,6 +8,8 @@ optimal searches.
    task of that arm alone (pickplan.task.alone: the other arm parked, no collisions).
 3. The other arm's plan is solved optimally around that tour: the joint SAS task in which
    the leader follows its tour, waiting wherever it may (pickplan.sas.joint_sas, follow).
+   If that plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
+   leader was in the way), steps 2-3 run again with the other arm leading; the shorter wins.
 4. Where step 3 is not available (swap guards; the files and up routes) or finds no plan,
    the other arm's tour is solved alone as well and the two tours are coordinated
    (coordinate): the shortest schedule in which, step by step, both arms advance along
@@ -35,6 +37,9 @@ from .task import Task, alone, arms_reversed, move_distances
 PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
 
 Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.steps_from_actions gives them
+# A plan longer than this times the larger of its leader's tour and the lower bound (the leader
+# was in the way): try the other arm as the leader too.
+LEADER_SLACK = 1.2
 
 
 def assign(task: Task) -> tuple[list[list[str]], list[float]]:
@@ -132,15 +137,22 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         return None
 
     # The busier arm leads; the other arm's plan is made around the leader's tour where the SAS
-    # task can say so (and a plan exists), else the two tours are coordinated.
-    leader = int(load[1] > load[0])
+    # task can say so. If that plan is much longer than it should be or none exists, the other
+    # arm leads as well and the shorter plan wins; without any, the two tours are coordinated.
+    busier = int(load[1] > load[0])
     steps = None
     if via == "sas" and not task.swap_guards():
-        if (failed := tour(leader)) is not None:
-            return _without_plan(prepared, failed, started)
-        around = _around(task, leader, tours[leader], _left(time_limit, started), memory_limit_mb)
-        if not isinstance(around, SearchResult):
-            steps, how = around, f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour"
+        for leader in (busier, 1 - busier):
+            if (failed := tour(leader)) is not None:
+                if steps is None:
+                    return _without_plan(prepared, failed, started)
+                break
+            around = _around(task, leader, tours[leader], _left(time_limit, started), memory_limit_mb)
+            if not isinstance(around, SearchResult) and (steps is None or len(around) < len(steps)):
+                steps = around
+                how = f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour"
+            if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
+                break
     if steps is None:
         if (failed := tour(0) or tour(1)) is not None:
             return _without_plan(prepared, failed, started)
