@@ -171,7 +171,7 @@ def test_split_never_beats_the_exhaustive_optimum(tmp_path, cells):
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
     solution = pickplan.solve(scene, database=db, planner="split", time_limit=120)
-    assert solution.outcome == pickplan.Outcome.SOLVED
+    assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
     pickplan.check(solution.plan, scene, db)
     assert solution.plan.makespan >= optimal_makespan(scene, db)
 
@@ -195,7 +195,8 @@ def test_batched_with_split_batches_is_valid_for_the_full_scene(tmp_path):
     db = pickplan.load_database(scene.database)
     solution = pickplan.solve(scene, database=db, planner="batched", batch_size=2, batch_planner="split",
                               time_limit=120)
-    assert solution.outcome == pickplan.Outcome.SOLVED and "split" in solution.search.config
+    assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
+    assert "split" in solution.search.config
     pickplan.check(solution.plan, scene, db)
     assert solution.plan.makespan >= optimal_makespan(scene, db)
 
