@@ -103,7 +103,7 @@ def solve(
         from .batches import solve_in_batches
 
         return solve_in_batches(prepared, batch_size, time_limit, memory_limit_mb, via, batch_planner)
-    if planner == "split":  # each arm's tour alone, then the tours coordinated (pickplan.split)
+    if planner == "split":  # one arm's tour alone, the other arm planned around it (pickplan.split)
         from .split import solve_split
 
         return solve_split(prepared, time_limit, memory_limit_mb, via)
