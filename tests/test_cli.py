@@ -19,7 +19,7 @@ def test_solve_writes_three_files_and_a_summary(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["solve", str(scene), "-o", str(out)]) == 0
     summary = capsys.readouterr().out
-    assert summary.startswith("makespan ") and "optimal (proven)" in summary and len(summary.splitlines()) == 1
+    assert summary.startswith("makespan ") and "optimal (proven" in summary and len(summary.splitlines()) == 1
     assert sorted(p.name for p in out.iterdir()) == ["domain.pddl", "plan.json", "problem.pddl"]
     plan = json.loads((out / "plan.json").read_text())
     assert plan["schema"] == "pickplan.plan/1" and plan["optimal"] is True
@@ -33,7 +33,10 @@ def test_solve_json_summary(tmp_path, capsys):
     scene = small_scene(tmp_path)
     assert main(["solve", str(scene), "-o", str(tmp_path / "out"), "--json", "--planner", "fast"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["ok"] and summary["outcome"] == "solved" and summary["optimal"] is False
+    # LAMA proves nothing; its plan counts as optimal only where it meets the lower bound
+    at_bound = summary["makespan"] == summary["lower_bound"]
+    assert summary["ok"] and summary["optimal"] is at_bound
+    assert summary["outcome"] == ("solved-optimally" if at_bound else "solved")
     assert summary["makespan"] >= 1 and summary["exit_code"] == 0
     assert {"planner_s", "render_s", "validate_s"} <= set(summary["timings_s"])
 

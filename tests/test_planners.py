@@ -31,7 +31,7 @@ def small_scene(tmp_path):
     return open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3))])
 
 
-@pytest.mark.parametrize("name", [n for n, c in CONFIGS.items() if c.proves_optimal])
+@pytest.mark.parametrize("name", [*(n for n, c in CONFIGS.items() if c.proves_optimal), "optimal", "optimal-small"])
 def test_every_optimal_configuration_proves_the_exhaustive_optimum(tmp_path, name):
     path = small_scene(tmp_path)
     scene = pickplan.load_scene(path)

@@ -115,6 +115,9 @@ PLANNERS = {p.name: p for p in (
     # (docs/benchmarks.md), and neither order wins everywhere: the two cores run both.
     PlannerConfig("optimal", "proves the least makespan: symbolic bidirectional search (SymK) from two "
                   "variable orders side by side, the first proof wins", ("symk-bd", "symk-bd-pre")),
+    # Blind A* has no set-up cost (SymK's is 0.7 s a process) and wins on small tasks.
+    PlannerConfig("optimal-small", "proves the least makespan: SymK and blind A* side by side, the first proof "
+                  "wins (faster than optimal on small tasks)", ("symk-bd", "blind")),
     PlannerConfig("fast", "LAMA, first plan: satisficing, no optimality guarantee", ("lama-first",)),
     PlannerConfig("anytime", "prints and writes every better plan as it is found (LAMA, iterated) while "
                   "SymK proves the optimum; stops at the proof or the time limit", ("lama", "symk-bd")),
