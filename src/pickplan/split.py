@@ -158,7 +158,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         if (failed := tour(0) or tour(1)) is not None:
             return _without_plan(prepared, failed, started)
         steps, how = coordinate(task, tours), "the two tours coordinated"
-    config = f"each arm's parts solved alone by --planner {PART_PLANNER}, {how}"
+    config = f"parts split between the arms, {how}, each part task solved by --planner {PART_PLANNER}"
     stats = {"tours": [None if t is None else len(t) for t in tours]}
     elapsed = time.perf_counter() - started
     if steps is None:
