@@ -19,8 +19,7 @@ from __future__ import annotations
 import time
 
 from .errors import InputError
-from .plan import PlannerInfo, steps_of
-from .planner import Outcome, SearchResult
+from .plan import steps_of
 
 
 def batch_order(task) -> list[str]:
@@ -40,7 +39,7 @@ def batch_order(task) -> list[str]:
 
 def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, memory_limit_mb: int | None = None,
                      via: str = "auto", planner: str = "optimal"):
-    from .pipeline import Solution, _checked_steps, solve, solved  # pipeline dispatches here
+    from .pipeline import combined_failure, combined_solution, solve, time_left  # pipeline dispatches here
 
     if size < 1:
         raise InputError(f"batch size must be at least 1, got {size}")
@@ -58,21 +57,13 @@ def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, m
             "arms": [a.model_copy(update={"start_mm": start_mm[a.name]}) for a in scene.arms],
             "pieces": [specs[n] for n in names],
         })
-        left = None if time_limit is None else max(time_limit - (time.perf_counter() - started), 0.1)
-        batch = solve(sub, database=prepared.database, planner=planner, time_limit=left,
+        batch = solve(sub, database=prepared.database, planner=planner, time_limit=time_left(time_limit, started),
                       memory_limit_mb=memory_limit_mb, via=via)
         if batch.plan is None:
-            search = SearchResult(batch.outcome, None, "batched", batch.search.config,
-                                  time.perf_counter() - started, {"batches": makespans}, batch.search.log)
-            return Solution(batch.outcome, None, prepared, search, dict(prepared.timings))
+            return combined_failure(prepared, batch.outcome, "batched", batch.search.config, started,
+                                    {"batches": makespans}, batch.search.log)
         steps += steps_of(batch.plan)
         makespans.append(batch.plan.makespan)
         start_mm = {name: frame.cell_mm for name, frame in batch.plan.frames[-1].arms.items()}
-    elapsed = time.perf_counter() - started
     config = f"{size} parts per batch, each solved by --planner {planner}"
-    stats = {"batches": makespans, "order": order}
-    info = PlannerInfo(engine="batched", config=config, time_s=round(elapsed, 3), stats=stats)
-    timings = dict(prepared.timings) | {"planner_s": elapsed}
-    plan = _checked_steps(prepared, steps, info, timings)
-    return Solution(solved(plan), plan, prepared, SearchResult(solved(plan), None, "batched", config, elapsed, stats),
-                    timings)
+    return combined_solution(prepared, steps, "batched", config, started, {"batches": makespans, "order": order})

@@ -153,6 +153,31 @@ def solved(plan: Plan | None) -> Outcome | None:
     return Outcome.SOLVED_OPTIMALLY if plan.optimal else Outcome.SOLVED
 
 
+def time_left(time_limit: float | None, started: float) -> float | None:
+    """What remains of a time limit shared by several planner runs (at least 0.1 s: each run gets a chance)."""
+    return None if time_limit is None else max(time_limit - (time.perf_counter() - started), 0.1)
+
+
+def combined_solution(prepared: Prepared, steps: list[dict], engine: str, config: str, started: float,
+                      stats: dict) -> Solution:
+    """The solution of a planner that combines the plans of smaller tasks (pickplan.batches,
+    pickplan.split): their steps, checked against the full scene."""
+    elapsed = time.perf_counter() - started
+    info = PlannerInfo(engine=engine, config=config, time_s=round(elapsed, 3), stats=stats)
+    timings = dict(prepared.timings) | {"planner_s": elapsed}
+    plan = _checked_steps(prepared, steps, info, timings)
+    return Solution(solved(plan), plan, prepared, SearchResult(solved(plan), None, engine, config, elapsed, stats),
+                    timings)
+
+
+def combined_failure(prepared: Prepared, outcome: Outcome, engine: str, config: str, started: float,
+                     stats: dict, log: str = "") -> Solution:
+    """The same without a plan. A smaller task's "unsolvable" is no proof about the scene: no plan."""
+    outcome = Outcome.NO_PLAN if outcome == Outcome.UNSOLVABLE else outcome
+    search = SearchResult(outcome, None, engine, config, time.perf_counter() - started, stats, log)
+    return Solution(outcome, None, prepared, search, dict(prepared.timings))
+
+
 def ground_forms(task: Task, planner: str, follow=None) -> dict[str, SasTask]:
     """pickplan's own grounding of the task in each collision form the planner's members read
     (follow: see pickplan.sas.joint_sas)."""

@@ -30,7 +30,7 @@ import time
 from collections import deque
 
 from .errors import InputError
-from .plan import KINDS, PlannerInfo, steps_from_actions
+from .plan import KINDS, steps_from_actions
 from .planner import Outcome, SearchResult, run_planner
 from .task import Task, alone, arms_reversed, move_distances
 
@@ -118,7 +118,7 @@ def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
 
 
 def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int | None = None, via: str = "auto"):
-    from .pipeline import Solution, _checked_steps, solved  # pipeline dispatches here
+    from .pipeline import combined_failure, combined_solution, time_left  # pipeline dispatches here
 
     task = prepared.task
     if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
@@ -131,7 +131,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     def tour(n: int) -> SearchResult | None:
         """Solve arm n's tour into tours[n]; the planner's result if it found none."""
         if tours[n] is None:
-            result = _tour(task, n, parts[n], _left(time_limit, started), memory_limit_mb, via)
+            result = _tour(task, n, parts[n], time_left(time_limit, started), memory_limit_mb, via)
             if isinstance(result, SearchResult):
                 return result
             tours[n] = result
@@ -146,9 +146,9 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         for leader in (busier, 1 - busier):
             if (failed := tour(leader)) is not None:
                 if steps is None:
-                    return _without_plan(prepared, failed, started)
+                    return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
                 break
-            around = _around(task, leader, tours[leader], _left(time_limit, started), memory_limit_mb)
+            around = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb)
             if not isinstance(around, SearchResult) and (steps is None or len(around) < len(steps)):
                 steps = around
                 how = f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour"
@@ -156,23 +156,13 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
                 break
     if steps is None:
         if (failed := tour(0) or tour(1)) is not None:
-            return _without_plan(prepared, failed, started)
+            return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
         steps, how = coordinate(task, tours), "the two tours coordinated"
     config = f"parts split between the arms, {how}, each part task solved by --planner {PART_PLANNER}"
     stats = {"tours": [None if t is None else len(t) for t in tours]}
-    elapsed = time.perf_counter() - started
     if steps is None:
-        search = SearchResult(Outcome.NO_PLAN, None, "split", config, elapsed, stats)
-        return Solution(Outcome.NO_PLAN, None, prepared, search, dict(prepared.timings))
-    info = PlannerInfo(engine="split", config=config, time_s=round(elapsed, 3), stats=stats)
-    timings = dict(prepared.timings) | {"planner_s": elapsed}
-    plan = _checked_steps(prepared, steps, info, timings)
-    return Solution(solved(plan), plan, prepared, SearchResult(solved(plan), None, "split", config, elapsed, stats),
-                    timings)
-
-
-def _left(time_limit: float | None, started: float) -> float | None:
-    return None if time_limit is None else max(time_limit - (time.perf_counter() - started), 0.1)
+        return combined_failure(prepared, Outcome.NO_PLAN, "split", config, started, stats)
+    return combined_solution(prepared, steps, "split", config, started, stats)
 
 
 def _tour(task: Task, arm: int, parts: list[str], time_limit, memory_limit_mb, via) -> list[Step] | SearchResult:
@@ -202,12 +192,3 @@ def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_
     if result.actions is None:
         return result
     return steps_from_actions(ordered, "joint", result.actions)
-
-
-def _without_plan(prepared, result: SearchResult, started: float):
-    """A part task without a plan: no proof about the scene (the part tasks are not relaxations of it)."""
-    from .pipeline import Solution
-
-    outcome = Outcome.NO_PLAN if result.outcome == Outcome.UNSOLVABLE else result.outcome
-    search = SearchResult(outcome, None, "split", result.config, time.perf_counter() - started, {}, result.log)
-    return Solution(outcome, None, prepared, search, dict(prepared.timings))
