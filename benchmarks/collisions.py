@@ -64,7 +64,7 @@ def main() -> None:
             for planner in args.planners:
                 # the member reads the task under its default form's key: here the form under test
                 result = run_planner(prepared.pddl, planner, args.time_limit, args.memory_limit, "sas",
-                                     {CONFIGS[planner].sas_collisions: sas.text})
+                                     {CONFIGS[planner].sas_collisions: sas})
                 makespan = None
                 if result.actions is not None:
                     makespan = len(steps_from_actions(prepared.task, "joint", result.actions))

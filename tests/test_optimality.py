@@ -61,10 +61,12 @@ CASES = [  # (seed, mode, layers, pieces)
 # (encoding, swaps, route, planner): the random cells have swap-capable pairs, so swaps
 # forbidden exercise the swap rule of both encodings (joint: its swap guards). joint is solved
 # both by Fast Downward's translator (files) and by pickplan's own grounding (sas), in both of
-# its collision forms: SymK reads the one with axioms, blind A* the one with areas.
+# its collision forms: SymK reads the one with axioms, blind A* and A* on the per-arm pattern
+# databases (parts only one arm can carry) the one with areas.
 ROUTES = [("substep", "forbid", "files", "optimal"), ("substep", "allow", "files", "optimal"),
           ("joint", "allow", "files", "optimal"), ("joint", "forbid", "files", "optimal"),
-          *((("joint", swaps, "sas", planner) for swaps in ("allow", "forbid") for planner in ("symk-bd", "blind")))]
+          *((("joint", swaps, "sas", planner) for swaps in ("allow", "forbid")
+             for planner in ("symk-bd", "blind", "arm-pdbs")))]
 
 
 @pytest.mark.parametrize("encoding,swaps,via,planner", ROUTES)

@@ -149,6 +149,59 @@ def test_split_plans_the_other_arm_around_the_busier_arms_tour(tmp_path, seed_db
     assert solution.plan.lower_bound <= best
 
 
+def sas_structure_errors(text: str) -> list[str]:
+    """What Fast Downward's search assumes of a SAS task and does not check itself: every value
+    within its variable's domain, and no operator naming a variable both as a prevail
+    condition and in an effect (its pattern databases crashed on that)."""
+    lines, errors, domains, n = text.split("\n"), [], [], 0
+    while n < len(lines):
+        if lines[n] == "begin_variable":
+            domains.append(int(lines[n + 3]))
+        if lines[n] == "begin_operator":
+            name, prevails = lines[n + 1], int(lines[n + 2])
+            prevail = [tuple(map(int, line.split())) for line in lines[n + 3:n + 3 + prevails]]
+            n += 3 + prevails
+            effects = [list(map(int, line.split()))[-3:] for line in lines[n + 1:n + 1 + int(lines[n])]]
+            touched = [v for v, _ in prevail] + [v for v, _, _ in effects]
+            if len(touched) != len(set(touched)):
+                errors.append(f"{name}: a variable twice")
+            if not all(0 <= x < domains[v] for v, x in prevail) or \
+                    not all(-1 <= pre < domains[v] and 0 <= post < domains[v] for v, pre, post in effects):
+                errors.append(f"{name}: a value out of its domain")
+        n += 1
+    return errors
+
+
+def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_path, seed_db):
+    """pickplan.split's task (joint_sas with follow=): one arm tied to its steps of an optimal
+    plan, the other planned around it. That plan is still possible and nothing shorter is (a
+    plan of the tied task is one of the full task), so both blind A* and A* on the per-arm
+    pattern databases must prove the same optimum; the task is well formed in every form."""
+    from pickplan.pipeline import ground_forms
+    from pickplan.plan import steps_from_actions
+    from pickplan.planner import run_planner
+    from pickplan.sas import joint_sas
+    from pickplan.split import PDDL_KINDS
+
+    prepared = pickplan.prepare(write_scene(tmp_path / "published4.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS))
+    task = prepared.task
+    best = pickplan.solve(prepared, time_limit=120)
+    assert best.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
+    steps = steps_from_actions(task, "joint", best.search.actions)
+    follow = [(PDDL_KINDS[(kind, phase)], part, task.grid.flat(cell))
+              for kind, phase, part, cell in (step["left"] for step in steps)]
+    for form in ("axioms", "areas", "waypoints"):
+        assert sas_structure_errors(joint_sas(task, form, follow).text) == [], form
+    assert sas_structure_errors(joint_sas(task, "areas").text) == []
+    for planner in ("blind", "arm-pdbs"):
+        grounded = ground_forms(task, planner, follow)
+        result = run_planner(None, planner, 120, 2000, "sas", grounded)
+        assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY, result.log[-2000:]
+        assert len(steps_from_actions(task, "joint", result.actions)) == best.plan.makespan
+    patterns = grounded["areas"].arm_patterns
+    assert len(patterns) == 2 and len(patterns[1]) == 2  # the tied arm: its turn and progress
+
+
 def test_split_coordinates_two_tours_where_it_cannot_plan_around_one(tmp_path, seed_db):
     """Through the files route the SAS task's tour-following is not available: both arms'
     optimal tours, coordinated; the arms wait where the tours would collide."""

@@ -132,7 +132,7 @@ def solve(
         return len(steps_from_actions(prepared.task, prepared.pddl.encoding, actions))
 
     result = run_planner(prepared.pddl, planner, time_limit, memory_limit_mb, via,
-                         {form: g.text for form, g in grounded.items()} if grounded else None,
+                         grounded or None,
                          report if on_plan else None, makespan)
     winner = CONFIGS.get(result.stats.get("winner"))
     if winner is not None and winner.sas_collisions in grounded:

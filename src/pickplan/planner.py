@@ -35,6 +35,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .pddl import PddlFiles
+from .sas import SasTask
 
 
 class Outcome(str, Enum):
@@ -69,6 +70,19 @@ class SearchConfig:
     def label(self) -> str:
         return f"{self.engine}: {'preprocessor, ' if self.preprocess else ''}{self.search or '--alias ' + self.alias}"
 
+    def search_options(self, sas: SasTask | None = None) -> str | None:
+        """The search string for this task: "{arm_pdbs}" stands for the maximum over the task's
+        per-arm pattern databases (SasTask.arm_patterns), blind() where it has none (or where
+        the task is not pickplan's grounding: the variable numbers are its own)."""
+        if self.search is None or ARM_PDBS not in self.search:
+            return self.search
+        pdbs = [f"pdb(pattern=manual_pattern([{','.join(map(str, p))}]))" for p in (sas.arm_patterns if sas else ())]
+        heuristic = "blind()" if not pdbs else pdbs[0] if len(pdbs) == 1 else f"max([{','.join(pdbs)}])"
+        return self.search.replace(ARM_PDBS, heuristic)
+
+
+ARM_PDBS = "{arm_pdbs}"
+
 
 CONFIGS = {c.name: c for c in (
     SearchConfig("symk-bd", "symk", search="sym_bd(silent=true)", proves_optimal=True),
@@ -77,6 +91,11 @@ CONFIGS = {c.name: c for c in (
                  sas_collisions="areas"),
     SearchConfig("symk-fw", "symk", search="sym_fw(silent=true)", proves_optimal=True),
     SearchConfig("blind", "fast-downward", sas_collisions="areas", search="astar(blind())", proves_optimal=True),
+    # Per arm, the steps its own parts still need (a pattern database over its variables): where
+    # one arm's work is fixed or separate (pickplan.split's tasks) it cuts blind A*'s expansions
+    # 5-15x for about 0.1 s of set-up.
+    SearchConfig("arm-pdbs", "fast-downward", sas_collisions="areas", search=f"astar({ARM_PDBS})",
+                 proves_optimal=True),
     SearchConfig("ipdb", "fast-downward", sas_collisions="areas", search="astar(ipdb(max_time=10))", proves_optimal=True),
     SearchConfig("lmcut", "fast-downward", sas_collisions="areas", search="astar(lmcut())", proves_optimal=True),
     SearchConfig("ms", "fast-downward", proves_optimal=True, sas_collisions="areas", search=(
@@ -170,12 +189,12 @@ def run_planner(
     time_limit: float | None = None,
     memory_limit_mb: int | None = None,
     via: str = "files",
-    sas: dict[str, str] | None = None,
+    sas: dict[str, SasTask] | None = None,
     on_plan: PlanCallback | None = None,
     makespan: Callable[[list[str]], int] = len,
 ) -> SearchResult:
     """Solve the rendered task. via="sas" needs `sas`: pickplan's own grounding of it (pickplan.sas.joint_sas)
-    in the form each member reads (SearchConfig.sas_collisions -> SAS text); `pddl` is then not read (may be None).
+    in the form each member reads (SearchConfig.sas_collisions -> task); `pddl` is then not read (may be None).
 
     The planner's members run side by side (see PlannerConfig); `on_plan` is called in this
     process with every plan shorter than all before it, as soon as its file is complete.
@@ -199,12 +218,13 @@ def run_planner(
     with tempfile.TemporaryDirectory(prefix="pickplan-") as tmp:
         # one copy of each input for all members: they only read it
         if via == "sas":
-            inputs = {m.name: [_write(Path(tmp) / f"task-{m.sas_collisions}.sas", sas[m.sas_collisions])]
+            inputs = {m.name: [_write(Path(tmp) / f"task-{m.sas_collisions}.sas", sas[m.sas_collisions].text)]
                       for m in members}
         else:
             pddl_paths = [_write(Path(tmp) / "domain.pddl", pddl.domain), _write(Path(tmp) / "problem.pddl", pddl.problem)]
             inputs = {m.name: pddl_paths for m in members}
-        runs = [_Run.start(m, inputs[m.name], Path(tmp) / f"{n}-{m.name}", share)
+        runs = [_Run.start(m, inputs[m.name], Path(tmp) / f"{n}-{m.name}", share,
+                           sas[m.sas_collisions] if via == "sas" else None)
                 for n, m in enumerate(members)]
         try:
             return _race(runs, start, time_limit, on_plan, f"{'+'.join(m.name for m in members)} ({via})", makespan)
@@ -225,11 +245,12 @@ _DRIVERS = {"fast-downward": ("up_fast_downward", "downward"), "symk": ("up_symk
 
 
 def driver_command(config: SearchConfig, inputs: list[Path], plan_file: Path,
-                   memory_limit_mb: int | None = None) -> list[str]:
+                   memory_limit_mb: int | None = None, sas: SasTask | None = None) -> list[str]:
     """The Fast Downward (or SymK) driver's command line for one configuration: PDDL domain and
     problem files (translator, then search), or a single SAS file (search alone). The driver's
     intermediate task goes next to the plan file instead of ./output.sas, so that runs sharing
-    a working directory never clash."""
+    a working directory never clash. `sas`: the task in the SAS file, if pickplan grounded it
+    (see SearchConfig.search_options)."""
     package, folder = _DRIVERS[config.engine]
     driver = Path(importlib.util.find_spec(package).submodule_search_locations[0]) / folder / "fast-downward.py"
     cmd = [sys.executable, str(driver), "--plan-file", str(plan_file),
@@ -245,8 +266,8 @@ def driver_command(config: SearchConfig, inputs: list[Path], plan_file: Path,
     if config.alias:
         cmd += ["--alias", config.alias]
     cmd += [str(p) for p in inputs]
-    if config.search:
-        cmd += ["--search-options", "--search", config.search]
+    if search := config.search_options(sas):
+        cmd += ["--search-options", "--search", search]
     return cmd
 
 
@@ -277,9 +298,10 @@ class _Run:
     retval: int | None = None
 
     @classmethod
-    def start(cls, config: SearchConfig, paths: list[Path], folder: Path, memory_limit_mb: int | None) -> "_Run":
+    def start(cls, config: SearchConfig, paths: list[Path], folder: Path, memory_limit_mb: int | None,
+              sas: SasTask | None) -> "_Run":
         folder.mkdir(parents=True)
-        cmd = driver_command(config, paths, folder / "plan.txt", memory_limit_mb)
+        cmd = driver_command(config, paths, folder / "plan.txt", memory_limit_mb, sas)
         with open(folder / "log.txt", "w") as log:
             # its own process group, so that killing it also ends the driver's children
             process = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=folder, start_new_session=True)

@@ -93,9 +93,14 @@ class _Builder:
 class SasTask:
     text: str  # Fast Downward's SAS format, version 3
     n_operators: int
+    # Per arm that alone delivers some parts: the variables of its own work (turn, its position or
+    # progress, hand, stage, those parts' delivered), a pattern whose database gives the steps
+    # that arm needs at least, whatever the other does (planner config "arm-pdbs").
+    arm_patterns: tuple[tuple[int, ...], ...] = ()
 
 
 COLLISION_FORMS = ("axioms", "areas", "waypoints")
+PATTERN_MAX_SIZE = 1_000_000  # abstract states of one arm pattern: built in well under a second
 STAGES = ("pick-descended", "pick-closed", "drop-descended", "drop-opened")
 
 
@@ -158,6 +163,10 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
         return 2 + parts.index(part)
 
     # Per arm, every way to spend a step: (pddl kind, pddl arguments, from cell, to cell, prevail, effects).
+    def delivers(arm, piece) -> bool:  # as in the PDDL: the arm can grip at the part's pick and its place
+        return not piece.delivered_at_start and all(arm.grip[c] and arm.usable[c]
+                                                    for c in (grid.flat(piece.pick), grid.flat(piece.place)))
+
     def options(arm, skip=frozenset()):
         """skip: parts the arm never picks."""
         name = arm.name
@@ -298,7 +307,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
         along = [grid.flat(second.start), *(cell for _, _, cell in follow)]
         for n, (kind, part, _) in enumerate(follow):
             args, prevail, effects = step_of[(kind, along[n], along[n + 1], part)]
-            yield kind, args, along[n + 1], [(pos[x], n), *prevail], [(pos[x], n, n + 1), *effects]
+            yield kind, args, along[n + 1], prevail, [(pos[x], n, n + 1), *effects]
         for n, cell in enumerate(along):
             if n == 0 or follow[n - 1][0] not in BUSY_KINDS:
                 args, prevail, effects = step_of[("stay", cell, cell, None)]
@@ -322,6 +331,22 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
         init += [int(value[cell_value(a, grid.flat(first.start))]) for _, value, _ in areas.values()]
     init += [CLEAR] * len(blocked)
     goal = [(turn, 0), *((delivered[p], YES) for p in parts), *((hand[arm.name], 0) for arm in task.arms)]
+    if follow is not None:  # implied by the parts delivered; said outright, it informs heuristics
+        goal.append((pos[x], len(follow)))
+    carried = [{p.name for p in task.pieces if delivers(first, p) and p.name not in followed},
+               followed if follow is not None else {p.name for p in task.pieces if delivers(second, p)}]
+    patterns = []
+    for n, arm in enumerate(task.arms):
+        if arm is second and follow is not None:
+            patterns.append((turn, pos[x]))  # its tour's remaining steps
+            continue
+        pattern = [turn, pos[arm.name], hand[arm.name], stage[arm.name]]
+        for p in parts:
+            size = np.prod([len(b.vars[v].values) for v in pattern], dtype=float)
+            if p in carried[n] - carried[1 - n] and size * 2 <= PATTERN_MAX_SIZE:
+                pattern.append(delivered[p])
+        if len(pattern) > 4:
+            patterns.append(tuple(pattern))
     # Facts of which at most one holds in any reachable state (the translator would find these
     # by invariant synthesis; SymK's backward search uses them to skip impossible states):
     # a part is lying, being picked, held (also while being dropped) or delivered; a target
@@ -330,4 +355,4 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     for w in targets:
         mutexes.append([(vacant[w], YES), *((lying[p.name], YES) for p in task.pieces if grid.flat(p.pick) == w),
                         *((delivered[p.name], YES) for p in task.pieces if grid.flat(p.place) == w)])
-    return SasTask(b.text(init, goal, mutexes), len(b.ops))
+    return SasTask(b.text(init, goal, mutexes), len(b.ops), tuple(patterns))

@@ -4,8 +4,8 @@ optimal searches.
 1. Every part goes to one arm: a part only one arm can carry to that arm, the others to
    the arm whose load (its parts' pick-to-place moves, plus the six pick and drop steps
    each) stays the smaller.
-2. The busier arm's tour over its parts is solved optimally (--planner optimal-small:
-   SymK and blind A* side by side) on the task of that arm alone (pickplan.task.alone: the other arm parked, no collisions).
+2. The busier arm's tour over its parts is solved optimally on the task of that arm alone
+   (pickplan.task.alone: the other arm parked, no collisions).
 3. The other arm's plan is solved optimally around that tour: the joint SAS task in which
    the leader follows its tour, waiting wherever it may (pickplan.sas.joint_sas, follow).
    If that plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
@@ -40,7 +40,10 @@ Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.step
 # A plan longer than this times the larger of its leader's tour and the lower bound (the leader
 # was in the way): try the other arm as the leader too.
 LEADER_SLACK = 1.2
-PART_PLANNER = "optimal-small"  # the part tasks are small: blind A* often proves them before SymK has set up
+# A* on per-arm pattern databases (planner config arm-pdbs): on these tasks one arm's work is
+# separate or fixed, and the databases make A* 3-6x faster than SymK and blind A* side by side
+# (--planner optimal-small), which pay set-up or expansions (docs/benchmarks.md, session 5).
+PART_PLANNER = "arm-pdbs"
 
 
 def assign(task: Task) -> tuple[list[list[str]], list[float]]:
@@ -158,7 +161,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         if (failed := tour(0) or tour(1)) is not None:
             return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
         steps, how = coordinate(task, tours), "the two tours coordinated"
-    config = f"parts split between the arms, {how}, each part task solved by --planner {PART_PLANNER}"
+    config = f"parts split between the arms, {how}, each part task solved optimally by {PART_PLANNER}"
     stats = {"tours": [None if t is None else len(t) for t in tours]}
     if steps is None:
         return combined_failure(prepared, Outcome.NO_PLAN, "split", config, started, stats)
@@ -173,7 +176,7 @@ def _tour(task: Task, arm: int, parts: list[str], time_limit, memory_limit_mb, v
     if not parts:
         return []
     sub = alone(task, arm, parts)
-    sas = {form: g.text for form, g in ground_forms(sub, PART_PLANNER).items()} if via == "sas" else None
+    sas = ground_forms(sub, PART_PLANNER) if via == "sas" else None
     result = run_planner(None if via == "sas" else render(sub, "joint"), PART_PLANNER, time_limit, memory_limit_mb,
                          via, sas)
     if result.actions is None:
@@ -187,8 +190,8 @@ def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_
 
     ordered = task if leader == 1 else arms_reversed(task)  # the SAS task ties its second arm to a tour
     follow = [(PDDL_KINDS[(kind, phase)], part, task.grid.flat(cell)) for kind, phase, part, cell in tour]
-    sas = {form: g.text for form, g in ground_forms(ordered, PART_PLANNER, follow).items()}
-    result = run_planner(None, PART_PLANNER, time_limit, memory_limit_mb, "sas", sas)
+    result = run_planner(None, PART_PLANNER, time_limit, memory_limit_mb, "sas",
+                         ground_forms(ordered, PART_PLANNER, follow))
     if result.actions is None:
         return result
     return steps_from_actions(ordered, "joint", result.actions)
