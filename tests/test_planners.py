@@ -52,6 +52,15 @@ def test_every_satisficing_configuration_finds_a_valid_plan_without_claiming_opt
     assert (solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY) == solution.plan.optimal
 
 
+@pytest.mark.parametrize("name", ["symk-bd", "symk-bd-pre"])
+def test_the_memory_limit_holds_with_and_without_the_driver(tmp_path, name):
+    """symk-bd's search binary runs without Fast Downward's driver (pickplan.planner.planner_command),
+    symk-bd-pre's through it (its preprocessor): both stop at --memory-limit, which SymK's
+    decision-diagram tables (about 400 MB) exceed, and say so."""
+    solution = pickplan.solve(small_scene(tmp_path), planner=name, memory_limit_mb=150, time_limit=120)
+    assert solution.outcome == pickplan.Outcome.OUT_OF_MEMORY and solution.plan is None, solution.search.log[-2000:]
+
+
 def test_portfolio_reports_the_winner_and_the_other_members(tmp_path):
     solution = pickplan.solve(small_scene(tmp_path), planner="optimal", time_limit=120)
     members = solution.search.stats["members"]

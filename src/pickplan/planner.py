@@ -14,7 +14,9 @@ are killed (PlannerConfig, _race). Three routes, same planners:
   Downward or SymK engine's solve(), as a researcher would with OneshotPlanner
   (the planner's first configuration only: solve() blocks).
 The sas and files routes run the drivers bundled with up-fast-downward and up-symk
-directly (driver_command) and never import unified-planning, which costs 1.5 s.
+directly (driver_command) and never import unified-planning, which costs 1.5 s; a
+plain search on a SAS file skips the driver too and runs the search binary
+(planner_command): the driver is a Python process of its own, 0.15-0.35 s a run.
 All return the plan as ground action strings "(name arg ...)".
 """
 
@@ -23,12 +25,14 @@ from __future__ import annotations
 import importlib.util
 import os
 import re
+import resource
 import signal
 import subprocess
 import sys
 import tempfile
 import time
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -271,6 +275,42 @@ def driver_command(config: SearchConfig, inputs: list[Path], plan_file: Path,
     return cmd
 
 
+@dataclass(frozen=True)
+class Command:
+    """How to start one planner process."""
+
+    argv: list[str]
+    stdin: Path | None = None  # the SAS file, where the search binary runs without the driver
+    memory_limit_mb: int | None = None  # set on the process itself, where no driver sets it
+
+    def popen(self, log, folder: Path) -> subprocess.Popen:
+        """Start it, its output to `log`, in its own process group (so that killing the group
+        also ends a driver's children)."""
+        limit = None if self.memory_limit_mb is None else int(self.memory_limit_mb) * 1024 * 1024
+
+        def limit_memory():  # what the driver does for its search (RLIMIT_AS: FD reports running out, exit 22)
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+        with open(self.stdin) if self.stdin else nullcontext() as stdin:
+            return subprocess.Popen(self.argv, stdin=stdin, stdout=log, stderr=subprocess.STDOUT, cwd=folder,
+                                    start_new_session=True, preexec_fn=limit_memory if limit else None)
+
+
+def planner_command(config: SearchConfig, inputs: list[Path], plan_file: Path,
+                    memory_limit_mb: int | None = None, sas: SasTask | None = None) -> Command:
+    """driver_command's process, or, for a plain search (no alias, no preprocessor) on a single
+    SAS file, the engine's search binary itself, reading the file on its standard input as the
+    driver would have it do: the same search, exit codes and plan file, without the driver."""
+    search = config.search_options(sas)
+    if len(inputs) > 1 or config.alias or config.preprocess or search is None:
+        return Command(driver_command(config, inputs, plan_file, memory_limit_mb, sas))
+    package, folder = _DRIVERS[config.engine]
+    binary = Path(importlib.util.find_spec(package).submodule_search_locations[0]) / folder / "builds" / \
+        "release" / "bin" / "downward"
+    return Command([str(binary), "--search", search, "--internal-plan-file", str(plan_file)], inputs[0],
+                   memory_limit_mb)
+
+
 def _up_engine(config: SearchConfig, memory_limit_mb: int | None):
     """UP's Fast Downward or SymK engine, running the driver as driver_command() says."""
     if config.engine == "symk":
@@ -301,10 +341,8 @@ class _Run:
     def start(cls, config: SearchConfig, paths: list[Path], folder: Path, memory_limit_mb: int | None,
               sas: SasTask | None) -> "_Run":
         folder.mkdir(parents=True)
-        cmd = driver_command(config, paths, folder / "plan.txt", memory_limit_mb, sas)
         with open(folder / "log.txt", "w") as log:
-            # its own process group, so that killing it also ends the driver's children
-            process = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=folder, start_new_session=True)
+            process = planner_command(config, paths, folder / "plan.txt", memory_limit_mb, sas).popen(log, folder)
         return cls(config, process, folder, time.perf_counter())
 
     def new_plans(self) -> list[list[str]]:
