@@ -34,29 +34,26 @@ def makespan_lower_bound(task: Task) -> int:
     if not pieces:
         return 0
     arms = [arm.name for arm in task.arms]
-    picks = [grid.flat(p.pick) for p in pieces]
-    places = [grid.flat(p.place) for p in pieces]
+    picks = np.array([grid.flat(p.pick) for p in pieces])
+    places = np.array([grid.flat(p.place) for p in pieces])
     # per arm and part: steps to finish it alone, and steps the arm is busy with it (inf: cannot carry it)
     finish = np.full((len(arms), len(pieces)), np.inf)
     busy = np.full((len(arms), len(pieces)), np.inf)
+    every = np.arange(len(pieces))
     for a, arm in enumerate(task.arms):
-        from_start = move_distances(grid, task.moves, arm, grid.flat(arm.start))
-        from_place = [move_distances(grid, task.moves, arm, w) for w in places]
-        for n, piece in enumerate(pieces):
-            if arm.name not in piece.carriers:
-                continue
-            carry = 2 * PHASE_STEPS + move_distances(grid, task.moves, arm, picks[n])[places[n]]
-            approach = min([from_start[picks[n]], *(from_place[q][picks[n]] for q in range(len(pieces)) if q != n)])
-            finish[a, n] = from_start[picks[n]] + carry
-            busy[a, n] = approach + carry
+        carried = np.array([arm.name in p.carriers for p in pieces])
+        from_start = move_distances(grid, task.moves, arm, grid.flat(arm.start))[picks]
+        carry = 2 * PHASE_STEPS + move_distances(grid, task.moves, arm, picks)[every, places]
+        between = move_distances(grid, task.moves, arm, places)[:, picks]  # [q, n]: place of q to pick of n
+        np.fill_diagonal(between, np.inf)
+        approach = np.minimum(from_start, between.min(axis=0))
+        finish[a, carried] = (from_start + carry)[carried]
+        busy[a, carried] = (approach + carry)[carried]
     bound = finish.min(axis=0).max()
     if len(arms) ** len(pieces) <= MAX_DIVISIONS:
-        best = math.inf
-        for division in itertools.product(range(len(arms)), repeat=len(pieces)):
-            load = np.zeros(len(arms))
-            np.add.at(load, list(division), busy[list(division), range(len(pieces))])
-            best = min(best, load.max())
-        bound = max(bound, best)
+        divisions = np.array(list(itertools.product(range(len(arms)), repeat=len(pieces))))  # [division, part] -> arm
+        loads = np.stack([np.where(divisions == a, busy[a], 0).sum(axis=1) for a in range(len(arms))])
+        bound = max(bound, loads.max(axis=0).min())
     else:
         bound = max(bound, math.ceil(busy.min(axis=0).sum() / len(arms)))
     return int(bound)

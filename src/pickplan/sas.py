@@ -135,10 +135,11 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     b = _Builder()
     # Value names follow the translator's "Atom pred(args)" form: FD's landmark code parses them.
     turn = b.var("turn", ["Atom first-turn()", "Atom second-turn()"])
+    names = [waypoint_name(cell) for cell in zip(*np.unravel_index(np.arange(grid.n_cells), grid.shape))]
     cells, pos, hand, stage = {}, {}, {}, {}
     for arm in task.arms:
         cells[arm.name] = np.flatnonzero(arm.usable)
-        pos[arm.name] = b.var(f"pos-{arm.name}", [f"Atom at({arm.name}, {waypoint_name(grid.cell(c))})"
+        pos[arm.name] = b.var(f"pos-{arm.name}", [f"Atom at({arm.name}, {names[c]})"
                                                   for c in cells[arm.name]]) if arm is first or follow is None else \
             b.var(f"progress-{arm.name}", [f"Atom done-steps({arm.name}, {n})" for n in range(len(follow) + 1)])
         hand[arm.name] = b.var(f"hand-{arm.name}", [f"Atom empty({arm.name})", "<none of those>",
@@ -147,13 +148,17 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     lying = {p: b.var(f"lying-{p}", [f"Atom lying({p})", f"NegatedAtom lying({p})"]) for p in parts}
     delivered = {p: b.var(f"delivered-{p}", [f"Atom delivered({p})", f"NegatedAtom delivered({p})"]) for p in parts}
     targets = sorted({grid.flat(p.place) for p in task.pieces if not p.delivered_at_start})
-    vacant = {w: b.var(f"vacant-{w}", [f"Atom vacant({waypoint_name(grid.cell(w))})",
-                                       f"NegatedAtom vacant({waypoint_name(grid.cell(w))})"]) for w in targets}
+    vacant = {w: b.var(f"vacant-{w}", [f"Atom vacant({names[w]})",
+                                       f"NegatedAtom vacant({names[w]})"]) for w in targets}
     YES, NO = 0, 1
 
+    pos_value = {name: np.full(grid.n_cells, -1) for name in cells}  # flat cell -> the arm's pos value
+    for name, usable in cells.items():
+        pos_value[name][usable] = np.arange(len(usable))
+
     def cell_value(arm: str, flat: int) -> int:
-        value = int(np.searchsorted(cells[arm], flat))
-        assert value < len(cells[arm]) and cells[arm][value] == flat, "a cell the arm cannot use"
+        value = int(pos_value[arm][flat])
+        assert value >= 0, "a cell the arm cannot use"
         return value
 
     def stage_value(kind: str) -> int:
@@ -171,9 +176,9 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
         """skip: parts the arm never picks."""
         name = arm.name
         for f, t in arm_moves(task.moves, arm):
-            yield "move", [waypoint_name(grid.cell(f)), waypoint_name(grid.cell(t))], f, t, [(stage[name], 0)], []
+            yield "move", [names[f], names[t]], f, t, [(stage[name], 0)], []
         for c in cells[name]:
-            yield "stay", [waypoint_name(grid.cell(c))], c, c, [(stage[name], 0)], []
+            yield "stay", [names[c]], c, c, [(stage[name], 0)], []
         for piece in task.pieces:
             p = piece.name
             pick, place = grid.flat(piece.pick), grid.flat(piece.place)
@@ -208,8 +213,8 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     followed = frozenset(part for _, part, _ in follow or [] if part is not None)
     swap_moves = {(f, t) for f, t, _ in guards}
     # After first-move-into, (next-into a w from) replaces (next a w): into = the move's origin.
-    into = b.var(f"into-{a}", ["<none of those>", *(f"Atom next-into({a}, {waypoint_name(grid.cell(t))}, "
-                                                     f"{waypoint_name(grid.cell(f))})" for f, t, _ in guards)]) \
+    into = b.var(f"into-{a}", ["<none of those>", *(f"Atom next-into({a}, {names[t]}, "
+                                                     f"{names[f]})" for f, t, _ in guards)]) \
         if guards else None
     plain = [(into, 0)] if guards else []
     # With grouped cells, two more variables follow the first arm's waypoint: its X column and
@@ -242,17 +247,17 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
         stays = [] if f != t else [(pos[a], cell_value(a, f))]
         b.op(f"first-{kind} {a} {' '.join(args)}", stays + prevail, [(turn, 0, 1), *moved, *effects])
     for n, (f, t, away) in enumerate(guards):
-        names = f"{a} {x} {waypoint_name(grid.cell(f))} {waypoint_name(grid.cell(t))}"
+        guarded = f"{a} {x} {names[f]} {names[t]}"
         moved = first_moved(f, t)
         for elsewhere in cells[x][cells[x] != t]:  # (not (at x to)): one operator per other value
-            b.op(f"first-move-past {names}", [(pos[x], cell_value(x, elsewhere)), (stage[a], 0)],
+            b.op(f"first-move-past {guarded}", [(pos[x], cell_value(x, elsewhere)), (stage[a], 0)],
                  [(turn, 0, 1), *moved])
         if task.arms[1].usable[t]:
-            b.op(f"first-move-into {names}", [(pos[x], cell_value(x, t)), (stage[a], 0)],
+            b.op(f"first-move-into {guarded}", [(pos[x], cell_value(x, t)), (stage[a], 0)],
                  [(turn, 0, 1), *moved, (into, 0, 1 + n)])
             for w in away:
-                b.op(f"second-escape {a} {waypoint_name(grid.cell(t))} {waypoint_name(grid.cell(f))} {x} "
-                     f"{waypoint_name(grid.cell(w))}", [(pos[a], cell_value(a, t)), (stage[x], 0)],
+                b.op(f"second-escape {a} {names[t]} {names[f]} {x} {names[w]}",
+                     [(pos[a], cell_value(a, t)), (stage[x], 0)],
                      [(turn, 1, 0), (into, 1 + n, 0), (pos[x], cell_value(x, t), cell_value(x, w))])
     free = task.free(0, 1)
 
@@ -269,11 +274,11 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
                     yield f"{kind}-{'-'.join(map(str, labels[v]))}", [(var, int(v))]
                     left &= ~members
         for c in np.flatnonzero(left):
-            yield waypoint_name(grid.cell(cells[a][c])), [(pos[a], int(c))]
+            yield names[cells[a][c]], [(pos[a], int(c))]
 
     def free_waypoints(t: int):
         for wa in np.flatnonzero(free[:, t]):  # every first-arm waypoint this step may end beside
-            yield waypoint_name(grid.cell(wa)), [(pos[a], cell_value(a, wa))]
+            yield names[wa], [(pos[a], cell_value(a, wa))]
 
     # With axioms, one derived variable per second-arm waypoint t says whether the first
     # arm's waypoint collides with t (a rule per colliding pair; colliding pairs are few),
@@ -284,7 +289,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
         for t in cells[x]:
             hit = np.flatnonzero(~free[cells[a], t])
             if len(hit):
-                name = waypoint_name(grid.cell(t))
+                name = names[t]
                 blocked[t] = b.var(f"blocked-{name}", [f"Atom blocked({name})", f"NegatedAtom blocked({name})"],
                                    layer=0)
                 for c in hit:

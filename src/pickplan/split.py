@@ -29,6 +29,8 @@ from __future__ import annotations
 import time
 from collections import deque
 
+import numpy as np
+
 from .errors import InputError
 from .plan import KINDS, steps_from_actions
 from .planner import Outcome, SearchResult, run_planner
@@ -52,9 +54,11 @@ def assign(task: Task) -> tuple[list[list[str]], list[float]]:
     parts: list[list[str]] = [[], []]
     index = {arm.name: n for n, arm in enumerate(task.arms)}
     grid = task.grid
-    for piece in sorted((p for p in task.pieces if not p.delivered_at_start), key=lambda p: len(p.carriers)):
-        cost = {index[name]: move_distances(grid, task.moves, task.arms[index[name]], grid.flat(piece.pick))[
-            grid.flat(piece.place)] + 6 for name in piece.carriers}
+    pieces = sorted((p for p in task.pieces if not p.delivered_at_start), key=lambda p: len(p.carriers))
+    picks, places = [grid.flat(p.pick) for p in pieces], [grid.flat(p.place) for p in pieces]
+    carry = [move_distances(grid, task.moves, arm, picks)[np.arange(len(pieces)), places] for arm in task.arms]
+    for row, piece in enumerate(pieces):
+        cost = {index[name]: carry[index[name]][row] + 6 for name in piece.carriers}
         n = min(cost, key=lambda n: load[n] + cost[n])
         load[n] += cost[n]
         parts[n].append(piece.name)

@@ -10,7 +10,6 @@ collision) is rejected here, naming the field, before any planner runs.
 from __future__ import annotations
 
 import itertools
-from collections import deque
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -256,19 +255,22 @@ def arm_moves(moves: np.ndarray, arm: TaskArm) -> np.ndarray:
     return moves[arm.usable[moves[:, 0]] & arm.usable[moves[:, 1]]]
 
 
-def move_distances(grid: Grid, moves: np.ndarray, arm: TaskArm, source: int) -> np.ndarray:
-    """Moves from source to every cell within the arm's reachable grid, ignoring the other
-    arms (inf where it cannot get)."""
-    successors: dict[int, list[int]] = {}
-    for a, b in arm_moves(moves, arm):
-        successors.setdefault(int(a), []).append(int(b))
-    dist = np.full(grid.n_cells, np.inf)
-    dist[source] = 0
-    queue = deque([source])
-    while queue:
-        cell = queue.popleft()
-        for nxt in successors.get(cell, ()):
-            if dist[nxt] == np.inf:
-                dist[nxt] = dist[cell] + 1
-                queue.append(nxt)
-    return dist
+def move_distances(grid: Grid, moves: np.ndarray, arm: TaskArm, sources) -> np.ndarray:
+    """Moves from each source cell to every cell within the arm's reachable grid, ignoring
+    the other arms (inf where it cannot get): a row per source, or one array for a single
+    source. Breadth-first from all sources at once, one matrix product per move."""
+    rows = np.atleast_1d(np.asarray(sources, dtype=np.intp))
+    step = np.zeros((grid.n_cells, grid.n_cells), np.float32)
+    arm_step = arm_moves(moves, arm)
+    step[arm_step[:, 0], arm_step[:, 1]] = 1
+    dist = np.full((len(rows), grid.n_cells), np.inf)
+    frontier = np.zeros(dist.shape, bool)
+    frontier[np.arange(len(rows)), rows] = True
+    reached = frontier.copy()
+    moved = 0
+    while frontier.any():
+        dist[frontier] = moved
+        frontier = (frontier.astype(np.float32) @ step > 0) & ~reached
+        reached |= frontier
+        moved += 1
+    return dist[0] if np.ndim(sources) == 0 else dist
