@@ -251,6 +251,26 @@ def test_split_says_no_plan_when_a_parked_arm_blocks_the_other_for_good(tmp_path
     assert not (out / "plan.json").exists()
 
 
+def test_fast_falls_back_to_lama_where_split_finds_no_plan(tmp_path):
+    path = open_scene(tmp_path, [((0, 1), (1, 3))])  # split's tours never fit (the test above)
+    solution = pickplan.solve(path, planner="fast", time_limit=120)
+    assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
+    assert solution.search.config == CONFIGS["lama-first"].label
+    scene = pickplan.load_scene(path)
+    pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
+
+
+def test_fast_solves_many_parts_in_split_batches(tmp_path, monkeypatch):
+    monkeypatch.setattr(pickplan.pipeline, "FAST_SPLIT_PARTS", 2)  # "many" for a small cell
+    monkeypatch.setattr(pickplan.pipeline, "FAST_BATCH", 2)
+    path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
+    solution = pickplan.solve(path, planner="fast", time_limit=120)
+    assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
+    assert "2 parts per batch" in solution.search.config and "split" in solution.search.config, solution.search.config
+    scene = pickplan.load_scene(path)
+    pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
+
+
 def test_batched_with_split_batches_is_valid_for_the_full_scene(tmp_path):
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     scene = pickplan.load_scene(path)

@@ -73,8 +73,11 @@ def test_up_route_agrees(optimal_by_mode, seed_db, tmp_path):
 def test_fast_planner_gives_a_valid_plan(optimal_by_mode, seed_db, tmp_path):
     scene = write_scene(tmp_path / "m2.yaml", seed_db, mode=2, arms=ARMS, pieces=PIECES)
     fast = pickplan.solve(scene, planner="fast")
-    assert fast.outcome == pickplan.Outcome.SOLVED
-    assert not fast.plan.optimal and fast.plan.makespan > fast.plan.lower_bound
+    assert fast.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
+    assert "split" in fast.search.config  # two arms: split, not LAMA
+    loaded = pickplan.load_scene(scene)
+    pickplan.check(fast.plan, loaded, pickplan.load_database(loaded.database))
+    assert fast.plan.optimal == (fast.plan.makespan == fast.plan.lower_bound)  # proven only by the bound
     assert fast.plan.makespan >= optimal_by_mode[2][1].plan.makespan
 
 

@@ -99,6 +99,11 @@ def solve(
     them; plan.planner.time_s is the time since the planner started). The last call may
     still say optimal=False: Solution.plan is the final word."""
     prepared = scene if isinstance(scene, Prepared) else prepare(scene, database, encoding)
+    if planner == "fast" and len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint":
+        started = time.perf_counter()
+        if (solution := _fast_two_arms(prepared, time_limit, memory_limit_mb, via)).plan is not None:
+            return solution
+        time_limit = time_left(time_limit, started)  # nothing: LAMA below, with the time that is left
     if planner == "batched":  # batch_size parts at a time, each batch solved by batch_planner (pickplan.batches)
         from .batches import solve_in_batches
 
@@ -144,6 +149,28 @@ def solve(
                            stats=result.stats)
         plan = _checked_plan(prepared, result.actions, result.outcome == Outcome.SOLVED_OPTIMALLY, info, timings)
     return Solution(solved(plan) or result.outcome, plan, prepared, result, timings)
+
+
+# --planner fast on two arms: split up to this many parts; beyond, batches of FAST_BATCH parts,
+# each solved by split (the published grid in mode 4: 12 parts 86 steps in 0.7 s against
+# split's 80 in 1.6 s; 16 parts 110 in 0.7 s against 105 in 8.9 s; LAMA 2-2.6x the bound, and
+# no plan for 20 parts in 60 s: docs/benchmarks.md, session 5).
+FAST_SPLIT_PARTS = 10
+FAST_BATCH = 8
+
+
+def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
+                   via: str) -> Solution:
+    from .batches import batch_order, solve_in_batches
+    from .split import solve_split
+
+    if sum(not p.delivered_at_start for p in prepared.task.pieces) > FAST_SPLIT_PARTS:
+        try:
+            batch_order(prepared.task)
+        except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
+            return solve_split(prepared, time_limit, memory_limit_mb, via)
+        return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split")
+    return solve_split(prepared, time_limit, memory_limit_mb, via)
 
 
 def solved(plan: Plan | None) -> Outcome | None:

@@ -141,7 +141,11 @@ PLANNERS = {p.name: p for p in (
     # Blind A* has no set-up cost (SymK's is 0.7 s a process) and wins on small tasks.
     PlannerConfig("optimal-small", "proves the least makespan: SymK and blind A* side by side, the first proof "
                   "wins (faster than optimal on small tasks)", ("symk-bd", "blind")),
-    PlannerConfig("fast", "LAMA, first plan: satisficing, no optimality guarantee", ("lama-first",)),
+    # On two arms (joint encoding) pickplan.pipeline.solve runs split or split batches first
+    # and comes here only where they find no plan.
+    PlannerConfig("fast", "a good plan quickly, no optimality guarantee: on two arms split (up to 10 parts) or "
+                  "batches of 8 parts solved by split; LAMA's first plan otherwise and where those find none",
+                  ("lama-first",)),
     PlannerConfig("anytime", "prints and writes every better plan as it is found (LAMA, iterated) while "
                   "SymK proves the optimum; stops at the proof or the time limit", ("lama", "symk-bd")),
 )}
