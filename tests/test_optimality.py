@@ -182,3 +182,22 @@ def test_lower_bound_counts_each_arms_approach_to_its_parts(tmp_path):
     # a: 0 + 3 + 1 + 3 = 7; b: approach from a's place 1 move, 3 + 2 + 3 = 9: 16 in all
     assert pickplan.prepare(scene, database).lower_bound == 16
     assert optimal_makespan(scene, database) == 16
+
+
+def test_the_bounds_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
+    """pickplan.split divides the parts as the bound does (pickplan.bounds.balanced_division):
+    parts only the right arm reaches go to it; the part both reach goes to the idle left arm,
+    which keeps the busiest arm's work the least."""
+    from pickplan.bounds import balanced_division
+
+    db = open_db(nx=2, ny=4)
+    db.reach["left"][0] = False  # the left arm reaches only the i = 1 row
+    folder = db.write(tmp_path / "db")
+    path = write_scene(tmp_path / "scene.yaml", folder, mode=2,
+                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
+                             {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+                       pieces=[{"name": "a", "pick_mm": db.xy(0, 0), "place_mm": db.xy(0, 1)},
+                               {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 3)},
+                               {"name": "c", "pick_mm": db.xy(1, 2), "place_mm": db.xy(1, 1)}])
+    task = pickplan.prepare(path).task
+    assert balanced_division(task) == {"a": 0, "b": 0, "c": 1}

@@ -29,31 +29,59 @@ MAX_DIVISIONS = 4096
 
 
 def makespan_lower_bound(task: Task) -> int:
-    grid = task.grid
-    pieces = [p for p in task.pieces if not p.delivered_at_start]
+    pieces, finish, busy = _work(task)
     if not pieces:
         return 0
-    arms = [arm.name for arm in task.arms]
-    picks = np.array([grid.flat(p.pick) for p in pieces])
-    places = np.array([grid.flat(p.place) for p in pieces])
-    # per arm and part: steps to finish it alone, and steps the arm is busy with it (inf: cannot carry it)
-    finish = np.full((len(arms), len(pieces)), np.inf)
-    busy = np.full((len(arms), len(pieces)), np.inf)
+    bound = finish.min(axis=0).max()
+    if (loads := _division_loads(busy)) is not None:
+        bound = max(bound, loads[1].max(axis=0).min())
+    else:
+        bound = max(bound, math.ceil(busy.min(axis=0).sum() / len(task.arms)))
+    return int(bound)
+
+
+def balanced_division(task: Task) -> dict[str, int] | None:
+    """The division the bound rests on: part name -> index of the arm that carries it, the
+    busiest arm's work (as above) the least, ties to the least total work. None where
+    there are too many divisions to try (or a part no arm can carry)."""
+    pieces, _, busy = _work(task)
+    loads = _division_loads(busy)
+    if loads is None:
+        return None
+    divisions, per_arm = loads
+    best = np.lexsort((per_arm.sum(axis=0), per_arm.max(axis=0)))[0]
+    if not np.isfinite(per_arm[:, best]).all():
+        return None
+    return {p.name: int(arm) for p, arm in zip(pieces, divisions[best])}
+
+
+def _work(task: Task):
+    """The parts still to deliver and, per arm and part, the steps to finish it alone and the
+    steps the arm is busy with it (inf: it cannot carry it)."""
+    grid = task.grid
+    pieces = [p for p in task.pieces if not p.delivered_at_start]
+    picks = np.array([grid.flat(p.pick) for p in pieces], dtype=np.intp)
+    places = np.array([grid.flat(p.place) for p in pieces], dtype=np.intp)
+    finish = np.full((len(task.arms), len(pieces)), np.inf)
+    busy = np.full((len(task.arms), len(pieces)), np.inf)
     every = np.arange(len(pieces))
     for a, arm in enumerate(task.arms):
-        carried = np.array([arm.name in p.carriers for p in pieces])
+        carried = np.array([arm.name in p.carriers for p in pieces], dtype=bool)
         from_start = move_distances(grid, task.moves, arm, grid.flat(arm.start))[picks]
         carry = 2 * PHASE_STEPS + move_distances(grid, task.moves, arm, picks)[every, places]
         between = move_distances(grid, task.moves, arm, places)[:, picks]  # [q, n]: place of q to pick of n
         np.fill_diagonal(between, np.inf)
-        approach = np.minimum(from_start, between.min(axis=0))
+        approach = np.minimum(from_start, between.min(axis=0, initial=np.inf))
         finish[a, carried] = (from_start + carry)[carried]
         busy[a, carried] = (approach + carry)[carried]
-    bound = finish.min(axis=0).max()
-    if len(arms) ** len(pieces) <= MAX_DIVISIONS:
-        divisions = np.array(list(itertools.product(range(len(arms)), repeat=len(pieces))))  # [division, part] -> arm
-        loads = np.stack([np.where(divisions == a, busy[a], 0).sum(axis=1) for a in range(len(arms))])
-        bound = max(bound, loads.max(axis=0).min())
-    else:
-        bound = max(bound, math.ceil(busy.min(axis=0).sum() / len(arms)))
-    return int(bound)
+    return pieces, finish, busy
+
+
+def _division_loads(busy: np.ndarray):
+    """Every division of the parts between the arms ([division, part] -> arm) and each arm's
+    work in it ([arm, division]); None beyond MAX_DIVISIONS."""
+    n_arms, n_parts = busy.shape
+    if n_arms ** n_parts > MAX_DIVISIONS:
+        return None
+    divisions = np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(-1, n_parts)
+    return divisions, np.stack([np.where(divisions == a, busy[a], 0).sum(axis=1) for a in range(n_arms)])

@@ -31,6 +31,7 @@ from collections import deque
 
 import numpy as np
 
+from .bounds import balanced_division
 from .errors import InputError
 from .plan import KINDS, steps_from_actions
 from .planner import Outcome, SearchResult, run_planner
@@ -49,18 +50,25 @@ PART_PLANNER = "arm-pdbs"
 
 
 def assign(task: Task) -> tuple[list[list[str]], list[float]]:
-    """Per arm, the names of the parts it carries, and its estimated load (moves and steps)."""
-    load = [0.0, 0.0]
-    parts: list[list[str]] = [[], []]
-    index = {arm.name: n for n, arm in enumerate(task.arms)}
+    """Per arm, the names of the parts it carries, and its load (its parts' pick-to-place
+    moves plus six pick and drop steps each). The division is the lower bound's
+    (pickplan.bounds.balanced_division: the busiest arm's work the least, approaches
+    included); where there are too many parts for it, greedily: parts one arm alone can
+    carry first, each part to the arm whose load stays the smaller."""
     grid = task.grid
     pieces = sorted((p for p in task.pieces if not p.delivered_at_start), key=lambda p: len(p.carriers))
     picks, places = [grid.flat(p.pick) for p in pieces], [grid.flat(p.place) for p in pieces]
-    carry = [move_distances(grid, task.moves, arm, picks)[np.arange(len(pieces)), places] for arm in task.arms]
+    carry = [move_distances(grid, task.moves, arm, picks)[np.arange(len(pieces)), places] + 6 for arm in task.arms]
+    index = {arm.name: n for n, arm in enumerate(task.arms)}
+    division = balanced_division(task)
+    load = [0.0, 0.0]
+    parts: list[list[str]] = [[], []]
     for row, piece in enumerate(pieces):
-        cost = {index[name]: carry[index[name]][row] + 6 for name in piece.carriers}
-        n = min(cost, key=lambda n: load[n] + cost[n])
-        load[n] += cost[n]
+        if division is not None:
+            n = division[piece.name]
+        else:
+            n = min((index[name] for name in piece.carriers), key=lambda n: load[n] + carry[n][row])
+        load[n] += carry[n][row]
         parts[n].append(piece.name)
     return parts, load
 
