@@ -99,11 +99,19 @@ def solve(
     them; plan.planner.time_s is the time since the planner started). The last call may
     still say optimal=False: Solution.plan is the final word."""
     prepared = scene if isinstance(scene, Prepared) else prepare(scene, database, encoding)
-    if planner == "fast" and len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint":
-        started = time.perf_counter()
-        if (solution := _fast_two_arms(prepared, time_limit, memory_limit_mb, via)).plan is not None:
-            return solution
-        time_limit = time_left(time_limit, started)  # nothing: LAMA below, with the time that is left
+    planner_start = time.perf_counter()
+    head_start = None  # fast's plan, which anytime on two arms starts from
+    two_arms = len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint"
+    # (anytime's plans as they come are not to be had on the up route: run_planner refuses it below)
+    if two_arms and (planner == "fast" or planner == "anytime" and via != "up"):
+        solution = _fast_two_arms(prepared, time_limit, memory_limit_mb, via)
+        if solution.plan is not None and (planner == "fast" or solution.plan.optimal):
+            return solution  # (an anytime plan as short as the lower bound needs no proof)
+        if solution.plan is not None:
+            head_start = solution
+            if on_plan is not None:
+                on_plan(solution.plan)
+        time_limit = time_left(time_limit, planner_start)  # LAMA (and SymK) below, with the time that is left
     if planner == "batched":  # batch_size parts at a time, each batch solved by batch_planner (pickplan.batches)
         from .batches import solve_in_batches
 
@@ -126,15 +134,15 @@ def solve(
         start = time.perf_counter()
         prepared.pddl.up_problem  # parse now, so the time shows as its own phase
         timings["up_parse_s"] = time.perf_counter() - start
-    planner_start = time.perf_counter()
+    def makespan(actions: list[str]) -> int:  # idle steps are actions, but no steps of the plan
+        return len(steps_from_actions(prepared.task, prepared.pddl.encoding, actions))
 
-    def report(actions: list[str], member: str) -> None:
+    def report(actions: list[str], member: str) -> None:  # the race's better plans, if better than the head start
+        if head_start is not None and makespan(actions) >= head_start.plan.makespan:
+            return
         info = PlannerInfo(engine=f"{member} ({via})", config=CONFIGS[member].label,
                            time_s=round(time.perf_counter() - planner_start, 3))
         on_plan(_checked_plan(prepared, actions, False, info, {}))
-
-    def makespan(actions: list[str]) -> int:  # idle steps are actions, but no steps of the plan
-        return len(steps_from_actions(prepared.task, prepared.pddl.encoding, actions))
 
     result = run_planner(prepared.pddl, planner, time_limit, memory_limit_mb, via,
                          grounded or None,
@@ -148,6 +156,10 @@ def solve(
         info = PlannerInfo(engine=result.engine, config=result.config, time_s=round(result.time_s, 3),
                            stats=result.stats)
         plan = _checked_plan(prepared, result.actions, result.outcome == Outcome.SOLVED_OPTIMALLY, info, timings)
+    if head_start is not None and (plan is None or plan.makespan > head_start.plan.makespan or
+                                   (plan.makespan == head_start.plan.makespan and not plan.optimal)):
+        timings["planner_s"] = time.perf_counter() - planner_start  # the head start's plan, after the whole run
+        return Solution(head_start.outcome, head_start.plan, prepared, head_start.search, timings)
     return Solution(solved(plan) or result.outcome, plan, prepared, result, timings)
 
 

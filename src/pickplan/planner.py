@@ -146,8 +146,11 @@ PLANNERS = {p.name: p for p in (
     PlannerConfig("fast", "a good plan quickly, no optimality guarantee: on two arms split (up to 10 parts) or "
                   "batches of 8 parts solved by split; LAMA's first plan otherwise and where those find none",
                   ("lama-first",)),
-    PlannerConfig("anytime", "prints and writes every better plan as it is found (LAMA, iterated) while "
-                  "SymK proves the optimum; stops at the proof or the time limit", ("lama", "symk-bd")),
+    # On two arms (joint encoding) pickplan.pipeline.solve first runs fast's split and reports its
+    # plan; LAMA and SymK then start from there.
+    PlannerConfig("anytime", "prints and writes every better plan as it is found (on two arms fast's plan "
+                  "first, then LAMA, iterated) while SymK proves the optimum; stops at the proof or the time "
+                  "limit", ("lama", "symk-bd")),
 )}
 
 
