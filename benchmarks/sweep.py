@@ -114,8 +114,9 @@ def main() -> None:
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     composite = pickplan.planner.COMPOSITE_PLANNERS
-    labels = {p: p if p in composite else pickplan.planner.planner_config(p).label  # unknown names fail here
-              for p in args.planners}
+    planners = pickplan.planner.PLANNERS
+    labels = {p: p if p in composite else planners[p].description if p in planners else
+              pickplan.planner.planner_config(p).label for p in args.planners}  # unknown names fail here
     machine = machine_info(limits=f"{args.time_limit:g} s, {args.memory_limit} MB per planner run", planners=labels)
     db = pickplan.load_database(DATABASE)
 
