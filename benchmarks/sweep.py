@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 import pickplan
+import pickplan.split
 from pickplan.pipeline import PlanRejected
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -110,14 +111,20 @@ def main() -> None:
     parser.add_argument("--time-limit", type=float, default=10, help="seconds per planner run")
     parser.add_argument("--memory-limit", type=int, default=2000, help="MB per planner run (shared by a portfolio)")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--part-planner", default=None,
+                        help="planner of split's part tasks (default: pickplan.split.PART_PLANNER), to compare them")
     parser.add_argument("--markdown", type=Path)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
+    if args.part_planner:
+        pickplan.planner.planner_config(args.part_planner)  # unknown names fail here
+        pickplan.split.PART_PLANNER = args.part_planner
     composite = pickplan.planner.COMPOSITE_PLANNERS
     planners = pickplan.planner.PLANNERS
     labels = {p: p if p in composite else planners[p].description if p in planners else
               pickplan.planner.planner_config(p).label for p in args.planners}  # unknown names fail here
-    machine = machine_info(limits=f"{args.time_limit:g} s, {args.memory_limit} MB per planner run", planners=labels)
+    machine = machine_info(limits=f"{args.time_limit:g} s, {args.memory_limit} MB per planner run", planners=labels,
+                           part_planner=pickplan.split.PART_PLANNER)
     db = pickplan.load_database(DATABASE)
 
     rows = []

@@ -8,7 +8,7 @@ import pytest
 
 import pickplan
 import pickplan.pipeline
-from conftest import open_scene, write_scene
+from conftest import open_db, open_scene, write_scene
 from pickplan.cli import main
 from pickplan.planner import CONFIGS, PLANNERS
 from reference_search import optimal_makespan
@@ -268,6 +268,27 @@ def test_fast_solves_many_parts_in_split_batches(tmp_path, monkeypatch):
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
     assert "2 parts per batch" in solution.search.config and "split" in solution.search.config, solution.search.config
+    scene = pickplan.load_scene(path)
+    pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
+
+
+def test_fast_batches_travel_in_the_layers_of_the_arms_starts(tmp_path, monkeypatch):
+    """Many parts: fast's batches keep to the bottom layer where both arms start there (as
+    good plans, several times cheaper on a fine grid); the plan is valid in the scene with
+    all its layers."""
+    monkeypatch.setattr(pickplan.pipeline, "FAST_SPLIT_PARTS", 2)
+    db = open_db(nx=2, ny=4, nz=2)
+    folder = db.write(tmp_path / "db")
+    path = write_scene(tmp_path / "scene.yaml", folder, mode=4,
+                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
+                             {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+                       pieces=[{"name": n, "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)}
+                               for n, (pick, place) in zip("abc", [((0, 1), (1, 2)), ((1, 0), (0, 3)),
+                                                                   ((1, 1), (0, 1))])])
+    solution = pickplan.solve(path, planner="fast", time_limit=120)
+    assert solution.plan is not None
+    assert "per batch, travelling in the bottom 1 of 2 layers" in solution.search.config, solution.search.config
+    assert {frame.arms[arm].cell[2] for frame in solution.plan.frames for arm in ("right", "left")} == {0}
     scene = pickplan.load_scene(path)
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 

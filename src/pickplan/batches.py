@@ -38,7 +38,9 @@ def batch_order(task) -> list[str]:
 
 
 def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, memory_limit_mb: int | None = None,
-                     via: str = "auto", planner: str = "optimal"):
+                     via: str = "auto", planner: str = "optimal", layers: int | None = None):
+    """`layers`: the travel layers the batches may use (default: the scene's); their plans are
+    checked against the scene as it is."""
     from .pipeline import combined_failure, combined_solution, solve, time_left  # pipeline dispatches here
 
     if size < 1:
@@ -56,6 +58,7 @@ def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, m
         sub = scene.model_copy(update={
             "arms": [a.model_copy(update={"start_mm": start_mm[a.name]}) for a in scene.arms],
             "pieces": [specs[n] for n in names],
+            "layers": layers or scene.layers,
         })
         batch = solve(sub, database=prepared.database, planner=planner, time_limit=time_left(time_limit, started),
                       memory_limit_mb=memory_limit_mb, via=via)
@@ -65,5 +68,6 @@ def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, m
         steps += steps_of(batch.plan)
         makespans.append(batch.plan.makespan)
         start_mm = {name: frame.cell_mm for name, frame in batch.plan.frames[-1].arms.items()}
-    config = f"{size} parts per batch, each solved by --planner {planner}"
+    narrowed = f", travelling in the bottom {layers} of {task.layers} layers" if layers and layers < task.layers else ""
+    config = f"{size} parts per batch{narrowed}, each solved by --planner {planner}"
     return combined_solution(prepared, steps, "batched", config, started, {"batches": makespans, "order": order})

@@ -166,7 +166,8 @@ def solve(
 # --planner fast on two arms: split up to this many parts; beyond, batches of FAST_BATCH parts,
 # each solved by split (the published grid in mode 4: 12 parts 86 steps in 0.7 s against
 # split's 80 in 1.6 s; 16 parts 110 in 0.7 s against 105 in 8.9 s; LAMA 2-2.6x the bound, and
-# no plan for 20 parts in 60 s: docs/benchmarks.md, session 5).
+# no plan for 20 parts in 60 s), the batches travelling in as few layers as hold the arms'
+# starts: as good plans, 2-4x faster on the fine grid (docs/benchmarks.md, session 5).
 FAST_SPLIT_PARTS = 10
 FAST_BATCH = 8
 
@@ -181,7 +182,9 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
             batch_order(prepared.task)
         except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
             return solve_split(prepared, time_limit, memory_limit_mb, via)
-        return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split")
+        lowest = max(arm.start[2] for arm in prepared.task.arms) + 1  # layers that hold the starts
+        return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split",
+                                min(prepared.task.layers, lowest))
     return solve_split(prepared, time_limit, memory_limit_mb, via)
 
 
