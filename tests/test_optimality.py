@@ -200,4 +200,6 @@ def test_the_bounds_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_pat
                                {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 3)},
                                {"name": "c", "pick_mm": db.xy(1, 2), "place_mm": db.xy(1, 1)}])
     task = pickplan.prepare(path).task
-    assert balanced_division(task) == {"a": 0, "b": 0, "c": 1}
+    division, work = balanced_division(task)
+    assert division == {"a": 0, "b": 0, "c": 1}
+    assert max(work) <= pickplan.prepare(path).lower_bound  # the busiest arm's work is one of the bound's terms

@@ -202,7 +202,7 @@ def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_
               for kind, phase, part, cell in (step["left"] for step in steps)]
     for form in ("axioms", "areas", "waypoints"):
         assert sas_structure_errors(joint_sas(task, form, follow).text) == [], form
-    assert sas_structure_errors(joint_sas(task, "areas").text) == []
+        assert sas_structure_errors(joint_sas(task, form).text) == [], form
     for planner in ("blind", "arm-pdbs"):
         grounded = ground_forms(task, planner, follow)
         result = run_planner(None, planner, 120, 2000, "sas", grounded)
@@ -210,6 +210,21 @@ def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_
         assert len(steps_from_actions(task, "joint", result.actions)) == best.plan.makespan
     patterns = grounded["areas"].arm_patterns
     assert len(patterns) == 2 and len(patterns[1]) == 2  # the tied arm: its turn and progress
+
+
+def test_sas_tasks_with_swap_guards_are_well_formed(tmp_path):
+    from pickplan.sas import joint_sas
+
+    task = pickplan.prepare(open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3))], swaps="forbid")).task
+    assert task.swap_guards()
+    for form in ("axioms", "areas", "waypoints"):
+        assert sas_structure_errors(joint_sas(task, form).text) == [], form
+
+
+@pytest.mark.parametrize("planner", ["split", "fast", "anytime"])
+def test_every_part_already_placed_is_a_plan_of_no_steps(tmp_path, planner):
+    solution = pickplan.solve(open_scene(tmp_path, [((0, 1), (0, 1))]), planner=planner, time_limit=120)
+    assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and solution.plan.makespan == 0
 
 
 def test_split_coordinates_two_tours_where_it_cannot_plan_around_one(tmp_path, seed_db):
@@ -289,6 +304,27 @@ def test_fast_batches_travel_in_the_layers_of_the_arms_starts(tmp_path, monkeypa
     assert solution.plan is not None
     assert "per batch, travelling in the bottom 1 of 2 layers" in solution.search.config, solution.search.config
     assert {frame.arms[arm].cell[2] for frame in solution.plan.frames for arm in ("right", "left")} == {0}
+    scene = pickplan.load_scene(path)
+    pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
+
+
+def test_fast_batches_take_every_layer_where_the_bottom_one_cuts_a_part_off(tmp_path, monkeypatch):
+    """The right arm reaches its part only over the gap in the bottom layer at (0, 1): batches
+    kept to the bottom layer are impossible (a task unsolvable on its face), so fast plans
+    them with every layer."""
+    monkeypatch.setattr(pickplan.pipeline, "FAST_SPLIT_PARTS", 0)
+    db = open_db(nx=2, ny=4, nz=2)
+    db.reach["right"][1] = False
+    db.reach["right"][0, 1, 0] = False
+    db.reach["left"][0] = False
+    folder = db.write(tmp_path / "db")
+    path = write_scene(tmp_path / "scene.yaml", folder, mode=4,
+                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
+                             {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+                       pieces=[{"name": "a", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 3)}])
+    solution = pickplan.solve(path, planner="fast", time_limit=120)
+    assert solution.plan is not None and "travelling in the bottom" not in solution.search.config
+    assert any(frame.arms["right"].cell[2] == 1 for frame in solution.plan.frames)
     scene = pickplan.load_scene(path)
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 

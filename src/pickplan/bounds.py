@@ -40,19 +40,23 @@ def makespan_lower_bound(task: Task) -> int:
     return int(bound)
 
 
-def balanced_division(task: Task) -> dict[str, int] | None:
-    """The division the bound rests on: part name -> index of the arm that carries it, the
-    busiest arm's work (as above) the least, ties to the least total work. None where
-    there are too many divisions to try (or a part no arm can carry)."""
+def balanced_division(task: Task) -> tuple[dict[str, int], list[float]]:
+    """A division of the parts still to deliver between the arms (part name -> arm index)
+    and each arm's work in it (as above). While there are at most MAX_DIVISIONS, the one
+    the bound rests on: the busiest arm's work the least, ties to the least total work.
+    Beyond, greedily: parts fewer arms can carry first, each to the arm whose work stays
+    the smaller."""
     pieces, _, busy = _work(task)
-    loads = _division_loads(busy)
-    if loads is None:
-        return None
-    divisions, per_arm = loads
-    best = np.lexsort((per_arm.sum(axis=0), per_arm.max(axis=0)))[0]
-    if not np.isfinite(per_arm[:, best]).all():
-        return None
-    return {p.name: int(arm) for p, arm in zip(pieces, divisions[best])}
+    if (loads := _division_loads(busy)) is not None:
+        divisions, per_arm = loads
+        chosen = divisions[np.lexsort((per_arm.sum(axis=0), per_arm.max(axis=0)))[0]]
+    else:
+        chosen, work = np.zeros(len(pieces), np.intp), np.zeros(len(task.arms))
+        for n in sorted(range(len(pieces)), key=lambda n: np.isfinite(busy[:, n]).sum()):
+            chosen[n] = np.argmin(work + busy[:, n])
+            work[chosen[n]] += busy[chosen[n], n]
+    work = [float(busy[a, chosen == a].sum()) for a in range(len(task.arms))]
+    return {p.name: int(a) for p, a in zip(pieces, chosen)}, work
 
 
 def _work(task: Task):
@@ -83,5 +87,6 @@ def _division_loads(busy: np.ndarray):
     n_arms, n_parts = busy.shape
     if n_arms ** n_parts > MAX_DIVISIONS:
         return None
-    divisions = np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(-1, n_parts)
+    divisions = np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(
+        n_arms ** n_parts, n_parts)
     return divisions, np.stack([np.where(divisions == a, busy[a], 0).sum(axis=1) for a in range(n_arms)])

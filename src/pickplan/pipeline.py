@@ -100,18 +100,19 @@ def solve(
     still say optimal=False: Solution.plan is the final word."""
     prepared = scene if isinstance(scene, Prepared) else prepare(scene, database, encoding)
     planner_start = time.perf_counter()
-    head_start = None  # fast's plan, which anytime on two arms starts from
+    head_start = None  # anytime on two arms: fast's plan first (at most half the time), then the race
     two_arms = len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint"
-    # (anytime's plans as they come are not to be had on the up route: run_planner refuses it below)
-    if two_arms and (planner == "fast" or planner == "anytime" and via != "up"):
-        solution = _fast_two_arms(prepared, time_limit, memory_limit_mb, via)
+    # (on the files and up routes split's part tasks go through the translator: too slow for a head start)
+    if two_arms and (planner == "fast" or planner == "anytime" and via in ("auto", "sas")):
+        share = time_limit if planner == "fast" or time_limit is None else time_limit / 2
+        solution = _fast_two_arms(prepared, share, memory_limit_mb, via)
+        if solution.plan is not None and planner == "anytime" and on_plan is not None:
+            on_plan(solution.plan)
         if solution.plan is not None and (planner == "fast" or solution.plan.optimal):
             return solution  # (an anytime plan as short as the lower bound needs no proof)
-        if solution.plan is not None:
-            head_start = solution
-            if on_plan is not None:
-                on_plan(solution.plan)
+        head_start = solution if solution.plan is not None else None
         time_limit = time_left(time_limit, planner_start)  # LAMA (and SymK) below, with the time that is left
+    spent = time.perf_counter() - planner_start  # in fast's split before the race
     if planner == "batched":  # batch_size parts at a time, each batch solved by batch_planner (pickplan.batches)
         from .batches import solve_in_batches
 
@@ -150,16 +151,15 @@ def solve(
     winner = CONFIGS.get(result.stats.get("winner"))
     if winner is not None and winner.sas_collisions in grounded:
         result.stats["ground_actions"] = grounded[winner.sas_collisions].n_operators
-    timings["planner_s"] = result.time_s
+    timings["planner_s"] = spent + result.time_s
     plan = None
     if result.actions is not None:
-        info = PlannerInfo(engine=result.engine, config=result.config, time_s=round(result.time_s, 3),
+        info = PlannerInfo(engine=result.engine, config=result.config, time_s=round(spent + result.time_s, 3),
                            stats=result.stats)
         plan = _checked_plan(prepared, result.actions, result.outcome == Outcome.SOLVED_OPTIMALLY, info, timings)
     if head_start is not None and (plan is None or plan.makespan > head_start.plan.makespan or
                                    (plan.makespan == head_start.plan.makespan and not plan.optimal)):
-        timings["planner_s"] = time.perf_counter() - planner_start  # the head start's plan, after the whole run
-        return Solution(head_start.outcome, head_start.plan, prepared, head_start.search, timings)
+        return Solution(head_start.outcome, head_start.plan, prepared, head_start.search, timings)  # after the race
     return Solution(solved(plan) or result.outcome, plan, prepared, result, timings)
 
 
@@ -182,9 +182,17 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
             batch_order(prepared.task)
         except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
             return solve_split(prepared, time_limit, memory_limit_mb, via)
-        lowest = max(arm.start[2] for arm in prepared.task.arms) + 1  # layers that hold the starts
-        return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split",
-                                min(prepared.task.layers, lowest))
+        started = time.perf_counter()
+        narrowed = min(prepared.task.layers, max(arm.start[2] for arm in prepared.task.arms) + 1)
+        if narrowed < prepared.task.layers:  # the layers that hold the arms' starts, if that is fewer
+            try:
+                solution = solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split", narrowed)
+                if solution.plan is not None:
+                    return solution
+            except InputError:  # a part (the scene is valid: prepare built it) only the upper layers reach
+                pass
+            time_limit = time_left(time_limit, started)
+        return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split")
     return solve_split(prepared, time_limit, memory_limit_mb, via)
 
 

@@ -72,7 +72,8 @@ class SearchConfig:
 
     @property
     def label(self) -> str:
-        return f"{self.engine}: {'preprocessor, ' if self.preprocess else ''}{self.search or '--alias ' + self.alias}"
+        search = (self.search or "--alias " + self.alias).replace(ARM_PDBS, "max over per-arm pattern databases")
+        return f"{self.engine}: {'preprocessor, ' if self.preprocess else ''}{search}"
 
     def search_options(self, sas: SasTask | None = None) -> str | None:
         """The search string for this task: "{arm_pdbs}" stands for the maximum over the task's
@@ -97,7 +98,7 @@ CONFIGS = {c.name: c for c in (
     SearchConfig("blind", "fast-downward", sas_collisions="areas", search="astar(blind())", proves_optimal=True),
     # Per arm, the steps its own parts still need (a pattern database over its variables): where
     # one arm's work is fixed or separate (pickplan.split's tasks) it cuts blind A*'s expansions
-    # 5-15x for about 0.1 s of set-up.
+    # 5-15x for 0.05-0.7 s of set-up (the published grid; the fine grid with three layers).
     SearchConfig("arm-pdbs", "fast-downward", sas_collisions="areas", search=f"astar({ARM_PDBS})",
                  proves_optimal=True),
     SearchConfig("ipdb", "fast-downward", sas_collisions="areas", search="astar(ipdb(max_time=10))", proves_optimal=True),
@@ -146,16 +147,18 @@ PLANNERS = {p.name: p for p in (
     PlannerConfig("fast", "a good plan quickly, no optimality guarantee: on two arms split (up to 10 parts) or "
                   "batches of 8 parts solved by split; LAMA's first plan otherwise and where those find none",
                   ("lama-first",)),
-    # On two arms (joint encoding) pickplan.pipeline.solve first runs fast's split and reports its
-    # plan; LAMA and SymK then start from there.
+    # On two arms (joint encoding) pickplan.pipeline.solve first runs fast's split (at most half
+    # the time) and reports its plan; then LAMA and SymK race as usual, and only plans shorter
+    # than split's are reported.
     PlannerConfig("anytime", "prints and writes every better plan as it is found (on two arms fast's plan "
-                  "first, then LAMA, iterated) while SymK proves the optimum; stops at the proof or the time "
+                  "first, then LAMA's, iterated) while SymK proves the optimum; stops at the proof or the time "
                   "limit", ("lama", "symk-bd")),
 )}
 
 
-# Planners that solve several smaller tasks with "optimal" and combine the plans, run by
-# pickplan.pipeline.solve (pickplan.batches, pickplan.split) rather than by run_planner.
+# Planners that solve several smaller tasks and combine the plans, run by pickplan.pipeline.solve
+# (pickplan.batches, pickplan.split) rather than by run_planner; fast and anytime run split first
+# on two arms.
 COMPOSITE_PLANNERS = ("batched", "split")
 
 
@@ -234,10 +237,11 @@ def run_planner(
         else:
             pddl_paths = [_write(Path(tmp) / "domain.pddl", pddl.domain), _write(Path(tmp) / "problem.pddl", pddl.problem)]
             inputs = {m.name: pddl_paths for m in members}
-        runs = [_Run.start(m, inputs[m.name], Path(tmp) / f"{n}-{m.name}", share,
-                           sas[m.sas_collisions] if via == "sas" else None)
-                for n, m in enumerate(members)]
-        try:
+        runs: list[_Run] = []
+        try:  # started inside: if one member fails to start, the others are killed below
+            for n, m in enumerate(members):
+                runs.append(_Run.start(m, inputs[m.name], Path(tmp) / f"{n}-{m.name}", share,
+                                       sas[m.sas_collisions] if via == "sas" else None))
             return _race(runs, start, time_limit, on_plan, f"{'+'.join(m.name for m in members)} ({via})", makespan)
         finally:
             for run in runs:
@@ -294,6 +298,9 @@ class Command:
         """Start it, its output to `log`, in its own process group (so that killing the group
         also ends a driver's children)."""
         limit = None if self.memory_limit_mb is None else int(self.memory_limit_mb) * 1024 * 1024
+        hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+        if limit is not None and hard != resource.RLIM_INFINITY:
+            limit = min(limit, hard)  # a process may not raise its hard limit
 
         def limit_memory():  # what the driver does for its search (RLIMIT_AS: FD reports running out, exit 22)
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))

@@ -93,9 +93,10 @@ class _Builder:
 class SasTask:
     text: str  # Fast Downward's SAS format, version 3
     n_operators: int
-    # Per arm that alone delivers some parts: the variables of its own work (turn, its position or
-    # progress, hand, stage, those parts' delivered), a pattern whose database gives the steps
-    # that arm needs at least, whatever the other does (planner config "arm-pdbs").
+    # Per arm, the variables of its own work, a pattern whose database gives the steps that arm
+    # needs at least, whatever the other does (planner config "arm-pdbs"): turn, its position,
+    # hand, stage and delivered of the parts only it delivers (arms without such parts: none);
+    # an arm tied to a tour: turn and its progress.
     arm_patterns: tuple[tuple[int, ...], ...] = ()
 
 
@@ -167,11 +168,11 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     def hold(part: str) -> int:
         return 2 + parts.index(part)
 
-    # Per arm, every way to spend a step: (pddl kind, pddl arguments, from cell, to cell, prevail, effects).
     def delivers(arm, piece) -> bool:  # as in the PDDL: the arm can grip at the part's pick and its place
         return not piece.delivered_at_start and all(arm.grip[c] and arm.usable[c]
                                                     for c in (grid.flat(piece.pick), grid.flat(piece.place)))
 
+    # Per arm, every way to spend a step: (pddl kind, pddl arguments, from cell, to cell, prevail, effects).
     def options(arm, skip=frozenset()):
         """skip: parts the arm never picks."""
         name = arm.name

@@ -1,9 +1,9 @@
 """One arm at a time (`--planner split`): a good plan for up to about ten parts from small
 optimal searches.
 
-1. Every part goes to one arm: a part only one arm can carry to that arm, the others to
-   the arm whose load (its parts' pick-to-place moves, plus the six pick and drop steps
-   each) stays the smaller.
+1. Every part goes to one arm, as the lower bound divides them (pickplan.bounds: the
+   division in which the busiest arm has the least work, its approaches included; the
+   optimal plan of the sweep's instance 4/10/1 divides them so, a greedy division did not).
 2. The busier arm's tour over its parts is solved optimally on the task of that arm alone
    (pickplan.task.alone: the other arm parked, no collisions).
 3. The other arm's plan is solved optimally around that tour: the joint SAS task in which
@@ -29,13 +29,11 @@ from __future__ import annotations
 import time
 from collections import deque
 
-import numpy as np
-
 from .bounds import balanced_division
 from .errors import InputError
 from .plan import KINDS, steps_from_actions
 from .planner import Outcome, SearchResult, run_planner
-from .task import Task, alone, arms_reversed, move_distances
+from .task import Task, alone, arms_reversed
 
 PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
 
@@ -44,33 +42,17 @@ Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.step
 # was in the way): try the other arm as the leader too.
 LEADER_SLACK = 1.2
 # A* on per-arm pattern databases (planner config arm-pdbs): on these tasks one arm's work is
-# separate or fixed, and the databases make A* 3-6x faster than SymK and blind A* side by side
-# (--planner optimal-small), which pay set-up or expansions (docs/benchmarks.md, session 5).
+# separate or fixed, and the databases make split about 4x (2-11x) faster than part tasks by
+# SymK and blind A* side by side (--planner optimal-small), which pay set-up or expansions
+# (docs/benchmarks.md, session 5).
 PART_PLANNER = "arm-pdbs"
 
 
 def assign(task: Task) -> tuple[list[list[str]], list[float]]:
-    """Per arm, the names of the parts it carries, and its load (its parts' pick-to-place
-    moves plus six pick and drop steps each). The division is the lower bound's
-    (pickplan.bounds.balanced_division: the busiest arm's work the least, approaches
-    included); where there are too many parts for it, greedily: parts one arm alone can
-    carry first, each part to the arm whose load stays the smaller."""
-    grid = task.grid
-    pieces = sorted((p for p in task.pieces if not p.delivered_at_start), key=lambda p: len(p.carriers))
-    picks, places = [grid.flat(p.pick) for p in pieces], [grid.flat(p.place) for p in pieces]
-    carry = [move_distances(grid, task.moves, arm, picks)[np.arange(len(pieces)), places] + 6 for arm in task.arms]
-    index = {arm.name: n for n, arm in enumerate(task.arms)}
-    division = balanced_division(task)
-    load = [0.0, 0.0]
-    parts: list[list[str]] = [[], []]
-    for row, piece in enumerate(pieces):
-        if division is not None:
-            n = division[piece.name]
-        else:
-            n = min((index[name] for name in piece.carriers), key=lambda n: load[n] + carry[n][row])
-        load[n] += carry[n][row]
-        parts[n].append(piece.name)
-    return parts, load
+    """Per arm, the names of the parts it carries and its work on them, as the lower bound
+    divides them (pickplan.bounds.balanced_division)."""
+    division, work = balanced_division(task)
+    return [[name for name, arm in division.items() if arm == n] for n in range(len(task.arms))], work
 
 
 def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
