@@ -71,9 +71,11 @@ def _work(task: Task):
     every = np.arange(len(pieces))
     for a, arm in enumerate(task.arms):
         carried = np.array([arm.name in p.carriers for p in pieces], dtype=bool)
-        from_start = move_distances(grid, task.moves, arm, grid.flat(arm.start))[picks]
-        carry = 2 * PHASE_STEPS + move_distances(grid, task.moves, arm, picks)[every, places]
-        between = move_distances(grid, task.moves, arm, places)[:, picks]  # [q, n]: place of q to pick of n
+        # one breadth-first search from the start, every pick and every place
+        rows = move_distances(grid, task.moves, arm, np.concatenate([[grid.flat(arm.start)], picks, places]))
+        from_start = rows[0, picks]
+        carry = 2 * PHASE_STEPS + rows[1 + every, places]
+        between = rows[1 + len(pieces) + every][:, picks]  # [q, n]: place of q to pick of n
         np.fill_diagonal(between, np.inf)
         approach = np.minimum(from_start, between.min(axis=0, initial=np.inf))
         finish[a, carried] = (from_start + carry)[carried]

@@ -197,7 +197,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
                    [(stage[name], stage_value("pick-descended"), stage_value("pick-closed"))])
             yield ("pick-rise", at_pick, pick, pick, [],
                    [(stage[name], stage_value("pick-closed"), 0), (hand[name], 1, hold(p)), *freed])
-            if not (arm.grip[place] and arm.usable[place]):
+            if not delivers(arm, piece):
                 continue
             yield ("drop-descend", at_place, place, place, [(hand[name], hold(p))],
                    [(vacant[place], YES, NO),
