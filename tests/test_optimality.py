@@ -184,6 +184,25 @@ def test_lower_bound_counts_each_arms_approach_to_its_parts(tmp_path):
     assert optimal_makespan(scene, database) == 16
 
 
+def test_lower_bound_is_the_lone_arms_best_tour_in_the_order_the_parts_allow(tmp_path):
+    """Only the right arm works, and part a's place is where b lies, so b goes first: 3 moves
+    to b, pick, 2 moves, drop (11), 4 moves back to a, pick, 2 moves, drop (12). The bound is
+    that tour, 23 steps, the optimum (a first would take 17, were b not in its way)."""
+    db = open_db(nx=1, ny=7)
+    db.reach["left"][:] = False
+    db.reach["left"][0, 6, 0] = True
+    folder = db.write(tmp_path / "db")
+    path = write_scene(tmp_path / "scene.yaml", folder, mode=1,
+                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
+                             {"name": "left", "start_mm": db.xyz(0, 6, 0)}],
+                       pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(0, 3)},
+                               {"name": "b", "pick_mm": db.xy(0, 3), "place_mm": db.xy(0, 5)}])
+    scene = pickplan.load_scene(path)
+    database = pickplan.load_database(scene.database)
+    assert pickplan.prepare(scene, database).lower_bound == 23
+    assert optimal_makespan(scene, database) == 23
+
+
 def test_the_bounds_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
     """pickplan.split divides the parts as the bound does (pickplan.bounds.balanced_division):
     parts only the right arm reaches go to it; the part both reach goes to the idle left arm,

@@ -1,17 +1,26 @@
 """A cheap admissible lower bound on the makespan, from the task alone (no search).
 
-Every argument ignores the other arms' obstruction (so it can only underestimate):
-- every part p is carried by one arm a that must reach p, pick it (3 steps),
-  carry it and drop it (3 steps): at least min_a d_a(start_a, pick) + 3 +
-  d_a(pick, place) + 3 steps pass before p is delivered;
-- an arm handles its parts one after another. Before picking p it arrives at
-  p's pick waypoint from its start or from the place of another part it carried,
-  so it spends at least approach_a(p) = min(d_a(start_a, pick_p), min over other
-  parts q of d_a(place_q, pick_p)) moving there, then 3 + d_a(pick, place) + 3
-  steps on p itself. Each arm is busy for at least the sum of these over the
-  parts it carries; the makespan is at least the busiest arm's sum, for the best
-  division of the parts between the arms (all divisions tried while there are at
-  most 2^12 of them; beyond that, the total divided by the number of arms).
+Every argument ignores the other arms' obstruction (so it can only underestimate). A part
+is picked by the arm that delivers it (drops happen only at the part's place), so every
+plan divides the parts between the arms, and each arm then does by itself at least the
+work of the best tour over its parts:
+
+- the tour bound (at most MAX_DIVISIONS divisions, so 12 parts on two arms): an arm alone
+  delivers its parts one after another (it holds one at a time): from its start to the
+  first part's pick, 3 steps to pick it, its carry to the place, 3 steps to drop it, on
+  to the next part's pick, and so on. The least such tour for every set of parts comes
+  from one Held-Karp dynamic programme per arm (2^n sets x n last parts), which also
+  keeps the one precedence an arm alone must obey: a part lying at another part's place
+  is picked before that part is dropped. The makespan is at least the longest of the
+  arms' least tours, for the best division.
+- beyond that, a looser one: every part p is carried by one arm a, which must reach p,
+  pick it, carry it and drop it (at least min_a d_a(start_a, pick) + 3 + d_a(pick, place)
+  + 3 steps); before picking p it arrives at p's pick from its start or from the place
+  of another part, so it spends at least approach_a(p) = min(d_a(start_a, pick_p), min
+  over other parts q of d_a(place_q, pick_p)) moving there, then 3 + d_a(pick, place) + 3
+  steps on p itself, and the busiest arm's sum of these is at least the total divided
+  by the number of arms.
+
 d_a is the number of moves between two waypoints in arm a's reachable grid.
 """
 
@@ -19,76 +28,131 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from .task import Task, move_distances
+from .task import Task, TaskPiece, move_distances
 
 PHASE_STEPS = 3
 MAX_DIVISIONS = 4096
 
 
+@dataclass(frozen=True)
+class Divisions:
+    """Every division of the parts still to deliver between the arms, with its tour bound."""
+
+    pieces: list[TaskPiece]
+    arm_of: np.ndarray  # int [division, part]: the arm that carries the part
+    tours: np.ndarray  # float [arm, division]: the arm's least tour over its parts (inf: it cannot carry one)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """float [division]: no plan that divides the parts so is shorter."""
+        return self.tours.max(axis=0)
+
+
 def makespan_lower_bound(task: Task) -> int:
+    divisions = division_bounds(task)
+    if divisions is not None:
+        return int(divisions.bounds.min()) if len(divisions.pieces) else 0
     pieces, finish, busy = _work(task)
-    if not pieces:
-        return 0
-    bound = finish.min(axis=0).max()
-    if (loads := _division_loads(busy)) is not None:
-        bound = max(bound, loads[1].max(axis=0).min())
-    else:
-        bound = max(bound, math.ceil(busy.min(axis=0).sum() / len(task.arms)))
-    return int(bound)
+    return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms))))
+
+
+def division_bounds(task: Task) -> Divisions | None:
+    """The tour bound of every division (None beyond MAX_DIVISIONS)."""
+    pieces = _pending(task)
+    if len(task.arms) ** len(pieces) > MAX_DIVISIONS:
+        return None
+    arm_of = np.array(list(itertools.product(range(len(task.arms)), repeat=len(pieces))),
+                      dtype=np.intp).reshape(-1, len(pieces))
+    bits = 1 << np.arange(len(pieces))
+    tours = np.stack([tour_steps(task, a, pieces)[(arm_of == a) @ bits] for a in range(len(task.arms))])
+    return Divisions(pieces, arm_of, tours)
 
 
 def balanced_division(task: Task) -> tuple[dict[str, int], list[float]]:
     """A division of the parts still to deliver between the arms (part name -> arm index)
     and each arm's work in it (as above). While there are at most MAX_DIVISIONS, the one
-    the bound rests on: the busiest arm's work the least, ties to the least total work.
-    Beyond, greedily: parts fewer arms can carry first, each to the arm whose work stays
-    the smaller."""
+    the bound rests on: the longest least tour the least, ties to the least total.
+    Beyond, greedily: parts fewer arms can carry first, each to the arm whose work (its
+    approaches and carries) stays the smaller."""
+    divisions = division_bounds(task)
+    if divisions is not None:
+        tours = divisions.tours
+        best = np.lexsort((tours.sum(axis=0), divisions.bounds))[0]
+        return ({p.name: int(a) for p, a in zip(divisions.pieces, divisions.arm_of[best])},
+                [float(t) for t in tours[:, best]])
     pieces, _, busy = _work(task)
-    if (loads := _division_loads(busy)) is not None:
-        divisions, per_arm = loads
-        chosen = divisions[np.lexsort((per_arm.sum(axis=0), per_arm.max(axis=0)))[0]]
-    else:
-        chosen, work = np.zeros(len(pieces), np.intp), np.zeros(len(task.arms))
-        for n in sorted(range(len(pieces)), key=lambda n: np.isfinite(busy[:, n]).sum()):
-            chosen[n] = np.argmin(work + busy[:, n])
-            work[chosen[n]] += busy[chosen[n], n]
-    work = [float(busy[a, chosen == a].sum()) for a in range(len(task.arms))]
-    return {p.name: int(a) for p, a in zip(pieces, chosen)}, work
+    chosen, work = np.zeros(len(pieces), np.intp), np.zeros(len(task.arms))
+    for n in sorted(range(len(pieces)), key=lambda n: np.isfinite(busy[:, n]).sum()):
+        chosen[n] = np.argmin(work + busy[:, n])
+        work[chosen[n]] += busy[chosen[n], n]
+    return {p.name: int(a) for p, a in zip(pieces, chosen)}, [float(w) for w in work]
+
+
+def tour_steps(task: Task, arm: int, pieces: list[TaskPiece]) -> np.ndarray:
+    """float [2^n]: the least steps in which the arm alone delivers the parts of each set
+    (bit k: pieces[k]), inf where it cannot carry one of them. Held-Karp over (set, last
+    part delivered), built up by set size."""
+    n = len(pieces)
+    if n == 0:
+        return np.zeros(1)
+    from_start, carry, between = _distances(task, arm, pieces)
+    bits = 1 << np.arange(n)
+    # a part lying at another part's place must be picked before that part is dropped there
+    blocked_by = np.array([sum(int(bits[q]) for q, other in enumerate(pieces) if other.place == p.pick)
+                           for p in pieces], dtype=np.int64)
+    last = np.full((1 << n, n), np.inf)  # [set, k]: least steps to deliver the set, part k last
+    last[bits, np.arange(n)] = from_start + carry
+    sets = np.arange(1 << n)
+    size = ((sets[:, None] >> np.arange(n)) & 1).sum(axis=1)
+    for r in range(1, n):
+        done = sets[size == r]
+        # [set, k]: steps to deliver the set, then go on to k's pick and deliver k
+        then = (last[done][:, :, None] + between[None]).min(axis=1) + carry
+        rows, k = np.nonzero(((done[:, None] & bits) == 0) & ((done[:, None] & blocked_by) == 0))
+        after = done[rows] | bits[k]
+        last[after, k] = np.minimum(last[after, k], then[rows, k])
+    tours = last.min(axis=1)
+    tours[0] = 0
+    return tours
+
+
+def _pending(task: Task) -> list[TaskPiece]:
+    return [p for p in task.pieces if not p.delivered_at_start]
+
+
+def _distances(task: Task, arm: int, pieces: list[TaskPiece]):
+    """Per part, for one arm: moves from its start to the pick, steps to carry it (pick, move,
+    drop), and [q, n] moves from q's place to n's pick (inf on the diagonal and for parts
+    it cannot carry)."""
+    grid, spec = task.grid, task.arms[arm]
+    picks = np.array([grid.flat(p.pick) for p in pieces], dtype=np.intp)
+    places = np.array([grid.flat(p.place) for p in pieces], dtype=np.intp)
+    every = np.arange(len(pieces))
+    # one breadth-first search from the start, every pick and every place
+    rows = move_distances(grid, task.moves, spec, np.concatenate([[grid.flat(spec.start)], picks, places]))
+    carried = np.array([spec.name in p.carriers for p in pieces], dtype=bool)
+    from_start = np.where(carried, rows[0, picks], np.inf)
+    carry = 2 * PHASE_STEPS + rows[1 + every, places]
+    between = rows[1 + len(pieces) + every][:, picks]
+    np.fill_diagonal(between, np.inf)
+    between[~carried] = np.inf
+    between[:, ~carried] = np.inf
+    return from_start, carry, between
 
 
 def _work(task: Task):
     """The parts still to deliver and, per arm and part, the steps to finish it alone and the
     steps the arm is busy with it (inf: it cannot carry it)."""
-    grid = task.grid
-    pieces = [p for p in task.pieces if not p.delivered_at_start]
-    picks = np.array([grid.flat(p.pick) for p in pieces], dtype=np.intp)
-    places = np.array([grid.flat(p.place) for p in pieces], dtype=np.intp)
+    pieces = _pending(task)
     finish = np.full((len(task.arms), len(pieces)), np.inf)
     busy = np.full((len(task.arms), len(pieces)), np.inf)
-    every = np.arange(len(pieces))
-    for a, arm in enumerate(task.arms):
-        carried = np.array([arm.name in p.carriers for p in pieces], dtype=bool)
-        # one breadth-first search from the start, every pick and every place
-        rows = move_distances(grid, task.moves, arm, np.concatenate([[grid.flat(arm.start)], picks, places]))
-        from_start = rows[0, picks]
-        carry = 2 * PHASE_STEPS + rows[1 + every, places]
-        between = rows[1 + len(pieces) + every][:, picks]  # [q, n]: place of q to pick of n
-        np.fill_diagonal(between, np.inf)
+    for a in range(len(task.arms)):
+        from_start, carry, between = _distances(task, a, pieces)
         approach = np.minimum(from_start, between.min(axis=0, initial=np.inf))
-        finish[a, carried] = (from_start + carry)[carried]
-        busy[a, carried] = (approach + carry)[carried]
+        finish[a] = from_start + carry
+        busy[a] = approach + carry
     return pieces, finish, busy
-
-
-def _division_loads(busy: np.ndarray):
-    """Every division of the parts between the arms ([division, part] -> arm) and each arm's
-    work in it ([arm, division]); None beyond MAX_DIVISIONS."""
-    n_arms, n_parts = busy.shape
-    if n_arms ** n_parts > MAX_DIVISIONS:
-        return None
-    divisions = np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(
-        n_arms ** n_parts, n_parts)
-    return divisions, np.stack([np.where(divisions == a, busy[a], 0).sum(axis=1) for a in range(n_arms)])
