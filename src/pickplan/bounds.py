@@ -55,7 +55,7 @@ class Divisions:
 def makespan_lower_bound(task: Task) -> int:
     divisions = division_bounds(task)
     if divisions is not None:
-        return int(divisions.bounds.min()) if len(divisions.pieces) else 0
+        return int(divisions.bounds.min())
     pieces, finish, busy = _work(task)
     return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms))))
 
@@ -63,10 +63,8 @@ def makespan_lower_bound(task: Task) -> int:
 def division_bounds(task: Task) -> Divisions | None:
     """The tour bound of every division (None beyond MAX_DIVISIONS)."""
     pieces = _pending(task)
-    if len(task.arms) ** len(pieces) > MAX_DIVISIONS:
+    if (arm_of := _every_division(len(task.arms), len(pieces))) is None:
         return None
-    arm_of = np.array(list(itertools.product(range(len(task.arms)), repeat=len(pieces))),
-                      dtype=np.intp).reshape(-1, len(pieces))
     bits = 1 << np.arange(len(pieces))
     tours = np.stack([tour_steps(task, a, pieces)[(arm_of == a) @ bits] for a in range(len(task.arms))])
     return Divisions(pieces, arm_of, tours)
@@ -74,22 +72,30 @@ def division_bounds(task: Task) -> Divisions | None:
 
 def balanced_division(task: Task) -> tuple[dict[str, int], list[float]]:
     """A division of the parts still to deliver between the arms (part name -> arm index)
-    and each arm's work in it (as above). While there are at most MAX_DIVISIONS, the one
-    the bound rests on: the longest least tour the least, ties to the least total.
-    Beyond, greedily: parts fewer arms can carry first, each to the arm whose work (its
-    approaches and carries) stays the smaller."""
-    divisions = division_bounds(task)
-    if divisions is not None:
-        tours = divisions.tours
-        best = np.lexsort((tours.sum(axis=0), divisions.bounds))[0]
-        return ({p.name: int(a) for p, a in zip(divisions.pieces, divisions.arm_of[best])},
-                [float(t) for t in tours[:, best]])
+    and each arm's work in it: its approaches and carries, as in the looser bound. While
+    there are at most MAX_DIVISIONS, the one in which the busiest arm's work is the least,
+    ties to the least total; beyond, greedily: parts fewer arms can carry first, each to
+    the arm whose work stays the smaller. (Not the division of the least tours: on the
+    sweep's seed-1 10-part instances that one puts the arms in each other's way, and
+    split's plans from it took 1.7x the optimum, against 1.04x from this one.)"""
     pieces, _, busy = _work(task)
-    chosen, work = np.zeros(len(pieces), np.intp), np.zeros(len(task.arms))
-    for n in sorted(range(len(pieces)), key=lambda n: np.isfinite(busy[:, n]).sum()):
-        chosen[n] = np.argmin(work + busy[:, n])
-        work[chosen[n]] += busy[chosen[n], n]
-    return {p.name: int(a) for p, a in zip(pieces, chosen)}, [float(w) for w in work]
+    if (arm_of := _every_division(len(task.arms), len(pieces))) is not None:
+        per_arm = np.stack([np.where(arm_of == a, busy[a], 0).sum(axis=1) for a in range(len(task.arms))])
+        chosen = arm_of[np.lexsort((per_arm.sum(axis=0), per_arm.max(axis=0)))[0]]
+    else:
+        chosen, work = np.zeros(len(pieces), np.intp), np.zeros(len(task.arms))
+        for n in sorted(range(len(pieces)), key=lambda n: np.isfinite(busy[:, n]).sum()):
+            chosen[n] = np.argmin(work + busy[:, n])
+            work[chosen[n]] += busy[chosen[n], n]
+    work = [float(busy[a, chosen == a].sum()) for a in range(len(task.arms))]
+    return {p.name: int(a) for p, a in zip(pieces, chosen)}, work
+
+
+def _every_division(n_arms: int, n_parts: int) -> np.ndarray | None:
+    """int [division, part] -> arm: every division; None beyond MAX_DIVISIONS."""
+    if n_arms ** n_parts > MAX_DIVISIONS:
+        return None
+    return np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(-1, n_parts)
 
 
 def tour_steps(task: Task, arm: int, pieces: list[TaskPiece]) -> np.ndarray:
