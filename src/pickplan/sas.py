@@ -109,7 +109,8 @@ BUSY_KINDS = ("pick-descend", "pick-close", "drop-descend", "drop-open")  # an a
 FollowStep = tuple[str, "str | None", int]  # (PDDL action kind, part or None, flat cell after the step)
 
 
-def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] | None = None) -> SasTask:
+def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] | None = None,
+              pickers: dict[str, int] | None = None) -> SasTask:
     """The SAS task equivalent to the joint encoding's rendered PDDL for this task.
     `collisions` says how a second-arm operator knows that it ends clear of the first arm:
     - "waypoints": one operator per first-arm waypoint it may end beside, as the PDDL
@@ -126,7 +127,9 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     `follow`, if given, ties the second arm to those steps, in order, with waits where it
     may wait (not between the phases of a pick or drop): its position variable becomes the
     number of steps done, and the first arm plans around it (pickplan.split). Not with
-    swap guards."""
+    swap guards.
+    `pickers`, if given, names for every part the only arm (index) that may pick it: the
+    task of one division of the parts between the arms (pickplan.division)."""
     assert len(task.arms) == 2, "the joint encoding has two arms"
     if collisions not in COLLISION_FORMS:
         raise ValueError(f"collisions: '{collisions}' is none of {', '.join(COLLISION_FORMS)}")
@@ -212,6 +215,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     if follow is not None and guards:
         raise ValueError("follow: the task has swap guards (swaps forbidden where the arms could swap)")
     followed = frozenset(part for _, part, _ in follow or [] if part is not None)
+    others = [frozenset(p for p, n in (pickers or {}).items() if n != own) for own in range(2)]
     swap_moves = {(f, t) for f, t, _ in guards}
     # After first-move-into, (next-into a w from) replaces (next a w): into = the move's origin.
     into = b.var(f"into-{a}", ["<none of those>", *(f"Atom next-into({a}, {names[t]}, "
@@ -241,7 +245,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
                 changed.append((var, before, after))
         return changed
 
-    for kind, args, f, t, prevail, effects in options(first, skip=followed):
+    for kind, args, f, t, prevail, effects in options(first, skip=followed | others[0]):
         if (f, t) in swap_moves:
             continue  # declared by first-move-past / first-move-into below
         moved = first_moved(f, t) if f != t else []
@@ -301,7 +305,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
 
     def free_second():
         """The second arm's steps: (kind, arguments, cell after, preconditions, effects)."""
-        for kind, args, f, t, prevail, effects in options(second):
+        for kind, args, f, t, prevail, effects in options(second, skip=others[1]):
             moved = [(pos[x], cell_value(x, f), cell_value(x, t))] if f != t else []
             stays = [] if f != t else [(pos[x], cell_value(x, f))]
             yield kind, args, t, [*stays, *prevail], [*moved, *effects]
@@ -339,8 +343,9 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     goal = [(turn, 0), *((delivered[p], YES) for p in parts), *((hand[arm.name], 0) for arm in task.arms)]
     if follow is not None:  # implied by the parts delivered; said outright, it informs heuristics
         goal.append((pos[x], len(follow)))
-    carried = [{p.name for p in task.pieces if delivers(first, p) and p.name not in followed},
-               followed if follow is not None else {p.name for p in task.pieces if delivers(second, p)}]
+    carried = [{p.name for p in task.pieces if delivers(first, p) and p.name not in followed | others[0]},
+               followed if follow is not None else
+               {p.name for p in task.pieces if delivers(second, p) and p.name not in others[1]}]
     patterns = []
     for n, arm in enumerate(task.arms):
         if arm is second and follow is not None:
