@@ -62,11 +62,13 @@ CASES = [  # (seed, mode, layers, pieces)
 # forbidden exercise the swap rule of both encodings (joint: its swap guards). joint is solved
 # both by Fast Downward's translator (files) and by pickplan's own grounding (sas), in both of
 # its collision forms: SymK reads the one with axioms, blind A* and A* on the per-arm pattern
-# databases (parts only one arm can carry) the one with areas.
+# databases (parts only one arm can carry) the one with areas. optimal on the sas route is
+# fast's plan, then A* over the divisions of the parts (pickplan.divisions); on the files
+# route, SymK.
 ROUTES = [("substep", "forbid", "files", "optimal"), ("substep", "allow", "files", "optimal"),
           ("joint", "allow", "files", "optimal"), ("joint", "forbid", "files", "optimal"),
           *((("joint", swaps, "sas", planner) for swaps in ("allow", "forbid")
-             for planner in ("symk-bd", "blind", "arm-pdbs")))]
+             for planner in ("optimal", "symk-bd", "blind", "arm-pdbs")))]
 
 
 @pytest.mark.parametrize("encoding,swaps,via,planner", ROUTES)
@@ -97,7 +99,8 @@ def corridor_db() -> SyntheticDb:
     return db
 
 
-@pytest.mark.parametrize("encoding,via,planner", [("joint", "sas", "symk-bd"), ("joint", "sas", "blind"),
+@pytest.mark.parametrize("encoding,via,planner", [("joint", "sas", "optimal"), ("joint", "sas", "symk-bd"),
+                                                  ("joint", "sas", "blind"),
                                                   ("joint", "files", "optimal"), ("joint", "up", "optimal"),
                                                   ("substep", "files", "optimal")])
 @pytest.mark.parametrize("swaps", ["forbid", "allow"])
@@ -152,9 +155,7 @@ def test_lower_bound_is_tight_for_one_unhindered_part(tmp_path):
 @pytest.mark.parametrize("seed", range(6))
 def test_lower_bound_never_exceeds_the_exhaustive_optimum_with_several_parts(tmp_path, seed):
     """Three or four parts, where the bound divides the parts between the arms."""
-    rng = np.random.default_rng(seed)
-    db = random_db(rng, nx=2, ny=4, p_reach=1.0, p_free=0.9)
-    path = random_scene(tmp_path, rng, db, mode=2, n_pieces=3 + seed % 2)
+    path = several_parts_scene(tmp_path, seed)
     scene = pickplan.load_scene(path)
     database = pickplan.load_database(scene.database)
     try:
@@ -163,6 +164,45 @@ def test_lower_bound_never_exceeds_the_exhaustive_optimum_with_several_parts(tmp
         pytest.skip("a random scene pickplan rejects on its face")
     optimum = optimal_makespan(scene, database)
     assert optimum is None or bound <= optimum
+
+
+def several_parts_scene(tmp_path, seed):
+    """Three or four parts on a cell where both arms reach everything: many divisions."""
+    rng = np.random.default_rng(seed)
+    db = random_db(rng, nx=2, ny=4, p_reach=1.0, p_free=0.9)
+    return random_scene(tmp_path, rng, db, mode=2, n_pieces=3 + seed % 2)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_divisions_find_the_optimum_with_no_plan_to_beat(tmp_path, seed):
+    """The division searches alone (no plan from fast to beat) find and prove the optimum."""
+    from pickplan.bounds import division_bounds
+    from pickplan.divisions import prove
+    from pickplan.plan import steps_from_actions
+
+    path = several_parts_scene(tmp_path, seed)
+    scene = pickplan.load_scene(path)
+    database = pickplan.load_database(scene.database)
+    try:
+        task = pickplan.prepare(scene, database).task
+    except pickplan.InputError:
+        pytest.skip("a random scene pickplan rejects on its face")
+    proof = prove(task, division_bounds(task), None)
+    assert proof.proven
+    assert proof.makespan == optimal_makespan(scene, database)
+    if proof.makespan is not None:
+        assert len(steps_from_actions(task, "joint", proof.actions)) == proof.makespan
+
+
+def test_divisions_left_unsettled_prove_nothing(tmp_path):
+    """A search that cannot run (no memory) or is cut off (no time) leaves no proof."""
+    from pickplan.bounds import division_bounds
+    from pickplan.divisions import prove
+
+    task = pickplan.prepare(several_parts_scene(tmp_path, 0)).task
+    for limits in ({"memory_limit_mb": 1}, {"time_limit": 0}):
+        proof = prove(task, division_bounds(task), None, **limits)
+        assert not proof.proven and proof.stats["unsettled"] > 0, limits
 
 
 def test_lower_bound_counts_each_arms_approach_to_its_parts(tmp_path):

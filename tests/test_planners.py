@@ -62,14 +62,16 @@ def test_the_memory_limit_holds_with_and_without_the_driver(tmp_path, name):
 
 
 def test_portfolio_reports_the_winner_and_the_other_members(tmp_path):
-    solution = pickplan.solve(small_scene(tmp_path), planner="optimal", time_limit=120)
+    # (on the files route: the sas route's optimal on two arms is pickplan.divisions, no portfolio)
+    solution = pickplan.solve(small_scene(tmp_path), planner="optimal", via="files", time_limit=120)
     members = solution.search.stats["members"]
     assert set(members) == set(PLANNERS["optimal"].members)
     assert members[solution.search.stats["winner"]] == "solved-optimally"
     assert solution.search.config == CONFIGS[solution.search.stats["winner"]].label
 
 
-def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(published_4_parts):
+@pytest.mark.parametrize("via", ["auto", "files"])  # fast's plan, then the divisions; LAMA and SymK racing
+def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(published_4_parts, via):
     scene = pickplan.load_scene(published_4_parts)
     db = pickplan.load_database(scene.database)
     reported = []
@@ -78,15 +80,37 @@ def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(publi
         pickplan.check(plan, scene, db)  # already checked by pickplan; re-checked here as a user would
         reported.append(plan)
 
-    solution = pickplan.solve(scene, database=db, planner="anytime", time_limit=240, on_plan=on_plan)
+    solution = pickplan.solve(scene, database=db, planner="anytime", time_limit=240, on_plan=on_plan, via=via)
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY, solution.search.log[-2000:]
     assert solution.plan.optimal and solution.plan.makespan == 46
     makespans = [p.makespan for p in reported]
     assert makespans and makespans == sorted(set(makespans), reverse=True)  # strictly better each time
     assert makespans[-1] == 46
-    assert reported[0].planner.engine == "split"  # two arms: fast's plan comes first
+    assert (reported[0].planner.engine == "split") == (via == "auto")  # two arms: fast's plan comes first
     times = [p.planner.time_s for p in reported]
     assert times == sorted(times)
+
+
+# The sweep's instance 2/2/0 (mode 2): fast's plan takes 19 steps, the optimum 18.
+FAST_SHORT_OF_OPTIMAL = {
+    "arms": [{"name": "right", "start_mm": [300, -450, 180]}, {"name": "left", "start_mm": [500, 250, 180]}],
+    "pieces": [{"name": "p0", "pick_mm": [500, -250], "place_mm": [200, 450]},
+               {"name": "p1", "pick_mm": [400, -50], "place_mm": [400, -150]}],
+}
+
+
+def test_the_divisions_find_what_fast_missed_and_anytime_reports_both(tmp_path, seed_db):
+    scene = write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL)
+    fast = pickplan.solve(scene, planner="fast")
+    assert fast.plan.makespan == 19 and not fast.plan.optimal  # guard: fast's plan is not the best here
+    reported = []
+    solution = pickplan.solve(scene, planner="anytime", time_limit=120, on_plan=reported.append)
+    assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and solution.plan.makespan == 18
+    assert [p.makespan for p in reported] == [19, 18]
+    assert [p.planner.engine for p in reported] == ["split", "divisions (sas)"]
+    optimal = pickplan.solve(scene, planner="optimal", time_limit=120)
+    assert optimal.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and optimal.plan.makespan == 18
+    assert optimal.search.stats["plan to beat"] == 19 and optimal.search.stats["unsettled"] == 0
 
 
 def test_anytime_cli_keeps_a_validated_plan_on_disk_at_every_write(published_4_parts, tmp_path, capsys, monkeypatch):
@@ -195,7 +219,7 @@ def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_
 
     prepared = pickplan.prepare(write_scene(tmp_path / "published4.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS))
     task = prepared.task
-    best = pickplan.solve(prepared, time_limit=120)
+    best = pickplan.solve(prepared, planner="symk-bd", time_limit=120)  # one search: its actions
     assert best.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
     steps = steps_from_actions(task, "joint", best.search.actions)
     follow = [(PDDL_KINDS[(kind, phase)], part, task.grid.flat(cell))

@@ -52,10 +52,13 @@ class Divisions:
         return self.tours.max(axis=0)
 
 
-def makespan_lower_bound(task: Task) -> int:
+def makespan_lower_bound(task: Task) -> int | None:
+    """The bound; None where it proves that no plan exists: in every division some arm cannot
+    deliver its parts in any order (parts that must each be picked before the other's drop)."""
     divisions = division_bounds(task)
     if divisions is not None:
-        return int(divisions.bounds.min())
+        bound = divisions.bounds.min()
+        return int(bound) if np.isfinite(bound) else None
     pieces, finish, busy = _work(task)
     return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms))))
 
@@ -95,7 +98,8 @@ def _every_division(n_arms: int, n_parts: int) -> np.ndarray | None:
     """int [division, part] -> arm: every division; None beyond MAX_DIVISIONS."""
     if n_arms ** n_parts > MAX_DIVISIONS:
         return None
-    return np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(-1, n_parts)
+    return np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(
+        n_arms ** n_parts, n_parts)
 
 
 def tour_steps(task: Task, arm: int, pieces: list[TaskPiece]) -> np.ndarray:

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bounds import makespan_lower_bound
+from .bounds import Divisions, division_bounds, makespan_lower_bound
 from .database import Database, load_database
 from .errors import InputError, PickplanError
 from .fileformat import write_files  # noqa: F401  (part of the pipeline's API: pickplan.write_files)
@@ -37,7 +37,7 @@ class Prepared:
     database: Database
     task: Task
     pddl: PddlFiles
-    lower_bound: int  # admissible, from the task alone (pickplan.bounds)
+    lower_bound: int | None  # admissible, from the task alone (pickplan.bounds); None: it proves no plan exists
     timings: dict = field(default_factory=dict)
 
 
@@ -99,9 +99,16 @@ def solve(
     them; plan.planner.time_s is the time since the planner started). The last call may
     still say optimal=False: Solution.plan is the final word."""
     prepared = scene if isinstance(scene, Prepared) else prepare(scene, database, encoding)
+    if prepared.lower_bound is None:
+        search = SearchResult(Outcome.UNSOLVABLE, None, "lower bound", "no division of the parts between the arms "
+                              "lets each arm deliver its own (pickplan.bounds)", 0.0)
+        return Solution(Outcome.UNSOLVABLE, None, prepared, search, dict(prepared.timings))
     planner_start = time.perf_counter()
     head_start = None  # anytime on two arms: fast's plan first (at most half the time), then the race
     two_arms = len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint"
+    if two_arms and planner in ("optimal", "anytime") and via in ("auto", "sas") and \
+            (divisions := division_bounds(prepared.task)) is not None:
+        return _proven_by_divisions(prepared, divisions, time_limit, memory_limit_mb, on_plan)
     # (on the files and up routes split's part tasks go through the translator: too slow for a head start)
     if two_arms and (planner == "fast" or planner == "anytime" and via in ("auto", "sas")):
         share = time_limit if planner == "fast" or time_limit is None else time_limit / 2
@@ -194,6 +201,55 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
             time_limit = time_left(time_limit, started)
         return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split")
     return solve_split(prepared, time_limit, memory_limit_mb, via)
+
+
+def _proven_by_divisions(prepared: Prepared, divisions: Divisions, time_limit: float | None,
+                         memory_limit_mb: int | None, on_plan: Callable[[Plan], None] | None = None) -> Solution:
+    """--planner optimal and anytime on two arms: fast's plan (at most half the time), then the
+    division searches of pickplan.divisions prove it optimal or find the optimum. on_plan gets
+    fast's plan and every shorter one, checked."""
+    from .divisions import prove
+
+    started = time.perf_counter()
+    head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas")
+    if head.plan is not None and on_plan is not None:
+        on_plan(head.plan)
+    to_beat = head.plan.makespan if head.plan is not None else None
+    timings = dict(prepared.timings)
+
+    def info(config: str, stats: dict) -> PlannerInfo:
+        return PlannerInfo(engine="divisions (sas)", config=config, time_s=round(time.perf_counter() - started, 3),
+                           stats=stats)
+
+    def better(actions: list[str]) -> None:
+        on_plan(_checked_plan(prepared, actions, False, info("A* on a division of the parts (pickplan.divisions)",
+                                                             {}), {}))
+
+    beat = f"fast's plan ({head.search.engine})" if head.plan is not None else "no plan"
+    if head.plan is not None and head.plan.optimal:  # as short as the lower bound: nothing to search
+        proof = None
+        config, stats = f"{beat}, as short as the lower bound", {"plan to beat": to_beat}
+    else:
+        proof = prove(prepared.task, divisions, to_beat, time_left(time_limit, started), memory_limit_mb,
+                      better if on_plan is not None else None)
+        config = (f"{beat} to beat, then A* on per-arm pattern databases over {proof.stats['searched']} of "
+                  f"{proof.stats['divisions']} divisions of the parts (pickplan.divisions)")
+        stats = proof.stats | {"plan to beat": to_beat}
+    elapsed = time.perf_counter() - started
+    timings["planner_s"] = elapsed
+    if proof is not None and proof.actions is not None:
+        plan = _checked_plan(prepared, proof.actions, proof.proven, info(config, stats), timings)
+    elif head.plan is not None:  # already checked: it only gains the proof
+        plan = head.plan.model_copy(update={"optimal": head.plan.optimal or proof.proven,
+                                            "planner": info(config, stats)})
+    else:
+        plan = None
+    timed_out = time_limit is not None and elapsed >= time_limit
+    outcome = solved(plan) or (Outcome.UNSOLVABLE if proof.proven else Outcome.TIMEOUT if timed_out else
+                               Outcome.NO_PLAN)
+    search = SearchResult(outcome, proof.actions if proof else None, "divisions (sas)", config, elapsed, stats,
+                          proof.log if proof else head.search.log)
+    return Solution(outcome, plan, prepared, search, timings)
 
 
 def solved(plan: Plan | None) -> Outcome | None:

@@ -135,10 +135,15 @@ class PlannerConfig:
 
 
 PLANNERS = {p.name: p for p in (
-    # SymK's time on one task swings 3x with the variable order its BDD ordering starts from
-    # (docs/benchmarks.md), and neither order wins everywhere: the two cores run both.
-    PlannerConfig("optimal", "proves the least makespan: symbolic bidirectional search (SymK) from two "
-                  "variable orders side by side, the first proof wins", ("symk-bd", "symk-bd-pre")),
+    # On two arms (joint encoding, sas route) with at most 12 parts pickplan.pipeline.solve proves
+    # the optimum division by division instead (pickplan.divisions): fast's plan, then A* on
+    # per-arm pattern databases over the divisions of the parts whose bound is below it.
+    # Elsewhere SymK, whose time on one task swings 3x with the variable order its BDD
+    # ordering starts from (docs/benchmarks.md): the two cores run two orders.
+    PlannerConfig("optimal", "proves the least makespan: on two arms (up to 12 parts) fast's plan, then A* "
+                  "over the divisions of the parts between the arms that could hold a shorter one; otherwise "
+                  "symbolic bidirectional search (SymK) from two variable orders side by side, the first proof "
+                  "wins", ("symk-bd", "symk-bd-pre")),
     # Blind A* has no set-up cost (SymK's is 0.7 s a process) and wins on small tasks.
     PlannerConfig("optimal-small", "proves the least makespan: SymK and blind A* side by side, the first proof "
                   "wins (faster than optimal on small tasks)", ("symk-bd", "blind")),
@@ -225,7 +230,7 @@ def run_planner(
             raise InputError(f"via: the up route returns only a final plan; --planner {planner} reports plans "
                              "as they are found: use --via sas or files")
         return _run_through_up(_up_engine(members[0], memory_limit_mb), pddl, members[0], time_limit)
-    share = int(memory_limit_mb / len(members)) if memory_limit_mb else None
+    share = max(1, int(memory_limit_mb) // len(members)) if memory_limit_mb else None
     if via == "sas" and (sas is None or any(m.sas_collisions not in sas for m in members)):
         forms = ", ".join(sorted({m.sas_collisions for m in members}))
         raise InputError(f"via: the sas route needs the task grounded by pickplan.sas.joint_sas (forms: {forms})")
@@ -237,10 +242,10 @@ def run_planner(
         else:
             pddl_paths = [_write(Path(tmp) / "domain.pddl", pddl.domain), _write(Path(tmp) / "problem.pddl", pddl.problem)]
             inputs = {m.name: pddl_paths for m in members}
-        runs: list[_Run] = []
+        runs: list[PlannerRun] = []
         try:  # started inside: if one member fails to start, the others are killed below
             for n, m in enumerate(members):
-                runs.append(_Run.start(m, inputs[m.name], Path(tmp) / f"{n}-{m.name}", share,
+                runs.append(PlannerRun.start(m, inputs[m.name], Path(tmp) / f"{n}-{m.name}", share,
                                        sas[m.sas_collisions] if via == "sas" else None))
             return _race(runs, start, time_limit, on_plan, f"{'+'.join(m.name for m in members)} ({via})", makespan)
         finally:
@@ -341,8 +346,9 @@ def _up_engine(config: SearchConfig, memory_limit_mb: int | None):
 
 
 @dataclass
-class _Run:
-    """One member's planner process, its files and the plans it has reported so far."""
+class PlannerRun:
+    """One planner process (a portfolio member, or one of pickplan.divisions' searches), its
+    files and the plans it has reported so far."""
 
     config: SearchConfig
     process: subprocess.Popen
@@ -350,10 +356,11 @@ class _Run:
     started: float
     plans_seen: int = 0
     retval: int | None = None
+    sampled_peak_mb: float | None = None
 
     @classmethod
     def start(cls, config: SearchConfig, paths: list[Path], folder: Path, memory_limit_mb: int | None,
-              sas: SasTask | None) -> "_Run":
+              sas: SasTask | None) -> "PlannerRun":
         folder.mkdir(parents=True)
         with open(folder / "log.txt", "w") as log:
             process = planner_command(config, paths, folder / "plan.txt", memory_limit_mb, sas).popen(log, folder)
@@ -376,8 +383,23 @@ class _Run:
     def poll(self) -> bool:
         """True once the process has ended."""
         if self.retval is None:
+            self._sample_peak()
             self.retval = self.process.poll()
         return self.retval is not None
+
+    def peak_mb(self) -> float | None:
+        """The process's peak (virtual) memory: what it reported at its end (Fast Downward and
+        SymK do), else the last of poll()'s samples (a process that was killed reports none)."""
+        reported = _stats(self.log()).get("search_peak_mb")
+        return reported if reported is not None else self.sampled_peak_mb
+
+    def _sample_peak(self) -> None:
+        try:  # Linux; VmPeak only grows, so the last sample before the end is close
+            status = Path(f"/proc/{self.process.pid}/status").read_text()
+        except OSError:
+            return
+        if found := re.search(r"VmPeak:\s+(\d+) kB", status):
+            self.sampled_peak_mb = int(found.group(1)) / 1024
 
     def outcome(self, has_plan: bool) -> Outcome:
         outcome = _EXIT_CODES.get(self.retval, Outcome.ERROR)
@@ -394,6 +416,12 @@ class _Run:
     def log(self) -> str:
         return (self.folder / "log.txt").read_text(errors="replace")
 
+    def f_layer(self) -> int | None:
+        """The f-value A* last reached (Fast Downward prints "f = N" as it starts expanding each
+        new f layer): every state below it has been expanded. None before the first."""
+        layers = re.findall(r"\] f = (\d+),", self.log())
+        return int(layers[-1]) if layers else None
+
     def kill(self) -> None:
         if self.process.poll() is None:
             try:
@@ -407,12 +435,12 @@ class _Run:
 _FAILURE_ORDER = (Outcome.UNSOLVABLE, Outcome.OUT_OF_MEMORY, Outcome.NO_PLAN, Outcome.TIMEOUT, Outcome.ERROR)
 
 
-def _race(runs: list[_Run], start: float, time_limit: float | None, on_plan: PlanCallback | None,
+def _race(runs: list[PlannerRun], start: float, time_limit: float | None, on_plan: PlanCallback | None,
           engine_name: str, makespan: Callable[[list[str]], int]) -> SearchResult:
     """Wait for the members: a proof (optimal plan or proven unsolvable) ends the race at once;
     otherwise every member runs to its end or the time limit, and the shortest plan wins."""
     best: list[str] | None = None
-    best_run: _Run | None = None
+    best_run: PlannerRun | None = None
     outcomes: dict[str, Outcome] = {}
     timed_out = False
     while True:
