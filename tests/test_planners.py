@@ -113,6 +113,30 @@ def test_the_divisions_find_what_fast_missed_and_anytime_reports_both(tmp_path, 
     assert optimal.search.stats["plan to beat"] == 19 and optimal.search.stats["unsettled"] == 0
 
 
+# The sweep's instance 2/6/1 (mode 2): optimum 41 steps, lower bound 36, four divisions.
+SIX_PARTS = {
+    "arms": [{"name": "right", "start_mm": [200, -450, 180]}, {"name": "left", "start_mm": [200, 450, 180]}],
+    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
+        ([400, -250], [600, 150]), ([500, 150], [400, 50]), ([400, 250], [600, -250]),
+        ([500, -250], [400, 350]), ([500, -350], [600, -50]), ([500, 450], [600, 50])])],
+}
+
+
+@pytest.mark.parametrize("knob,value", [("ALIVE_PER_CORE", 1), ("PARKED_SHARE", 0.0001)])
+def test_divisions_still_prove_the_optimum_with_few_searches_alive(tmp_path, seed_db, monkeypatch, knob, value):
+    """One search alive per core (the others wait to start), or no memory for paused searches
+    (each is killed, and its division starts again, deeper, once the others are settled)."""
+    import pickplan.divisions
+    from pickplan.bounds import division_bounds
+
+    monkeypatch.setattr(pickplan.divisions, knob, value)
+    task = pickplan.prepare(write_scene(tmp_path / "six.yaml", seed_db, mode=2, **SIX_PARTS)).task
+    proof = pickplan.divisions.prove(task, division_bounds(task), None, memory_limit_mb=2000)
+    assert proof.proven and proof.makespan == 41, proof.stats
+    if knob == "PARKED_SHARE":
+        assert proof.stats["sent back"] > 0, proof.stats
+
+
 def test_anytime_cli_keeps_a_validated_plan_on_disk_at_every_write(published_4_parts, tmp_path, capsys, monkeypatch):
     out = tmp_path / "out"
     written = pickplan.pipeline.write_files

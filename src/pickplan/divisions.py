@@ -12,13 +12,22 @@ exact remaining work alone, and has only the arms' interference left to search.
 1. A plan to beat: U steps (pickplan.pipeline gives fast's).
 2. Every division gets its tour bound (pickplan.bounds.division_bounds); a division whose
    bound is U or more cannot hold a shorter plan and is never searched.
-3. The others, lowest bound first, one search per core: A* with bound 2U on the division's
-   task (its operators cost 1, one per arm and step: a plan of s steps costs 2s). A plan
-   it finds is that division's least, and U drops to it. A search whose f layer (Fast
-   Downward prints each) reaches 2U has shown that the division holds no plan shorter than
-   U, and is stopped; so is one whose division's bound the lower U now rules out.
+3. The others are searched by A* with bound 2U on the division's task (its operators cost
+   1, one per arm and step: a plan of s steps costs 2s), one search running per core, in
+   step through the f layers, as one A* over all divisions would: a search that starts
+   a layer above the current limit is paused (SIGSTOP) until every live search has got
+   that far; then the limit rises to the next layer and the searches go on (resumed, or
+   started as the limit reaches their division's bound). So the first plan found is
+   the least, and no division is searched deeper than the least plan needs. A plan
+   lowers U; a search whose f layer (Fast Downward prints each) reaches 2U has shown
+   that its division holds no plan shorter than U and is stopped, and so is one whose
+   division's bound the lower U rules out.
 4. When every division is settled, U is the least makespan. A search that runs out of
    memory or time leaves its division unsettled: the best plan then is no proof.
+
+The paused searches may take PARKED_SHARE of the memory limit, the running ones share the
+rest: past their share, the paused searches deepest in f are killed, and their divisions start afresh once all
+others are settled. At most ALIVE_PER_CORE searches per core are alive at once.
 """
 
 from __future__ import annotations
@@ -39,6 +48,8 @@ from .task import Task
 
 SEARCH = CONFIGS["arm-pdbs"]
 COST_PER_STEP = 2  # one unit-cost operator per arm and step
+ALIVE_PER_CORE = 12  # searches alive (running or parked) per core; more divisions wait to start
+PARKED_SHARE = 0.5  # of the memory limit, for the parked searches (the running ones share the rest)
 
 
 @dataclass
@@ -50,7 +61,7 @@ class DivisionProof:
     proven: bool  # no plan is shorter than `makespan` (with makespan None: no plan exists)
     time_s: float
     # divisions (those in which each arm can carry its parts), searched, settled by their bound, unsettled,
-    # search_peak_mb (the largest search's peak memory)
+    # sent back (paused searches killed to free memory), search_peak_mb (the largest search's peak memory)
     stats: dict = field(default_factory=dict)
     log: str = ""  # the last search's Fast Downward log
 
@@ -64,22 +75,64 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
     best = float("inf") if to_beat is None else to_beat
     bounds = divisions.bounds
     order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], divisions.tours[:, d].sum()))
-    queue = [d for d in order if bounds[d] < best]
-    parallel = min(parallel or os.cpu_count() or 1, max(len(queue), 1))
-    share = max(1, memory_limit_mb // parallel) if memory_limit_mb else None
-    stats = {"divisions": len(order), "searched": 0, "settled by bound": len(order) - len(queue), "unsettled": 0}
+    waiting = [d for d in order if bounds[d] < best]
+    parallel = min(parallel or os.cpu_count() or 1, max(len(waiting), 1))
+    share = max(1, int(memory_limit_mb * (1 - PARKED_SHARE) / parallel)) if memory_limit_mb else None
+    stats = {"divisions": len(order), "searched": 0, "settled by bound": len(order) - len(waiting), "unsettled": 0,
+             "sent back": 0}
     actions, log = None, ""
     running: dict[int, PlannerRun] = {}
+    parked: dict[int, PlannerRun] = {}  # paused at an f layer above the limit
+    deferred: dict[int, int] = {}  # divisions whose parked search was killed to free memory -> its f layer
+    alive_max = ALIVE_PER_CORE * parallel
+    limit = COST_PER_STEP * bounds[waiting[0]] if waiting else 0  # the f layer the searches may work in
+
+    def ruled_out(d: int, run: PlannerRun | None = None) -> bool:
+        layer = run.f_layer() if run is not None else None
+        return bounds[d] >= best or layer is not None and layer >= COST_PER_STEP * best
+
+    def settle(d: int, run: PlannerRun) -> None:
+        nonlocal log
+        run.kill()
+        log = run.log()
+        stats["search_peak_mb"] = max(stats.get("search_peak_mb", 0), run.peak_mb() or 0)
+
     with tempfile.TemporaryDirectory(prefix="pickplan-divisions-") as tmp:
         try:
-            while queue or running:
-                while queue and len(running) < parallel:
-                    d = queue.pop(0)
-                    if bounds[d] >= best:  # a plan found since rules it out
-                        stats["settled by bound"] += 1
-                        continue
-                    running[d] = _start(task, divisions, d, best, Path(tmp) / str(d), share)
-                    stats["searched"] += 1
+            while waiting or running or parked or deferred:
+                for d in [d for d in [*waiting, *deferred] if ruled_out(d)]:  # by a plan found since
+                    waiting.remove(d) if d in waiting else deferred.pop(d)
+                    stats["settled by bound"] += 1
+                for d in [d for d, run in parked.items() if ruled_out(d, run)]:
+                    settle(d, parked.pop(d))
+                may_start = len(running) + len(parked) < alive_max
+                while len(running) < parallel:  # parked searches below the limit first, then new ones
+                    # (the highest bound first: the least room for the arms' interference, so the
+                    # smallest layers, and the likeliest to hold a plan at the limit itself)
+                    resumable = sorted((d for d, run in parked.items() if run.f_layer() <= limit),
+                                       key=lambda d: -bounds[d])
+                    startable = [d for d in waiting if COST_PER_STEP * bounds[d] <= limit] if may_start else []
+                    if resumable:
+                        running[resumable[0]] = parked.pop(resumable[0])
+                        running[resumable[0]].resume()
+                    elif startable:
+                        waiting.remove(startable[0])
+                        running[startable[0]] = _start(task, divisions, startable[0], best,
+                                                       Path(tmp) / f"{startable[0]}-{stats['searched']}", share)
+                        stats["searched"] += 1
+                        may_start = len(running) + len(parked) < alive_max
+                    else:
+                        break
+                if not running:  # every live search is past the limit: raise it to the next layer
+                    nexts = [run.f_layer() for run in parked.values()]
+                    nexts += [COST_PER_STEP * bounds[d] for d in waiting] if may_start else []
+                    if nexts:
+                        limit = min(nexts)
+                    elif deferred:  # all else settled: the divisions sent back start again, and go
+                        # deeper than they had got (so each time one is sent back, it has got further)
+                        limit = max(limit, *deferred.values())
+                        waiting, deferred = list(deferred), {}
+                    continue
                 for d, run in list(running.items()):
                     ended = run.poll()
                     for plan in run.new_plans():
@@ -87,21 +140,28 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                             actions, best = plan, len(plan) // COST_PER_STEP
                             if on_plan is not None:
                                 on_plan(actions)
-                    layer = run.f_layer()
-                    beaten = bounds[d] >= best or layer is not None and layer >= COST_PER_STEP * best
-                    if ended or beaten:
-                        if ended and not beaten and run.outcome(run.plans_seen > 0) not in _SETTLED:
+                    if ended or ruled_out(d, run):
+                        if ended and not ruled_out(d, run) and run.outcome(run.plans_seen > 0) not in _SETTLED:
                             stats["unsettled"] += 1
-                        run.kill()
-                        log, peak = run.log(), run.peak_mb()
-                        stats["search_peak_mb"] = max(stats.get("search_peak_mb", 0), peak or 0)
-                        del running[d]
+                        settle(d, running.pop(d))
+                    elif (layer := run.f_layer()) is not None and layer > limit:
+                        run.pause()
+                        parked[d] = running.pop(d)
+                # Over their half of the memory limit, the parked searches deepest in f go back: their
+                # divisions start afresh once all others are settled (not sooner, or they could be
+                # sent back again and again).
+                while memory_limit_mb and sum(r.sampled_peak_mb or 0 for r in parked.values()) > \
+                        memory_limit_mb * PARKED_SHARE:
+                    d = max(parked, key=lambda d: parked[d].f_layer())
+                    deferred[d] = parked[d].f_layer()
+                    parked.pop(d).kill()
+                    stats["sent back"] += 1
                 if time_limit is not None and time.perf_counter() - started > time_limit:
-                    stats["unsettled"] += len(running) + sum(bounds[d] < best for d in queue)
+                    stats["unsettled"] += len(running) + len(parked) + sum(bounds[d] < best for d in [*waiting, *deferred])
                     break
-                time.sleep(0.02)
+                time.sleep(0.01)
         finally:
-            for run in running.values():
+            for run in (*running.values(), *parked.values()):
                 run.kill()
     makespan = None if best == float("inf") else int(best)
     return DivisionProof(actions, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats, log)

@@ -235,6 +235,9 @@ def _proven_by_divisions(prepared: Prepared, divisions: Divisions, time_limit: f
         config = (f"{beat} to beat, then A* on per-arm pattern databases over {proof.stats['searched']} of "
                   f"{proof.stats['divisions']} divisions of the parts (pickplan.divisions)")
         stats = proof.stats | {"plan to beat": to_beat}
+    peaks = [r.stats["search_peak_mb"] for r in (head.search, proof) if r is not None and "search_peak_mb" in r.stats]
+    if peaks:  # fast's part searches' and the division searches'
+        stats["search_peak_mb"] = max(peaks)
     elapsed = time.perf_counter() - started
     timings["planner_s"] = elapsed
     if proof is not None and proof.actions is not None:

@@ -144,6 +144,9 @@ PLANNERS = {p.name: p for p in (
                   "over the divisions of the parts between the arms that could hold a shorter one; otherwise "
                   "symbolic bidirectional search (SymK) from two variable orders side by side, the first proof "
                   "wins", ("symk-bd", "symk-bd-pre")),
+    # optimal's SymK pair on every route, for a side-by-side comparison with the division searches.
+    PlannerConfig("optimal-symk", "proves the least makespan: symbolic bidirectional search (SymK) from two "
+                  "variable orders side by side, the first proof wins", ("symk-bd", "symk-bd-pre")),
     # Blind A* has no set-up cost (SymK's is 0.7 s a process) and wins on small tasks.
     PlannerConfig("optimal-small", "proves the least makespan: SymK and blind A* side by side, the first proof "
                   "wins (faster than optimal on small tasks)", ("symk-bd", "blind")),
@@ -153,11 +156,12 @@ PLANNERS = {p.name: p for p in (
                   "batches of 8 parts solved by split; LAMA's first plan otherwise and where those find none",
                   ("lama-first",)),
     # On two arms (joint encoding) pickplan.pipeline.solve first runs fast's split (at most half
-    # the time) and reports its plan; then LAMA and SymK race as usual, and only plans shorter
+    # the time) and reports its plan; then, up to 12 parts, the division searches as optimal
+    # does (their better plans reported); beyond, LAMA and SymK race, and only plans shorter
     # than split's are reported.
     PlannerConfig("anytime", "prints and writes every better plan as it is found (on two arms fast's plan "
-                  "first, then LAMA's, iterated) while SymK proves the optimum; stops at the proof or the time "
-                  "limit", ("lama", "symk-bd")),
+                  "first, then up to 12 parts those of optimal's division searches; otherwise LAMA's, iterated, "
+                  "while SymK proves the optimum); stops at the proof or the time limit", ("lama", "symk-bd")),
 )}
 
 
@@ -357,6 +361,8 @@ class PlannerRun:
     plans_seen: int = 0
     retval: int | None = None
     sampled_peak_mb: float | None = None
+    log_read: int = 0  # bytes of the log f_layer() has read
+    last_f_layer: int | None = None
 
     @classmethod
     def start(cls, config: SearchConfig, paths: list[Path], folder: Path, memory_limit_mb: int | None,
@@ -418,16 +424,33 @@ class PlannerRun:
 
     def f_layer(self) -> int | None:
         """The f-value A* last reached (Fast Downward prints "f = N" as it starts expanding each
-        new f layer): every state below it has been expanded. None before the first."""
-        layers = re.findall(r"\] f = (\d+),", self.log())
-        return int(layers[-1]) if layers else None
+        new f layer): every state below it has been expanded. None before the first. Reads
+        only the log's new complete lines (it is called often, on many runs)."""
+        with open(self.folder / "log.txt", "rb") as log:
+            log.seek(self.log_read)
+            new = log.read()
+        complete = new[:new.rfind(b"\n") + 1]
+        self.log_read += len(complete)
+        if layers := re.findall(rb"\] f = (\d+),", complete):
+            self.last_f_layer = int(layers[-1])
+        return self.last_f_layer
+
+    def pause(self) -> None:
+        """Stop the process where it is (SIGSTOP), keeping its memory; resume() goes on."""
+        self._signal(signal.SIGSTOP)
+
+    def resume(self) -> None:
+        self._signal(signal.SIGCONT)
+
+    def _signal(self, number: int) -> None:
+        try:
+            os.killpg(self.process.pid, number)
+        except ProcessLookupError:
+            pass
 
     def kill(self) -> None:
         if self.process.poll() is None:
-            try:
-                os.killpg(self.process.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+            self._signal(signal.SIGKILL)
             self.process.wait()
 
 

@@ -124,14 +124,19 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     started = time.perf_counter()
     parts, load = assign(task)
     tours: list[list[Step] | None] = [None, None]
+    peaks = []  # of the part searches' memory
+
+    def searched(result: SearchResult | None) -> None:
+        if result is not None and "search_peak_mb" in result.stats:
+            peaks.append(result.stats["search_peak_mb"])
 
     def tour(n: int) -> SearchResult | None:
         """Solve arm n's tour into tours[n]; the planner's result if it found none."""
         if tours[n] is None:
-            result = _tour(task, n, parts[n], time_left(time_limit, started), memory_limit_mb, via)
-            if isinstance(result, SearchResult):
+            tours[n], result = _tour(task, n, parts[n], time_left(time_limit, started), memory_limit_mb, via)
+            searched(result)
+            if tours[n] is None:
                 return result
-            tours[n] = result
         return None
 
     # The busier arm leads; the other arm's plan is made around the leader's tour where the SAS
@@ -145,8 +150,9 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
                 if steps is None:
                     return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
                 break
-            around = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb)
-            if not isinstance(around, SearchResult) and (steps is None or len(around) < len(steps)):
+            around, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb)
+            searched(result)
+            if around is not None and (steps is None or len(around) < len(steps)):
                 steps = around
                 how = f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour"
             if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
@@ -156,30 +162,35 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
             return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
         steps, how = coordinate(task, tours), "the two tours coordinated"
     config = f"parts split between the arms, {how}, each part task solved optimally by {PART_PLANNER}"
-    stats = {"tours": [None if t is None else len(t) for t in tours]}
+    stats = {"tours": [None if t is None else len(t) for t in tours]} | (
+        {"search_peak_mb": max(peaks)} if peaks else {})
     if steps is None:
         return combined_failure(prepared, Outcome.NO_PLAN, "split", config, started, stats)
     return combined_solution(prepared, steps, "split", config, started, stats)
 
 
-def _tour(task: Task, arm: int, parts: list[str], time_limit, memory_limit_mb, via) -> list[Step] | SearchResult:
-    """The arm's optimal tour over its parts, alone; the planner's result if it found none."""
+def _tour(task: Task, arm: int, parts: list[str], time_limit, memory_limit_mb,
+          via) -> tuple[list[Step] | None, SearchResult | None]:
+    """The arm's optimal tour over its parts, alone (None if the planner found none), and the
+    planner's result (None for an arm without parts)."""
     from .pddl import render
     from .pipeline import ground_forms
 
     if not parts:
-        return []
+        return [], None
     sub = alone(task, arm, parts)
     sas = ground_forms(sub, PART_PLANNER) if via == "sas" else None
     result = run_planner(None if via == "sas" else render(sub, "joint"), PART_PLANNER, time_limit, memory_limit_mb,
                          via, sas)
     if result.actions is None:
-        return result
-    return [step[task.arms[arm].name] for step in steps_from_actions(sub, "joint", result.actions)]
+        return None, result
+    return [step[task.arms[arm].name] for step in steps_from_actions(sub, "joint", result.actions)], result
 
 
-def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_mb) -> list[dict] | SearchResult:
-    """The other arm's optimal plan (its parts, around the leader's tour with waits), as plan steps."""
+def _around(task: Task, leader: int, tour: list[Step], time_limit,
+            memory_limit_mb) -> tuple[list[dict] | None, SearchResult]:
+    """The other arm's optimal plan (its parts, around the leader's tour with waits), as plan
+    steps (None if the planner found none), and the planner's result."""
     from .pipeline import ground_forms
 
     ordered = task if leader == 1 else arms_reversed(task)  # the SAS task ties its second arm to a tour
@@ -187,5 +198,5 @@ def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_
     result = run_planner(None, PART_PLANNER, time_limit, memory_limit_mb, "sas",
                          ground_forms(ordered, PART_PLANNER, follow))
     if result.actions is None:
-        return result
-    return steps_from_actions(ordered, "joint", result.actions)
+        return None, result
+    return steps_from_actions(ordered, "joint", result.actions), result
