@@ -243,10 +243,10 @@ def test_lower_bound_is_the_lone_arms_best_tour_in_the_order_the_parts_allow(tmp
     assert optimal_makespan(scene, database) == 23
 
 
-def test_the_bounds_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
-    """pickplan.split divides the parts as the bound does (pickplan.bounds.balanced_division):
-    parts only the right arm reaches go to it; the part both reach goes to the idle left arm,
-    which keeps the busiest arm's work the least."""
+def test_splits_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
+    """pickplan.split's division (pickplan.bounds.balanced_division): parts only the right arm
+    reaches go to it; the part both reach goes to the idle left arm, which keeps the busiest
+    arm's work the least."""
     from pickplan.bounds import balanced_division
 
     db = open_db(nx=2, ny=4)
@@ -261,4 +261,4 @@ def test_the_bounds_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_pat
     task = pickplan.prepare(path).task
     division, work = balanced_division(task)
     assert division == {"a": 0, "b": 0, "c": 1}
-    assert max(work) <= pickplan.prepare(path).lower_bound  # the busiest arm's work is one of the bound's terms
+    assert max(work) <= pickplan.prepare(path).lower_bound  # its work is less than the tours the bound rests on

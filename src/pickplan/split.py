@@ -1,9 +1,9 @@
 """One arm at a time (`--planner split`): a good plan for up to about ten parts from small
 optimal searches.
 
-1. Every part goes to one arm, as the lower bound divides them (pickplan.bounds: the
-   division in which the busiest arm has the least work, its approaches included; the
-   optimal plan of the sweep's instance 4/10/1 divides them so, a greedy division did not).
+1. Every part goes to one arm (pickplan.bounds.balanced_division: the division in which
+   the busiest arm has the least work, its approaches and carries; the optimal plan of
+   the sweep's instance 4/10/1 divides them so, a greedy division did not).
 2. The busier arm's tour over its parts is solved optimally on the task of that arm alone
    (pickplan.task.alone: the other arm parked, no collisions).
 3. The other arm's plan is solved optimally around that tour: the joint SAS task in which
@@ -49,8 +49,8 @@ PART_PLANNER = "arm-pdbs"
 
 
 def assign(task: Task) -> tuple[list[list[str]], list[float]]:
-    """Per arm, the names of the parts it carries and its work on them, as the lower bound
-    divides them (pickplan.bounds.balanced_division)."""
+    """Per arm, the names of the parts it carries and its work on them
+    (pickplan.bounds.balanced_division)."""
     division, work = balanced_division(task)
     return [[name for name, arm in division.items() if arm == n] for n in range(len(task.arms))], work
 
