@@ -1,6 +1,6 @@
 # The published 10-part instance (the authors' PDDL task files; the first N parts
 # give their N-part instances). Navigation mode 1: --planner optimal proves 88 steps in
-# about 14 s here (docs/benchmarks.md); --planner fast or batched give a plan sooner.
+# about 2 s here (docs/benchmarks.md, session 6); --planner fast gives 90 steps sooner.
 schema: pickplan.scene/1
 database:
   kind: seed-csv
