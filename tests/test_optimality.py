@@ -155,22 +155,22 @@ def test_lower_bound_is_tight_for_one_unhindered_part(tmp_path):
 @pytest.mark.parametrize("seed", range(6))
 def test_lower_bound_never_exceeds_the_exhaustive_optimum_with_several_parts(tmp_path, seed):
     """Three or four parts, where the bound divides the parts between the arms."""
-    path = several_parts_scene(tmp_path, seed)
-    scene = pickplan.load_scene(path)
-    database = pickplan.load_database(scene.database)
-    try:
-        bound = pickplan.prepare(scene, database).lower_bound
-    except pickplan.InputError:
-        pytest.skip("a random scene pickplan rejects on its face")
+    scene, database, prepared = several_parts_case(tmp_path, seed)
     optimum = optimal_makespan(scene, database)
-    assert optimum is None or bound <= optimum
+    assert optimum is None or prepared.lower_bound is not None and prepared.lower_bound <= optimum
 
 
-def several_parts_scene(tmp_path, seed):
-    """Three or four parts on a cell where both arms reach everything: many divisions."""
+def several_parts_case(tmp_path, seed):
+    """Three or four parts on a cell where both arms reach everything (many divisions): the
+    scene, its database and pickplan.prepare's result (the test skips a scene it rejects)."""
     rng = np.random.default_rng(seed)
     db = random_db(rng, nx=2, ny=4, p_reach=1.0, p_free=0.9)
-    return random_scene(tmp_path, rng, db, mode=2, n_pieces=3 + seed % 2)
+    scene = pickplan.load_scene(random_scene(tmp_path, rng, db, mode=2, n_pieces=3 + seed % 2))
+    database = pickplan.load_database(scene.database)
+    try:
+        return scene, database, pickplan.prepare(scene, database)
+    except pickplan.InputError:
+        pytest.skip("a random scene pickplan rejects on its face")
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -180,13 +180,8 @@ def test_divisions_find_the_optimum_with_no_plan_to_beat(tmp_path, seed):
     from pickplan.divisions import prove
     from pickplan.plan import steps_from_actions
 
-    path = several_parts_scene(tmp_path, seed)
-    scene = pickplan.load_scene(path)
-    database = pickplan.load_database(scene.database)
-    try:
-        task = pickplan.prepare(scene, database).task
-    except pickplan.InputError:
-        pytest.skip("a random scene pickplan rejects on its face")
+    scene, database, prepared = several_parts_case(tmp_path, seed)
+    task = prepared.task
     proof = prove(task, division_bounds(task), None)
     assert proof.proven
     assert proof.makespan == optimal_makespan(scene, database)
@@ -199,26 +194,33 @@ def test_divisions_left_unsettled_prove_nothing(tmp_path):
     from pickplan.bounds import division_bounds
     from pickplan.divisions import prove
 
-    task = pickplan.prepare(several_parts_scene(tmp_path, 0)).task
+    task = several_parts_case(tmp_path, 0)[2].task
     for limits in ({"memory_limit_mb": 1}, {"time_limit": 0}):
         proof = prove(task, division_bounds(task), None, **limits)
         assert not proof.proven and proof.stats["unsettled"] > 0, limits
 
 
-def test_lower_bound_counts_each_arms_approach_to_its_parts(tmp_path):
-    """Two parts only the right arm can carry, in sequence: its busy time (approach, pick,
-    carry, drop, twice) bounds the makespan beyond any single part's."""
-    db = open_db(nx=1, ny=4)
+def lone_arm_corridor(tmp_path, length: int, pieces: dict[str, tuple[int, int]]):
+    """A 1 x length corridor where only the right arm works (from j = 0; the left arm stands
+    at the far end, the only waypoint it reaches); pieces: name -> (pick j, place j). The
+    scene and its database."""
+    db = open_db(nx=1, ny=length)
     db.reach["left"][:] = False
-    db.reach["left"][0, 3, 0] = True
+    db.reach["left"][0, length - 1, 0] = True
     folder = db.write(tmp_path / "db")
     path = write_scene(tmp_path / "scene.yaml", folder, mode=1,
                        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
-                             {"name": "left", "start_mm": db.xyz(0, 3, 0)}],
-                       pieces=[{"name": "a", "pick_mm": db.xy(0, 0), "place_mm": db.xy(0, 1)},
-                               {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 0)}])
+                             {"name": "left", "start_mm": db.xyz(0, length - 1, 0)}],
+                       pieces=[{"name": name, "pick_mm": db.xy(0, pick), "place_mm": db.xy(0, place)}
+                               for name, (pick, place) in pieces.items()])
     scene = pickplan.load_scene(path)
-    database = pickplan.load_database(scene.database)
+    return scene, pickplan.load_database(scene.database)
+
+
+def test_lower_bound_counts_each_arms_approach_to_its_parts(tmp_path):
+    """Two parts only the right arm can carry, in sequence: its busy time (approach, pick,
+    carry, drop, twice) bounds the makespan beyond any single part's."""
+    scene, database = lone_arm_corridor(tmp_path, 4, {"a": (0, 1), "b": (2, 0)})
     # a: 0 + 3 + 1 + 3 = 7; b: approach from a's place 1 move, 3 + 2 + 3 = 9: 16 in all
     assert pickplan.prepare(scene, database).lower_bound == 16
     assert optimal_makespan(scene, database) == 16
@@ -228,17 +230,7 @@ def test_lower_bound_is_the_lone_arms_best_tour_in_the_order_the_parts_allow(tmp
     """Only the right arm works, and part a's place is where b lies, so b goes first: 3 moves
     to b, pick, 2 moves, drop (11), 4 moves back to a, pick, 2 moves, drop (12). The bound is
     that tour, 23 steps, the optimum (a first would take 17, were b not in its way)."""
-    db = open_db(nx=1, ny=7)
-    db.reach["left"][:] = False
-    db.reach["left"][0, 6, 0] = True
-    folder = db.write(tmp_path / "db")
-    path = write_scene(tmp_path / "scene.yaml", folder, mode=1,
-                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
-                             {"name": "left", "start_mm": db.xyz(0, 6, 0)}],
-                       pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(0, 3)},
-                               {"name": "b", "pick_mm": db.xy(0, 3), "place_mm": db.xy(0, 5)}])
-    scene = pickplan.load_scene(path)
-    database = pickplan.load_database(scene.database)
+    scene, database = lone_arm_corridor(tmp_path, 7, {"a": (1, 3), "b": (3, 5)})
     assert pickplan.prepare(scene, database).lower_bound == 23
     assert optimal_makespan(scene, database) == 23
 
