@@ -26,8 +26,9 @@ exact remaining work alone, and has only the arms' interference left to search.
    memory or time leaves its division unsettled: the best plan then is no proof.
 
 The paused searches may take PARKED_SHARE of the memory limit, the running ones share the
-rest: past their share, the paused searches deepest in f are killed, and their divisions start afresh once all
-others are settled. At most ALIVE_PER_CORE searches per core are alive at once.
+rest: past their share, the paused searches deepest in f are killed, and their divisions
+start afresh once all others are settled. At most ALIVE_PER_CORE searches per core are
+alive at once.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ import dataclasses
 import os
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -67,7 +69,8 @@ class DivisionProof:
 
 
 def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: float | None = None,
-          memory_limit_mb: int | None = None, on_plan=None, parallel: int | None = None) -> DivisionProof:
+          memory_limit_mb: int | None = None, on_plan: Callable[[list[str]], None] | None = None,
+          parallel: int | None = None) -> DivisionProof:
     """Search the divisions whose bound is below `to_beat` (steps; None: every division with
     a finite bound) as the module text says. on_plan(actions) is called with every plan
     shorter than all before it."""
@@ -147,7 +150,7 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                     elif (layer := run.f_layer()) is not None and layer > limit:
                         run.pause()
                         parked[d] = running.pop(d)
-                # Over their half of the memory limit, the parked searches deepest in f go back: their
+                # Over their share of the memory limit, the parked searches deepest in f go back: their
                 # divisions start afresh once all others are settled (not sooner, or they could be
                 # sent back again and again).
                 while memory_limit_mb and sum(r.sampled_peak_mb or 0 for r in parked.values()) > \
@@ -157,7 +160,8 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                     parked.pop(d).kill()
                     stats["sent back"] += 1
                 if time_limit is not None and time.perf_counter() - started > time_limit:
-                    stats["unsettled"] += len(running) + len(parked) + sum(bounds[d] < best for d in [*waiting, *deferred])
+                    left = [d for d in [*waiting, *deferred] if bounds[d] < best]
+                    stats["unsettled"] += len(running) + len(parked) + len(left)
                     break
                 time.sleep(0.01)
         finally:
