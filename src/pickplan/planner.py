@@ -250,7 +250,7 @@ def run_planner(
         try:  # started inside: if one member fails to start, the others are killed below
             for n, m in enumerate(members):
                 runs.append(PlannerRun.start(m, inputs[m.name], Path(tmp) / f"{n}-{m.name}", share,
-                                       sas[m.sas_collisions] if via == "sas" else None))
+                                             sas[m.sas_collisions] if via == "sas" else None))
             return _race(runs, start, time_limit, on_plan, f"{'+'.join(m.name for m in members)} ({via})", makespan)
         finally:
             for run in runs:

@@ -129,8 +129,10 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     number of steps done, and the first arm plans around it (pickplan.split). Not with
     swap guards.
     `pickers`, if given, names for every part the only arm (index) that may pick it: the
-    task of one division of the parts between the arms (pickplan.division)."""
+    task of one division of the parts between the arms (pickplan.divisions). Not with
+    `follow`."""
     assert len(task.arms) == 2, "the joint encoding has two arms"
+    assert follow is None or pickers is None, "follow and pickers together"
     if collisions not in COLLISION_FORMS:
         raise ValueError(f"collisions: '{collisions}' is none of {', '.join(COLLISION_FORMS)}")
     grid = task.grid
