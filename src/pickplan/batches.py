@@ -20,6 +20,7 @@ import time
 
 from .errors import InputError
 from .plan import steps_of
+from .planner import largest_peak
 
 
 def batch_order(task) -> list[str]:
@@ -52,7 +53,7 @@ def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, m
     specs = {p.name: p for p in scene.pieces}
     start_mm = {a.name: a.start_mm for a in scene.arms}
     started = time.perf_counter()
-    steps, makespans, peaks = [], [], []
+    steps, makespans, searched = [], [], []
     for first in range(0, len(order), size):
         names = order[first:first + size]
         sub = scene.model_copy(update={
@@ -67,9 +68,9 @@ def solve_in_batches(prepared, size: int = 2, time_limit: float | None = None, m
                                     {"batches": makespans}, batch.search.log)
         steps += steps_of(batch.plan)
         makespans.append(batch.plan.makespan)
-        peaks += [batch.search.stats["search_peak_mb"]] if "search_peak_mb" in batch.search.stats else []
+        searched.append(batch.search.stats)
         start_mm = {name: frame.cell_mm for name, frame in batch.plan.frames[-1].arms.items()}
     narrowed = f", travelling in the bottom {layers} of {task.layers} layers" if layers and layers < task.layers else ""
     config = f"{size} parts per batch{narrowed}, each solved by --planner {planner}"
-    return combined_solution(prepared, steps, "batched", config, started, {"batches": makespans, "order": order} |
-                             ({"search_peak_mb": max(peaks)} if peaks else {}))
+    return combined_solution(prepared, steps, "batched", config, started,
+                             {"batches": makespans, "order": order} | largest_peak(searched))

@@ -52,10 +52,11 @@ class Divisions:
         return self.tours.max(axis=0)
 
 
-def makespan_lower_bound(task: Task) -> int | None:
+def makespan_lower_bound(task: Task, divisions: Divisions | None = None) -> int | None:
     """The bound; None where it proves that no plan exists: in every division some arm cannot
-    deliver its parts in any order (parts that must each be picked before the other's drop)."""
-    divisions = division_bounds(task)
+    deliver its parts in any order (parts that must each be picked before the other's drop).
+    `divisions`: division_bounds(task), if already at hand."""
+    divisions = divisions if divisions is not None else division_bounds(task)
     if divisions is not None:
         bound = divisions.bounds.min()
         return int(bound) if np.isfinite(bound) else None

@@ -18,7 +18,7 @@ from .errors import InputError, PickplanError
 from .fileformat import write_files  # noqa: F401  (part of the pipeline's API: pickplan.write_files)
 from .pddl import PddlFiles, render
 from .plan import Plan, PlannerInfo, plan_from_steps, steps_from_actions
-from .planner import CONFIGS, Outcome, SearchResult, planner_config, run_planner
+from .planner import CONFIGS, Outcome, SearchResult, largest_peak, planner_config, run_planner
 from .sas import SasTask, joint_sas
 from .scene import Scene, load_scene
 from .task import Task, build_task
@@ -39,6 +39,7 @@ class Prepared:
     pddl: PddlFiles
     lower_bound: int | None  # admissible, from the task alone (pickplan.bounds); None: it proves no plan exists
     timings: dict = field(default_factory=dict)
+    divisions: Divisions | None = None  # every division's tour bound (None beyond bounds.MAX_DIVISIONS)
 
 
 @dataclass
@@ -73,9 +74,10 @@ def prepare(scene: Scene | str | Path, database: Database | None = None, encodin
     pddl = render(task, encoding)
     timings["render_s"] = time.perf_counter() - start
     start = time.perf_counter()
-    bound = makespan_lower_bound(task)
+    divisions = division_bounds(task)
+    bound = makespan_lower_bound(task, divisions)
     timings["bound_s"] = time.perf_counter() - start
-    return Prepared(scene, db, task, pddl, bound, timings)
+    return Prepared(scene, db, task, pddl, bound, timings, divisions)
 
 
 def solve(
@@ -106,9 +108,8 @@ def solve(
     planner_start = time.perf_counter()
     head_start = None  # anytime on two arms: fast's plan first (at most half the time), then the race
     two_arms = len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint"
-    if two_arms and planner in ("optimal", "anytime") and via in ("auto", "sas") and \
-            (divisions := division_bounds(prepared.task)) is not None:
-        return _proven_by_divisions(prepared, divisions, time_limit, memory_limit_mb, on_plan)
+    if two_arms and planner in ("optimal", "anytime") and via in ("auto", "sas") and prepared.divisions is not None:
+        return _proven_by_divisions(prepared, time_limit, memory_limit_mb, on_plan)
     # (on the files and up routes split's part tasks go through the translator: too slow for a head start)
     if two_arms and (planner == "fast" or planner == "anytime" and via in ("auto", "sas")):
         share = time_limit if planner == "fast" or time_limit is None else time_limit / 2
@@ -203,8 +204,8 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
     return solve_split(prepared, time_limit, memory_limit_mb, via)
 
 
-def _proven_by_divisions(prepared: Prepared, divisions: Divisions, time_limit: float | None,
-                         memory_limit_mb: int | None, on_plan: Callable[[Plan], None] | None = None) -> Solution:
+def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
+                         on_plan: Callable[[Plan], None] | None = None) -> Solution:
     """--planner optimal and anytime on two arms: fast's plan (at most half the time), then the
     division searches of pickplan.divisions prove it optimal or find the optimum. on_plan gets
     fast's plan and every shorter one, checked."""
@@ -230,14 +231,12 @@ def _proven_by_divisions(prepared: Prepared, divisions: Divisions, time_limit: f
         proof = None
         config, stats = f"{beat}, as short as the lower bound", {"plan to beat": to_beat}
     else:
-        proof = prove(prepared.task, divisions, to_beat, time_left(time_limit, started), memory_limit_mb,
+        proof = prove(prepared.task, prepared.divisions, to_beat, time_left(time_limit, started), memory_limit_mb,
                       better if on_plan is not None else None)
         config = (f"{beat} to beat, then A* on per-arm pattern databases over {proof.stats['searched']} of "
                   f"{proof.stats['divisions']} divisions of the parts (pickplan.divisions)")
         stats = proof.stats | {"plan to beat": to_beat}
-    peaks = [r.stats["search_peak_mb"] for r in (head.search, proof) if r is not None and "search_peak_mb" in r.stats]
-    if peaks:  # fast's part searches' and the division searches'
-        stats["search_peak_mb"] = max(peaks)
+    stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # fast's part searches' and the divisions'
     elapsed = time.perf_counter() - started
     timings["planner_s"] = elapsed
     if proof is not None and proof.actions is not None:

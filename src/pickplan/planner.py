@@ -541,6 +541,13 @@ _PATTERNS = {
 }
 
 
+def largest_peak(stats: list[dict]) -> dict:
+    """{"search_peak_mb": the largest} over several searches' stats ({} if none reports one): the
+    figure of a planner that runs searches one after another."""
+    peaks = [s["search_peak_mb"] for s in stats if "search_peak_mb" in s]
+    return {"search_peak_mb": max(peaks)} if peaks else {}
+
+
 def _stats(log: str) -> dict:
     stats = {}
     for key, (pattern, convert) in _PATTERNS.items():

@@ -32,7 +32,7 @@ from collections import deque
 from .bounds import balanced_division
 from .errors import InputError
 from .plan import KINDS, steps_from_actions
-from .planner import Outcome, SearchResult, run_planner
+from .planner import Outcome, SearchResult, largest_peak, run_planner
 from .task import Task, alone, arms_reversed
 
 PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
@@ -124,17 +124,14 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     started = time.perf_counter()
     parts, load = assign(task)
     tours: list[list[Step] | None] = [None, None]
-    peaks = []  # of the part searches' memory
+    searched: list[dict] = []  # the part searches' stats
 
-    def searched(result: SearchResult | None) -> None:
-        if result is not None and "search_peak_mb" in result.stats:
-            peaks.append(result.stats["search_peak_mb"])
 
     def tour(n: int) -> SearchResult | None:
         """Solve arm n's tour into tours[n]; the planner's result if it found none."""
         if tours[n] is None:
             tours[n], result = _tour(task, n, parts[n], time_left(time_limit, started), memory_limit_mb, via)
-            searched(result)
+            searched.append(result.stats if result is not None else {})
             if tours[n] is None:
                 return result
         return None
@@ -151,7 +148,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
                     return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
                 break
             around, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb)
-            searched(result)
+            searched.append(result.stats)
             if around is not None and (steps is None or len(around) < len(steps)):
                 steps = around
                 how = f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour"
@@ -162,8 +159,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
             return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
         steps, how = coordinate(task, tours), "the two tours coordinated"
     config = f"parts split between the arms, {how}, each part task solved optimally by {PART_PLANNER}"
-    stats = {"tours": [None if t is None else len(t) for t in tours]} | (
-        {"search_peak_mb": max(peaks)} if peaks else {})
+    stats = {"tours": [None if t is None else len(t) for t in tours]} | largest_peak(searched)
     if steps is None:
         return combined_failure(prepared, Outcome.NO_PLAN, "split", config, started, stats)
     return combined_solution(prepared, steps, "split", config, started, stats)
