@@ -103,6 +103,10 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
     with tempfile.TemporaryDirectory(prefix="pickplan-divisions-") as tmp:
         try:
             while waiting or running or parked or deferred:
+                if time_limit is not None and time.perf_counter() - started > time_limit:  # none starts late
+                    left = [d for d in [*waiting, *deferred] if bounds[d] < best]
+                    stats["unsettled"] += len(running) + len(parked) + len(left)
+                    break
                 for d in [d for d in [*waiting, *deferred] if ruled_out(d)]:  # by a plan found since
                     waiting.remove(d) if d in waiting else deferred.pop(d)
                     stats["settled by bound"] += 1
@@ -159,10 +163,6 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                     deferred[d] = parked[d].f_layer()
                     parked.pop(d).kill()
                     stats["sent back"] += 1
-                if time_limit is not None and time.perf_counter() - started > time_limit:
-                    left = [d for d in [*waiting, *deferred] if bounds[d] < best]
-                    stats["unsettled"] += len(running) + len(parked) + len(left)
-                    break
                 time.sleep(0.01)
         finally:
             for run in (*running.values(), *parked.values()):
