@@ -31,7 +31,7 @@ from core import database_spec, fmt, machine_info, peak_mb, random_scene, write_
 
 COLUMNS = ("case", "form", "planner", "operators", "ground s", "outcome", "makespan", "search s", "planner s",
            "peak MB")
-FORMS = ("areas", "axioms")
+FORMS = ("areas", "axioms", "flags")
 
 
 def prepare_case(case: str) -> tuple[pickplan.Prepared, str]:

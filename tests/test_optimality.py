@@ -60,9 +60,9 @@ CASES = [  # (seed, mode, layers, pieces)
 
 # (encoding, swaps, route, planner): the random cells have swap-capable pairs, so swaps
 # forbidden exercise the swap rule of both encodings (joint: its swap guards). joint is solved
-# both by Fast Downward's translator (files) and by pickplan's own grounding (sas), in both of
-# its collision forms: SymK reads the one with axioms, blind A* and A* on the per-arm pattern
-# databases (parts only one arm can carry) the one with areas. optimal on the sas route is
+# both by Fast Downward's translator (files) and by pickplan's own grounding (sas), in three of
+# its collision forms: SymK reads the one with axioms, blind A* the one with areas, A* on the
+# per-arm pattern databases (parts only one arm can carry) the one with flags. optimal on the sas route is
 # fast's plan, then A* over the divisions of the parts (pickplan.divisions); on the files
 # route, SymK.
 ROUTES = [("substep", "forbid", "files", "optimal"), ("substep", "allow", "files", "optimal"),

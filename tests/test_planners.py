@@ -238,7 +238,7 @@ def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_
     from pickplan.pipeline import ground_forms
     from pickplan.plan import steps_from_actions
     from pickplan.planner import run_planner
-    from pickplan.sas import joint_sas
+    from pickplan.sas import COLLISION_FORMS, joint_sas
     from pickplan.split import PDDL_KINDS
 
     prepared = pickplan.prepare(write_scene(tmp_path / "published4.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS))
@@ -248,7 +248,7 @@ def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_
     steps = steps_from_actions(task, "joint", best.search.actions)
     follow = [(PDDL_KINDS[(kind, phase)], part, task.grid.flat(cell))
               for kind, phase, part, cell in (step["left"] for step in steps)]
-    for form in ("axioms", "areas", "waypoints"):
+    for form in COLLISION_FORMS:
         assert sas_structure_errors(joint_sas(task, form, follow).text) == [], form
         assert sas_structure_errors(joint_sas(task, form).text) == [], form
     for planner in ("blind", "arm-pdbs"):
@@ -256,16 +256,16 @@ def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_
         result = run_planner(None, planner, 120, 2000, "sas", grounded)
         assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY, result.log[-2000:]
         assert len(steps_from_actions(task, "joint", result.actions)) == best.plan.makespan
-    patterns = grounded["areas"].arm_patterns
+    patterns = grounded["flags"].arm_patterns
     assert len(patterns) == 2 and len(patterns[1]) == 2  # the tied arm: its turn and progress
 
 
 def test_sas_tasks_with_swap_guards_are_well_formed(tmp_path):
-    from pickplan.sas import joint_sas
+    from pickplan.sas import COLLISION_FORMS, joint_sas
 
     task = pickplan.prepare(open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3))], swaps="forbid")).task
     assert task.swap_guards()
-    for form in ("axioms", "areas", "waypoints"):
+    for form in COLLISION_FORMS:
         assert sas_structure_errors(joint_sas(task, form).text) == [], form
 
 

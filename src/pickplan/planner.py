@@ -67,7 +67,9 @@ class SearchConfig:
     # mutexes for the backward search and drops operators h2 proves useless.
     preprocess: bool = False
     # The form of pickplan's own grounding it reads on the sas route (pickplan.sas.joint_sas):
-    # "axioms" for searches that handle derived variables well, "areas" for the rest.
+    # "axioms" for searches that handle derived variables well, "areas" or "flags" for the rest
+    # (flags: 5-10x faster set-up, 10-20% slower expansions: for the many short searches of
+    # pickplan.divisions and pickplan.split; docs/benchmarks.md, "Session 7").
     sas_collisions: str = "axioms"
 
     @property
@@ -99,7 +101,7 @@ CONFIGS = {c.name: c for c in (
     # Per arm, the steps its own parts still need (a pattern database over its variables): where
     # one arm's work is fixed or separate (pickplan.split's tasks) it cuts blind A*'s expansions
     # 5-15x for 0.05-0.7 s of set-up (the published grid; the fine grid with three layers).
-    SearchConfig("arm-pdbs", "fast-downward", sas_collisions="areas", search=f"astar({ARM_PDBS})",
+    SearchConfig("arm-pdbs", "fast-downward", sas_collisions="flags", search=f"astar({ARM_PDBS})",
                  proves_optimal=True),
     SearchConfig("ipdb", "fast-downward", sas_collisions="areas", search="astar(ipdb(max_time=10))", proves_optimal=True),
     SearchConfig("lmcut", "fast-downward", sas_collisions="areas", search="astar(lmcut())", proves_optimal=True),

@@ -11,7 +11,8 @@ facts, and facts that others imply folded into them:
     turn            first | second              (first-turn) / (second-turn)
     pos[arm]        one value per usable cell   (at arm w); the first arm's value
                                                  during a step is its (next arm w)
-    hand[arm]       empty | busy | holding p    (empty arm) / (holding arm p)
+    hand[arm]       empty | busy | holding p    (empty arm) / (holding arm p), p among the
+                                                 parts this arm may pick
     stage[arm]      none | pick-descended | pick-closed | drop-descended | drop-opened
                     (ready arm) is stage none, and the part is implied: the arm stays at
                     the part's pick waypoint while picking (picks are distinct) and holds
@@ -22,7 +23,8 @@ facts, and facts that others imply folded into them:
     into            none | from w               (next-into first w' w): only when a swap is possible
     column, pillar  the first arm's X column and (X, Y) pillar (redundant with its pos; see
                     joint_sas: they let one operator stand for many)   collisions="areas" only
-    blocked[w]      yes | no, derived by rules from the first arm's pos  collisions="axioms" only
+    blocked[w]      yes | no: the first arm's pos collides with second-arm waypoint w; derived
+                    by rules (collisions="axioms") or set by the first arm's moves ("flags")
     progress        0 .. n: steps of its tour the second arm has done   with follow= only,
                     in place of the second arm's pos
 
@@ -34,6 +36,7 @@ optimal makespans.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,7 +103,7 @@ class SasTask:
     arm_patterns: tuple[tuple[int, ...], ...] = ()
 
 
-COLLISION_FORMS = ("axioms", "areas", "waypoints")
+COLLISION_FORMS = ("axioms", "areas", "waypoints", "flags")
 PATTERN_MAX_SIZE = 1_000_000  # abstract states of one arm pattern: built in well under a second
 STAGES = ("pick-descended", "pick-closed", "drop-descended", "drop-opened")
 
@@ -123,7 +126,10 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     - "axioms": one operator, whose precondition is a derived variable (blocked t) that
       rules set from the first arm's waypoint (names say "clear"). Symbolic search
       (SymK) and the FF/landmark heuristics handle axioms well; explicit-state search
-      pays an axiom evaluation per state, so blind A* runs on "areas".
+      pays an axiom evaluation per state, and pattern databases do not take axioms;
+    - "flags": the same (blocked t) as plain variables, which every first-arm move sets
+      where it changes them: as few operators as with axioms, no axioms, a few bytes more
+      per state.
     `follow`, if given, ties the second arm to those steps, in order, with waits where it
     may wait (not between the phases of a pick or drop): its position variable becomes the
     number of steps done, and the first arm plans around it (pickplan.split). Not with
@@ -142,6 +148,19 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     # Value names follow the translator's "Atom pred(args)" form: FD's landmark code parses them.
     turn = b.var("turn", ["Atom first-turn()", "Atom second-turn()"])
     names = [waypoint_name(cell) for cell in zip(*np.unravel_index(np.arange(grid.n_cells), grid.shape))]
+    followed = frozenset(part for _, part, _ in follow or [] if part is not None)
+    others = [frozenset(p for p, n in (pickers or {}).items() if n != own) for own in range(2)]
+    skips = {first.name: followed | others[0], second.name: others[1]}  # parts the arm never picks
+
+    def may_pick(arm, piece) -> bool:  # as in the PDDL: any arm that can grip at the part
+        pick = grid.flat(piece.pick)
+        return not piece.delivered_at_start and arm.grip[pick] and arm.usable[pick] and piece.name not in skips[arm.name]
+
+    def delivers(arm, piece) -> bool:  # as in the PDDL: it may pick the part and grip at its place
+        place = grid.flat(piece.place)
+        return may_pick(arm, piece) and arm.grip[place] and arm.usable[place]
+
+    held = {arm.name: [p.name for p in task.pieces if may_pick(arm, p)] for arm in task.arms}
     cells, pos, hand, stage = {}, {}, {}, {}
     for arm in task.arms:
         cells[arm.name] = np.flatnonzero(arm.usable)
@@ -149,7 +168,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
                                                   for c in cells[arm.name]]) if arm is first or follow is None else \
             b.var(f"progress-{arm.name}", [f"Atom done-steps({arm.name}, {n})" for n in range(len(follow) + 1)])
         hand[arm.name] = b.var(f"hand-{arm.name}", [f"Atom empty({arm.name})", "<none of those>",
-                                                    *(f"Atom holding({arm.name}, {p})" for p in parts)])
+                                                    *(f"Atom holding({arm.name}, {p})" for p in held[arm.name])])
         stage[arm.name] = b.var(f"stage-{arm.name}", ["<none of those>", *(f"Atom {s}({arm.name})" for s in STAGES)])
     lying = {p: b.var(f"lying-{p}", [f"Atom lying({p})", f"NegatedAtom lying({p})"]) for p in parts}
     delivered = {p: b.var(f"delivered-{p}", [f"Atom delivered({p})", f"NegatedAtom delivered({p})"]) for p in parts}
@@ -170,16 +189,11 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     def stage_value(kind: str) -> int:
         return 1 + STAGES.index(kind)
 
-    def hold(part: str) -> int:
-        return 2 + parts.index(part)
-
-    def delivers(arm, piece) -> bool:  # as in the PDDL: the arm can grip at the part's pick and its place
-        return not piece.delivered_at_start and all(arm.grip[c] and arm.usable[c]
-                                                    for c in (grid.flat(piece.pick), grid.flat(piece.place)))
+    def hold(arm: str, part: str) -> int:
+        return 2 + held[arm].index(part)
 
     # Per arm, every way to spend a step: (pddl kind, pddl arguments, from cell, to cell, prevail, effects).
-    def options(arm, skip=frozenset()):
-        """skip: parts the arm never picks."""
+    def options(arm):
         name = arm.name
         for f, t in arm_moves(task.moves, arm):
             yield "move", [names[f], names[t]], f, t, [(stage[name], 0)], []
@@ -188,9 +202,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
         for piece in task.pieces:
             p = piece.name
             pick, place = grid.flat(piece.pick), grid.flat(piece.place)
-            # as in the PDDL: any arm that can grip at the part may pick it; only an arm that
-            # could pick it can ever drop it
-            if piece.delivered_at_start or not (arm.grip[pick] and arm.usable[pick]) or p in skip:
+            if not may_pick(arm, piece):  # only an arm that could pick a part can ever drop it
                 continue
             at_pick, at_place = [p, waypoint_name(piece.pick)], [p, waypoint_name(piece.place)]
             # the pick frees the part's source waypoint, which may be another part's target
@@ -201,23 +213,21 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
             yield ("pick-close", at_pick, pick, pick, [],
                    [(stage[name], stage_value("pick-descended"), stage_value("pick-closed"))])
             yield ("pick-rise", at_pick, pick, pick, [],
-                   [(stage[name], stage_value("pick-closed"), 0), (hand[name], 1, hold(p)), *freed])
+                   [(stage[name], stage_value("pick-closed"), 0), (hand[name], 1, hold(name, p)), *freed])
             if not delivers(arm, piece):
                 continue
-            yield ("drop-descend", at_place, place, place, [(hand[name], hold(p))],
+            yield ("drop-descend", at_place, place, place, [(hand[name], hold(name, p))],
                    [(vacant[place], YES, NO),
                     (stage[name], 0, stage_value("drop-descended"))])
-            yield ("drop-open", at_place, place, place, [(hand[name], hold(p))],
+            yield ("drop-open", at_place, place, place, [(hand[name], hold(name, p))],
                    [(stage[name], stage_value("drop-descended"), stage_value("drop-opened"))])
             yield ("drop-rise", at_place, place, place, [],
-                   [(stage[name], stage_value("drop-opened"), 0), (hand[name], hold(p), 0), (delivered[p], NO, YES)])
+                   [(stage[name], stage_value("drop-opened"), 0), (hand[name], hold(name, p), 0), (delivered[p], NO, YES)])
 
     a, x = first.name, second.name
     guards = task.swap_guards()
     if follow is not None and guards:
         raise ValueError("follow: the task has swap guards (swaps forbidden where the arms could swap)")
-    followed = frozenset(part for _, part, _ in follow or [] if part is not None)
-    others = [frozenset(p for p, n in (pickers or {}).items() if n != own) for own in range(2)]
     swap_moves = {(f, t) for f, t, _ in guards}
     # After first-move-into, (next-into a w from) replaces (next a w): into = the move's origin.
     into = b.var(f"into-{a}", ["<none of those>", *(f"Atom next-into({a}, {names[t]}, "
@@ -238,6 +248,28 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
             var = b.var(f"{kind}-{a}", [f"Atom in-{kind}({a}, {kind}-{'-'.join(map(str, k))})" for k in labels])
             areas[kind] = (var, np.array([value_of[tuple(k)] for k in key]), labels)
 
+    free = task.free(0, 1)
+    # With axioms, one derived variable per second-arm waypoint t says whether the first
+    # arm's waypoint collides with t (a rule per colliding pair; colliding pairs are few),
+    # and every second-arm action needs one operator: 10-40x fewer operators than areas.
+    # With flags, the same variables are plain ones that the first arm's moves set.
+    BLOCKED, CLEAR = 0, 1
+    blocked = {}
+    hits = {}  # second-arm waypoint -> the first arm's pos values that collide with it
+    if collisions in ("axioms", "flags"):
+        for t in cells[x]:
+            hit = ~free[cells[a], t]
+            if hit.any():
+                name = names[t]
+                blocked[t] = b.var(f"blocked-{name}", [f"Atom blocked({name})", f"NegatedAtom blocked({name})"],
+                                   layer=0 if collisions == "axioms" else -1)
+                hits[t] = hit
+                if collisions == "axioms":
+                    for c in np.flatnonzero(hit):
+                        b.rule([(pos[a], int(c))], blocked[t], CLEAR, BLOCKED)
+    flagged = list(blocked) if collisions == "flags" else []
+    flag_hits = np.array([hits[t] for t in flagged]).reshape(len(flagged), len(cells[a]))
+
     def first_moved(f: int, t: int) -> list[tuple[int, int, int]]:
         """Effects of the first arm moving from f to t: its waypoint and the areas it changes."""
         changed = [(pos[a], cell_value(a, f), cell_value(a, t))]
@@ -245,9 +277,12 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
             before, after = int(value[cell_value(a, f)]), int(value[cell_value(a, t)])
             if before != after:
                 changed.append((var, before, after))
+        before, after = flag_hits[:, cell_value(a, f)], flag_hits[:, cell_value(a, t)]
+        for n in np.flatnonzero(before != after):
+            changed.append((blocked[flagged[n]], BLOCKED if before[n] else CLEAR, BLOCKED if after[n] else CLEAR))
         return changed
 
-    for kind, args, f, t, prevail, effects in options(first, skip=followed | others[0]):
+    for kind, args, f, t, prevail, effects in options(first):
         if (f, t) in swap_moves:
             continue  # declared by first-move-past / first-move-into below
         moved = first_moved(f, t) if f != t else []
@@ -266,7 +301,6 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
                 b.op(f"second-escape {a} {names[t]} {names[f]} {x} {names[w]}",
                      [(pos[a], cell_value(a, t)), (stage[x], 0)],
                      [(turn, 1, 0), (into, 1 + n, 0), (pos[x], cell_value(x, t), cell_value(x, w))])
-    free = task.free(0, 1)
 
     def free_areas(t: int):
         """(name, preconditions) covering the first-arm cells free beside second-arm cell t:
@@ -287,27 +321,12 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
         for wa in np.flatnonzero(free[:, t]):  # every first-arm waypoint this step may end beside
             yield names[wa], [(pos[a], cell_value(a, wa))]
 
-    # With axioms, one derived variable per second-arm waypoint t says whether the first
-    # arm's waypoint collides with t (a rule per colliding pair; colliding pairs are few),
-    # and every second-arm action needs one operator: 10-40x fewer operators than areas.
-    BLOCKED, CLEAR = 0, 1
-    blocked = {}
-    if collisions == "axioms":
-        for t in cells[x]:
-            hit = np.flatnonzero(~free[cells[a], t])
-            if len(hit):
-                name = names[t]
-                blocked[t] = b.var(f"blocked-{name}", [f"Atom blocked({name})", f"NegatedAtom blocked({name})"],
-                                   layer=0)
-                for c in hit:
-                    b.rule([(pos[a], int(c))], blocked[t], CLEAR, BLOCKED)
-
     def clear_of_first(t: int):
         yield "clear", [(blocked[t], CLEAR)] if t in blocked else []  # no rule: t never collides
 
     def free_second():
         """The second arm's steps: (kind, arguments, cell after, preconditions, effects)."""
-        for kind, args, f, t, prevail, effects in options(second, skip=others[1]):
+        for kind, args, f, t, prevail, effects in options(second):
             moved = [(pos[x], cell_value(x, f), cell_value(x, t))] if f != t else []
             stays = [] if f != t else [(pos[x], cell_value(x, f))]
             yield kind, args, t, [*stays, *prevail], [*moved, *effects]
@@ -325,7 +344,8 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
                 args, prevail, effects = step_of[("stay", cell, cell, None)]
                 yield "stay", args, cell, [(pos[x], n), *prevail], effects
 
-    beside = {"waypoints": free_waypoints, "areas": free_areas, "axioms": clear_of_first}[collisions]
+    form = {"waypoints": free_waypoints, "areas": free_areas, "axioms": clear_of_first, "flags": clear_of_first}[collisions]
+    beside = functools.cache(lambda t: list(form(t)))  # many second-arm steps end at each waypoint
     for kind, args, t, prevail, effects in free_second() if follow is None else following_second():
         for where, clear in beside(t):
             b.op(f"second-{kind} {a} {where} {x} {' '.join(args)}", [*clear, *plain, *prevail],
@@ -341,13 +361,14 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     init += [0] if guards else []
     if areas:
         init += [int(value[cell_value(a, grid.flat(first.start))]) for _, value, _ in areas.values()]
-    init += [CLEAR] * len(blocked)
+    start = cell_value(a, grid.flat(first.start))
+    init += [BLOCKED if collisions == "flags" and hits[t][start] else CLEAR for t in blocked]
     goal = [(turn, 0), *((delivered[p], YES) for p in parts), *((hand[arm.name], 0) for arm in task.arms)]
     if follow is not None:  # implied by the parts delivered; said outright, it informs heuristics
         goal.append((pos[x], len(follow)))
-    carried = [{p.name for p in task.pieces if delivers(first, p) and p.name not in followed | others[0]},
-               followed if follow is not None else
-               {p.name for p in task.pieces if delivers(second, p) and p.name not in others[1]}]
+    carried = [{p.name for p in task.pieces if delivers(arm, p)} for arm in task.arms]
+    if follow is not None:
+        carried[1] = followed
     patterns = []
     for n, arm in enumerate(task.arms):
         if arm is second and follow is not None:
@@ -364,7 +385,8 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     # by invariant synthesis; SymK's backward search uses them to skip impossible states):
     # a part is lying, being picked, held (also while being dropped) or delivered; a target
     # is vacant, or the part that lay there is still lying, or its own part is delivered.
-    mutexes = [[(lying[p], YES), (delivered[p], YES), *((hand[arm], hold(p)) for arm in hand)] for p in parts]
+    mutexes = [[(lying[p], YES), (delivered[p], YES), *((hand[arm], hold(arm, p)) for arm in hand if p in held[arm])]
+                for p in parts]
     for w in targets:
         mutexes.append([(vacant[w], YES), *((lying[p.name], YES) for p in task.pieces if grid.flat(p.pick) == w),
                         *((delivered[p.name], YES) for p in task.pieces if grid.flat(p.place) == w)])
