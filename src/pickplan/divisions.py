@@ -45,11 +45,10 @@ import numpy as np
 
 from .bounds import Divisions
 from .planner import ARM_PDBS, CONFIGS, Outcome, PlannerRun
-from .sas import joint_sas
+from .sas import COST_PER_STEP, joint_sas
 from .task import Task
 
 SEARCH = CONFIGS["arm-pdbs"]
-COST_PER_STEP = 2  # one unit-cost operator per arm and step
 ALIVE_PER_CORE = 12  # searches alive (running or parked) per core; more divisions wait to start
 PARKED_SHARE = 0.5  # of the memory limit, for the parked searches (the running ones share the rest)
 
@@ -87,6 +86,7 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
     running: dict[int, PlannerRun] = {}
     parked: dict[int, PlannerRun] = {}  # paused at an f layer above the limit
     deferred: dict[int, int] = {}  # divisions whose parked search was killed to free memory -> its f layer
+    first_layer: set[int] = set()  # running searches in the layer they started in
     alive_max = ALIVE_PER_CORE * parallel
     limit = COST_PER_STEP * bounds[waiting[0]] if waiting else 0  # the f layer the searches may work in
 
@@ -97,6 +97,7 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
     def settle(d: int, run: PlannerRun) -> None:
         nonlocal log
         run.kill()
+        first_layer.discard(d)
         log = run.log()
         stats["search_peak_mb"] = max(stats.get("search_peak_mb", 0), run.peak_mb() or 0)
 
@@ -113,23 +114,28 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                 for d in [d for d, run in parked.items() if ruled_out(d, run)]:
                     settle(d, parked.pop(d))
                 may_start = len(running) + len(parked) < alive_max
-                while len(running) < parallel:  # parked searches below the limit first, then new ones
-                    # (the highest bound first: the least room for the arms' interference, so the
-                    # smallest layers, and the likeliest to hold a plan at the limit itself)
-                    resumable = sorted((d for d, run in parked.items() if run.f_layer() <= limit),
-                                       key=lambda d: -bounds[d])
+                while len(running) < parallel:
+                    resumable = [d for d, run in parked.items() if run.f_layer() <= limit]
                     startable = [d for d in waiting if COST_PER_STEP * bounds[d] <= limit] if may_start else []
-                    if resumable:
-                        running[resumable[0]] = parked.pop(resumable[0])
-                        running[resumable[0]].resume()
-                    elif startable:
-                        waiting.remove(startable[0])
-                        running[startable[0]] = _start(task, divisions, startable[0], best,
-                                                       Path(tmp) / f"{startable[0]}-{stats['searched']}", share)
+                    # A plan at the limit itself ends every other search in its layer, and it may lie
+                    # in a parked search or a new one (on the sweep's 3/10/2 the one, on 4/10/2 the
+                    # other): where both wait, a core on each kind; within a kind the highest bound
+                    # first (the least room for the arms' interference).
+                    kinds = {d in first_layer for d in running}
+                    choice = startable if resumable and startable and True not in kinds else \
+                        resumable if resumable and startable and False not in kinds else resumable + startable
+                    if not choice:
+                        break
+                    d = min(choice, key=lambda d: (-bounds[d], d in parked))
+                    if d in parked:
+                        running[d] = parked.pop(d)
+                        running[d].resume()
+                    else:
+                        waiting.remove(d)
+                        running[d] = _start(task, divisions, d, best, Path(tmp) / f"{d}-{stats['searched']}", share)
+                        first_layer.add(d)
                         stats["searched"] += 1
                         may_start = len(running) + len(parked) < alive_max
-                    else:
-                        break
                 if not running:  # every live search is past the limit: raise it to the next layer
                     nexts = [run.f_layer() for run in parked.values()]
                     nexts += [COST_PER_STEP * bounds[d] for d in waiting] if may_start else []
@@ -154,6 +160,7 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                     elif (layer := run.f_layer()) is not None and layer > limit:
                         run.pause()
                         parked[d] = running.pop(d)
+                        first_layer.discard(d)
                 # Over their share of the memory limit, the parked searches deepest in f go back: their
                 # divisions start afresh once all others are settled (not sooner, or they could be
                 # sent back again and again).
