@@ -236,10 +236,10 @@ def test_lower_bound_is_the_lone_arms_best_tour_in_the_order_the_parts_allow(tmp
 
 
 def test_splits_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
-    """pickplan.split's division (pickplan.bounds.balanced_division): parts only the right arm
+    """pickplan.split's first division (pickplan.bounds.candidate_divisions): parts only the right arm
     reaches go to it; the part both reach goes to the idle left arm, which keeps the busiest
     arm's work the least."""
-    from pickplan.bounds import balanced_division
+    from pickplan.bounds import candidate_divisions
 
     db = open_db(nx=2, ny=4)
     db.reach["left"][0] = False  # the left arm reaches only the i = 1 row
@@ -251,6 +251,6 @@ def test_splits_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
                                {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 3)},
                                {"name": "c", "pick_mm": db.xy(1, 2), "place_mm": db.xy(1, 1)}])
     task = pickplan.prepare(path).task
-    division, work = balanced_division(task)
-    assert division == {"a": 0, "b": 0, "c": 1}
-    assert max(work) <= pickplan.prepare(path).lower_bound  # its work is less than the tours the bound rests on
+    division = candidate_divisions(task)[0]
+    assert division.arm_of == {"a": 0, "b": 0, "c": 1}
+    assert max(division.work) <= pickplan.prepare(path).lower_bound  # its work is less than the tours the bound rests on

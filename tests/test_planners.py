@@ -302,10 +302,21 @@ def test_split_never_beats_the_exhaustive_optimum(tmp_path, cells):
     assert solution.plan.makespan >= optimal_makespan(scene, db)
 
 
+def parked_in_the_way_scene(folder):
+    """One part, which only the right arm reaches; its place is the left arm's start. The left
+    arm could step aside (a plan exists), but split's tours keep it there: with swaps forbidden
+    split can only coordinate tours, and the left arm's tour is empty."""
+    db = open_db(nx=2, ny=4)
+    db.reach["left"][:] = False
+    db.reach["left"][1, 2:, 0] = True
+    return write_scene(folder / "scene.yaml", db.write(folder / "db"), mode=2,
+                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
+                             {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+                       pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 3)}])
+
+
 def test_split_says_no_plan_when_a_parked_arm_blocks_the_other_for_good(tmp_path, capsys):
-    # the part goes to the right arm (both could carry it, equally far); the left arm, with
-    # nothing to do, stays at its start, which is the part's place: the tours never fit
-    path = open_scene(tmp_path, [((0, 1), (1, 3))])
+    path = parked_in_the_way_scene(tmp_path)
     scene = pickplan.load_scene(path)
     assert optimal_makespan(scene, pickplan.load_database(scene.database)) is not None  # a plan exists
     out = tmp_path / "out"
@@ -315,8 +326,19 @@ def test_split_says_no_plan_when_a_parked_arm_blocks_the_other_for_good(tmp_path
     assert not (out / "plan.json").exists()
 
 
+def test_split_plans_another_division_where_the_first_ones_tours_never_fit(tmp_path):
+    # the part to the right arm (the balanced division): the left arm, with nothing to do, stays
+    # at its start, the part's place, and the tours never fit; with the part, the left arm leaves
+    path = open_scene(tmp_path, [((0, 1), (1, 3))])
+    solution = pickplan.solve(path, planner="split", time_limit=120)
+    assert solution.outcome == pickplan.Outcome.SOLVED
+    assert solution.search.stats["divisions tried"] == 2 and solution.search.stats["tours"] == [0, 10]
+    scene = pickplan.load_scene(path)
+    pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
+
+
 def test_fast_falls_back_to_lama_where_split_finds_no_plan(tmp_path):
-    path = open_scene(tmp_path, [((0, 1), (1, 3))])  # split's tours never fit (the test above)
+    path = parked_in_the_way_scene(tmp_path)  # split's tours never fit (the test above)
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
     assert solution.search.config == CONFIGS["lama-first"].label

@@ -74,25 +74,44 @@ def division_bounds(task: Task) -> Divisions | None:
     return Divisions(pieces, arm_of, tours)
 
 
-def balanced_division(task: Task) -> tuple[dict[str, int], list[float]]:
-    """A division of the parts still to deliver between the arms (part name -> arm index)
-    and each arm's work in it: its approaches and carries, as in the looser bound. While
-    there are at most MAX_DIVISIONS, the one in which the busiest arm's work is the least,
-    ties to the least total; beyond, greedily: parts fewer arms can carry first, each to
-    the arm whose work stays the smaller. (Not the division of the least tours: on the
-    sweep's seed-1 10-part instances that one puts the arms in each other's way, and
-    split's plans from it took 1.7x the optimum, against 1.04x from this one.)"""
+@dataclass(frozen=True)
+class Candidate:
+    """A division of the parts still to deliver between the arms, worth planning."""
+
+    arm_of: dict[str, int]  # part name -> the arm (index) that carries it
+    work: list[float]  # each arm's approaches and carries, as in the looser bound
+    bound: float | None  # no plan that divides the parts so is shorter (None: beyond MAX_DIVISIONS)
+
+
+def candidate_divisions(task: Task, count: int = 1, divisions: Divisions | None = None) -> list[Candidate]:
+    """Up to `count` divisions worth planning. While there are at most MAX_DIVISIONS, first the balanced one (the
+    busiest arm's work the least, ties to the least total), then those of the least tour
+    bounds (ties to the least busiest arm's work), only divisions in which each arm can
+    deliver its parts alone (not two that must trade places). Neither measure sees the arms'
+    interference, and each misleads on some instances: split's plans from the least-tours
+    division took 1.7x the optimum on the sweep's seed-1 10-part instances, where the balanced
+    one gave 1.04x; on seed 3 the balanced one gave 1.4x, the least-tours one 1.0-1.03x.
+    Beyond MAX_DIVISIONS, one division, greedily: parts fewer arms can carry first, each to
+    the arm whose work stays the smaller. `divisions`: division_bounds(task), if at hand."""
     pieces, _, busy = _work(task)
-    if (arm_of := _every_division(len(task.arms), len(pieces))) is not None:
+    divisions = divisions if divisions is not None else division_bounds(task)
+    if divisions is not None:
+        arm_of = divisions.arm_of
         per_arm = np.stack([np.where(arm_of == a, busy[a], 0).sum(axis=1) for a in range(len(task.arms))])
-        chosen = arm_of[np.lexsort((per_arm.sum(axis=0), per_arm.max(axis=0)))[0]]
+        feasible = np.isfinite(divisions.bounds)
+        busiest = np.where(feasible, per_arm.max(axis=0), np.inf)
+        balanced = np.lexsort((per_arm.sum(axis=0), busiest))[0]
+        by_bound = [d for d in np.lexsort((busiest, divisions.bounds)) if feasible[d] and d != balanced]
+        chosen = [(arm_of[d], divisions.bounds[d]) for d in [balanced, *by_bound][:count]]
     else:
-        chosen, work = np.zeros(len(pieces), np.intp), np.zeros(len(task.arms))
+        greedy, work = np.zeros(len(pieces), np.intp), np.zeros(len(task.arms))
         for n in sorted(range(len(pieces)), key=lambda n: np.isfinite(busy[:, n]).sum()):
-            chosen[n] = np.argmin(work + busy[:, n])
-            work[chosen[n]] += busy[chosen[n], n]
-    work = [float(busy[a, chosen == a].sum()) for a in range(len(task.arms))]
-    return {p.name: int(a) for p, a in zip(pieces, chosen)}, work
+            greedy[n] = np.argmin(work + busy[:, n])
+            work[greedy[n]] += busy[greedy[n], n]
+        chosen = [(greedy, None)]
+    return [Candidate({p.name: int(a) for p, a in zip(pieces, arms)},
+                      [float(busy[a, arms == a].sum()) for a in range(len(task.arms))],
+                      None if bound is None else float(bound)) for arms, bound in chosen]
 
 
 def _every_division(n_arms: int, n_parts: int) -> np.ndarray | None:

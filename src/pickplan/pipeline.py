@@ -181,7 +181,8 @@ FAST_BATCH = 8
 
 
 def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
-                   via: str) -> Solution:
+                   via: str, divisions_tried: int | None = None) -> Solution:
+    """fast's plan; divisions_tried: of the parts between the arms, for split (None: its default)."""
     from .batches import batch_order, solve_in_batches
     from .split import solve_split
 
@@ -189,7 +190,7 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
         try:
             batch_order(prepared.task)
         except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
-            return solve_split(prepared, time_limit, memory_limit_mb, via)
+            return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried)
         started = time.perf_counter()
         narrowed = min(prepared.task.layers, max(arm.start[2] for arm in prepared.task.arms) + 1)
         if narrowed < prepared.task.layers:  # the layers that hold the arms' starts, if that is fewer
@@ -201,7 +202,7 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
                 pass
             time_limit = time_left(time_limit, started)
         return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split")
-    return solve_split(prepared, time_limit, memory_limit_mb, via)
+    return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried)
 
 
 def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
@@ -212,7 +213,11 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     from .divisions import prove
 
     started = time.perf_counter()
-    head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas")
+    # one division for split: the proof does not need fast's best plan (a division search starts
+    # only once the f limit reaches its bound, whatever the plan to beat), only a cheap one that
+    # may be at the lower bound (then nothing is searched); trying more cost 1-2 s on the sweep's
+    # slowest instances for nothing
+    head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas", 1)
     if head.plan is not None and on_plan is not None:
         on_plan(head.plan)
     to_beat = head.plan.makespan if head.plan is not None else None

@@ -104,6 +104,7 @@ class SasTask:
 
 
 COLLISION_FORMS = ("axioms", "areas", "waypoints", "flags")
+COST_PER_STEP = 2  # every operator costs 1, and a step is one operator per arm: a plan of s steps costs 2s
 PATTERN_MAX_SIZE = 1_000_000  # abstract states of one arm pattern: built in well under a second
 STAGES = ("pick-descended", "pick-closed", "drop-descended", "drop-opened")
 

@@ -1,9 +1,10 @@
 """One arm at a time (`--planner split`): a good plan for up to about ten parts from small
 optimal searches.
 
-1. Every part goes to one arm (pickplan.bounds.balanced_division: the division in which
-   the busiest arm has the least work, its approaches and carries; the optimal plan of
-   the sweep's instance 4/10/1 divides them so, a greedy division did not).
+1. Every part goes to one arm, in each of a few divisions (pickplan.bounds.candidate_divisions:
+   the one in which the busiest arm has the least work, its approaches and carries, and
+   those of the least tour bounds); steps 2-4 plan each (one per core at a time) and the
+   shortest plan wins.
 2. The busier arm's tour over its parts is solved optimally on the task of that arm alone
    (pickplan.task.alone: the other arm parked, no collisions).
 3. The other arm's plan is solved optimally around that tour: the joint SAS task in which
@@ -19,20 +20,26 @@ optimal searches.
    (steps done by the first arm, by the second) finds it exactly.
 
 The plan is checked against the full scene like every other plan. It is not optimal
-(the leader's tour is chosen blind to the other arm, the assignment is a guess), but
+(the leader's tour is chosen blind to the other arm, the divisions are guesses), but
 close on most instances: the published 10-part instance in mode 4 gets 76 steps, the
 optimum is 73 (docs/benchmarks.md). It comes with the full task's lower bound.
 """
 
 from __future__ import annotations
 
+import os
+import threading
 import time
 from collections import deque
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
-from .bounds import balanced_division
+from .bounds import Candidate, candidate_divisions
 from .errors import InputError
 from .plan import KINDS, steps_from_actions
 from .planner import Outcome, SearchResult, largest_peak, run_planner
+from .sas import COST_PER_STEP
 from .task import Task, alone, arms_reversed
 
 PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
@@ -46,13 +53,10 @@ LEADER_SLACK = 1.2
 # SymK and blind A* side by side (--planner optimal-small), which pay set-up or expansions
 # (docs/benchmarks.md, session 5).
 PART_PLANNER = "arm-pdbs"
-
-
-def assign(task: Task) -> tuple[list[list[str]], list[float]]:
-    """Per arm, the names of the parts it carries and its work on them
-    (pickplan.bounds.balanced_division)."""
-    division, work = balanced_division(task)
-    return [[name for name, arm in division.items() if arm == n] for n in range(len(task.arms))], work
+# Divisions planned, the best plan kept (pickplan.bounds.candidate_divisions): on the sweep's
+# 10-part instances (4 seeds x 4 modes) the worst plan went from 2.2x to 1.14x the optimum
+# (docs/benchmarks.md, session 7).
+DIVISIONS_TRIED = 4
 
 
 def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
@@ -114,18 +118,76 @@ def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
     return steps
 
 
-def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int | None = None, via: str = "auto"):
-    from .pipeline import combined_failure, combined_solution, time_left  # pipeline dispatches here
+def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int | None = None, via: str = "auto",
+                divisions_tried: int | None = None):
+    from .pipeline import combined_failure, combined_solution  # pipeline dispatches here
 
     task = prepared.task
     if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
         raise InputError("--planner split plans two arms in the joint encoding (--encoding joint)")
     via = "sas" if via == "auto" else via
     started = time.perf_counter()
-    parts, load = assign(task)
-    tours: list[list[Step] | None] = [None, None]
-    searched: list[dict] = []  # the part searches' stats
+    divisions = candidate_divisions(task, divisions_tried or DIVISIONS_TRIED, prepared.divisions)
+    # One division per core at a time (each runs its searches one after another). The shortest
+    # plan so far is the one to beat: a division whose bound is no less is not planned, and a
+    # search around a tour stops once A* has shown that it holds nothing shorter.
+    workers = min(len(divisions), os.cpu_count() or 1)
+    share = max(1, memory_limit_mb // workers) if memory_limit_mb else None
+    shortest = _Shortest()
 
+    def attempt(division: Candidate) -> _Split | None:
+        if division.bound is not None and division.bound >= shortest.steps:
+            return None
+        return _split(prepared, division, started, time_limit, share, via, shortest)
+
+    with ThreadPoolExecutor(workers) as pool:
+        tries = [t for t in pool.map(attempt, divisions) if t is not None]
+    planned = [t for t in tries if t.steps is not None]
+    best = min(planned, key=lambda t: len(t.steps)) if planned else tries[0]
+    config = (f"parts split between the arms (the best of {len(tries)} division(s)), {best.how}, "
+              f"each part task solved optimally by {PART_PLANNER}")
+    stats = {"tours": best.tours, "divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
+    if best.steps is None:
+        if best.failed is not None:
+            return combined_failure(prepared, best.failed.outcome, "split", best.failed.config, started, {},
+                                    best.failed.log)
+        return combined_failure(prepared, Outcome.NO_PLAN, "split", config, started, stats)
+    return combined_solution(prepared, best.steps, "split", config, started, stats)
+
+
+class _Shortest:
+    """The steps of the shortest plan found so far, shared by the threads planning divisions."""
+
+    def __init__(self):
+        self.steps = float("inf")
+        self._lock = threading.Lock()
+
+    def offer(self, steps: int) -> None:
+        with self._lock:
+            self.steps = min(self.steps, steps)
+
+
+@dataclass
+class _Split:
+    """split's plan for one division of the parts."""
+
+    steps: list[dict] | None  # None: no plan
+    how: str
+    tours: list[int | None]  # each arm's tour, where solved
+    searched: list[dict]  # the part searches' stats
+    failed: SearchResult | None = None  # a tour search that found nothing
+
+
+def _split(prepared, division: Candidate, started: float, time_limit: float | None, memory_limit_mb: int | None,
+           via: str, shortest: _Shortest) -> _Split:
+    """Steps 2-4 of the module text for one division (none of its searches around a tour
+    goes on once it has shown that it cannot beat `shortest`; its plans are offered there)."""
+    from .pipeline import time_left
+
+    task = prepared.task
+    parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in range(len(task.arms))]
+    tours: list[list[Step] | None] = [None, None]
+    searched: list[dict] = []
 
     def tour(n: int) -> SearchResult | None:
         """Solve arm n's tour into tours[n]; the planner's result if it found none."""
@@ -136,33 +198,36 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
                 return result
         return None
 
+    def tried(steps, how, failed=None) -> _Split:
+        if steps is not None:
+            shortest.offer(len(steps))
+        return _Split(steps, how, [None if t is None else len(t) for t in tours], searched, failed)
+
     # The busier arm leads; the other arm's plan is made around the leader's tour where the SAS
     # task can say so. If that plan is much longer than it should be or none exists, the other
     # arm leads as well and the shorter plan wins; without any, the two tours are coordinated.
-    busier = int(load[1] > load[0])
-    steps = None
+    busier = int(division.work[1] > division.work[0])
+    steps, how = None, ""
     if via == "sas" and not task.swap_guards():
         for leader in (busier, 1 - busier):
             if (failed := tour(leader)) is not None:
                 if steps is None:
-                    return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
+                    return tried(None, "", failed)
                 break
-            around, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb)
+            around, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb,
+                                     lambda: shortest.steps)
             searched.append(result.stats)
             if around is not None and (steps is None or len(around) < len(steps)):
                 steps = around
+                shortest.offer(len(steps))
                 how = f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour"
             if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
                 break
     if steps is None:
         if (failed := tour(0) or tour(1)) is not None:
-            return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
+            return tried(None, "", failed)
         steps, how = coordinate(task, tours), "the two tours coordinated"
-    config = f"parts split between the arms, {how}, each part task solved optimally by {PART_PLANNER}"
-    stats = {"tours": [None if t is None else len(t) for t in tours]} | largest_peak(searched)
-    if steps is None:
-        return combined_failure(prepared, Outcome.NO_PLAN, "split", config, started, stats)
-    return combined_solution(prepared, steps, "split", config, started, stats)
+    return tried(steps, how)
 
 
 def _tour(task: Task, arm: int, parts: list[str], time_limit, memory_limit_mb,
@@ -183,16 +248,18 @@ def _tour(task: Task, arm: int, parts: list[str], time_limit, memory_limit_mb,
     return [step[task.arms[arm].name] for step in steps_from_actions(sub, "joint", result.actions)], result
 
 
-def _around(task: Task, leader: int, tour: list[Step], time_limit,
-            memory_limit_mb) -> tuple[list[dict] | None, SearchResult]:
+def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_mb,
+            shorter_than: Callable[[], float]) -> tuple[list[dict] | None, SearchResult]:
     """The other arm's optimal plan (its parts, around the leader's tour with waits), as plan
-    steps (None if the planner found none), and the planner's result."""
+    steps (None if the planner found none, or none shorter than shorter_than() steps), and
+    the planner's result."""
     from .pipeline import ground_forms
 
     ordered = task if leader == 1 else arms_reversed(task)  # the SAS task ties its second arm to a tour
     follow = [(PDDL_KINDS[(kind, phase)], part, task.grid.flat(cell)) for kind, phase, part, cell in tour]
     result = run_planner(None, PART_PLANNER, time_limit, memory_limit_mb, "sas",
-                         ground_forms(ordered, PART_PLANNER, follow))
+                         ground_forms(ordered, PART_PLANNER, follow),
+                         stop_above=lambda: COST_PER_STEP * shorter_than())
     if result.actions is None:
         return None, result
     return steps_from_actions(ordered, "joint", result.actions), result
