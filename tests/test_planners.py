@@ -113,6 +113,25 @@ def test_the_divisions_find_what_fast_missed_and_anytime_reports_both(tmp_path, 
     assert optimal.search.stats["plan to beat"] == 19 and optimal.search.stats["unsettled"] == 0
 
 
+def test_a_search_stops_once_it_has_shown_it_cannot_beat_a_plan(tmp_path, seed_db):
+    """run_planner's stop_above (split's searches around a tour use it with the shortest plan
+    so far): A* stopped when its f layer reaches the given cost has shown that nothing is
+    cheaper, and reports it as a bound would. SIX_PARTS' optimum is 41 steps; A* reaches the
+    f layer of 38 steps in about a third of the time it needs for the plan."""
+    from pickplan.pipeline import ground_forms
+    from pickplan.plan import steps_from_actions
+    from pickplan.planner import run_planner
+    from pickplan.sas import COST_PER_STEP
+
+    task = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS)).task
+    grounded = ground_forms(task, "arm-pdbs")
+    found = run_planner(None, "arm-pdbs", 120, 2000, "sas", grounded, stop_above=lambda: COST_PER_STEP * 42)
+    assert found.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
+    assert len(steps_from_actions(task, "joint", found.actions)) == 41
+    stopped = run_planner(None, "arm-pdbs", 120, 2000, "sas", grounded, stop_above=lambda: COST_PER_STEP * 38)
+    assert stopped.outcome == pickplan.Outcome.UNSOLVABLE and stopped.actions is None
+
+
 # The sweep's instance 2/6/1 (mode 2): optimum 41 steps, lower bound 36, four divisions.
 SIX_PARTS = {
     "arms": [{"name": "right", "start_mm": [200, -450, 180]}, {"name": "left", "start_mm": [200, 450, 180]}],
