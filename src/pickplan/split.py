@@ -144,8 +144,8 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         tries = [t for t in pool.map(attempt, divisions) if t is not None]
     planned = [t for t in tries if t.steps is not None]
     best = min(planned, key=lambda t: len(t.steps)) if planned else tries[0]
-    config = (f"parts split between the arms (the best of {len(tries)} division(s)), {best.how}, "
-              f"each part task solved optimally by {PART_PLANNER}")
+    tried = f"the best of {len(tries)} divisions" if len(tries) > 1 else "one division"
+    config = f"parts split between the arms ({tried}), {best.how}, each part task solved optimally by {PART_PLANNER}"
     stats = {"tours": best.tours, "divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
     if best.steps is None:
         if best.failed is not None:
