@@ -21,7 +21,7 @@ optimal searches.
 
 The plan is checked against the full scene like every other plan. It is not optimal
 (the leader's tour is chosen blind to the other arm, the divisions are guesses), but
-close on most instances: the published 10-part instance in mode 4 gets 76 steps, the
+close on most instances: the published 10-part instance in mode 4 gets 77 steps, the
 optimum is 73 (docs/benchmarks.md). It comes with the full task's lower bound.
 """
 
