@@ -155,7 +155,8 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
 
     def may_pick(arm, piece) -> bool:  # as in the PDDL: any arm that can grip at the part
         pick = grid.flat(piece.pick)
-        return not piece.delivered_at_start and arm.grip[pick] and arm.usable[pick] and piece.name not in skips[arm.name]
+        return (not piece.delivered_at_start and arm.grip[pick] and arm.usable[pick]
+                and piece.name not in skips[arm.name])
 
     def delivers(arm, piece) -> bool:  # as in the PDDL: it may pick the part and grip at its place
         place = grid.flat(piece.place)
@@ -223,7 +224,8 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
             yield ("drop-open", at_place, place, place, [(hand[name], hold(name, p))],
                    [(stage[name], stage_value("drop-descended"), stage_value("drop-opened"))])
             yield ("drop-rise", at_place, place, place, [],
-                   [(stage[name], stage_value("drop-opened"), 0), (hand[name], hold(name, p), 0), (delivered[p], NO, YES)])
+                   [(stage[name], stage_value("drop-opened"), 0), (hand[name], hold(name, p), 0),
+                    (delivered[p], NO, YES)])
 
     a, x = first.name, second.name
     guards = task.swap_guards()
@@ -272,7 +274,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     flag_hits = np.array([hits[t] for t in flagged]).reshape(len(flagged), len(cells[a]))
 
     def first_moved(f: int, t: int) -> list[tuple[int, int, int]]:
-        """Effects of the first arm moving from f to t: its waypoint and the areas it changes."""
+        """Effects of the first arm moving from f to t: its waypoint and the areas and flags it changes."""
         changed = [(pos[a], cell_value(a, f), cell_value(a, t))]
         for var, value, _ in areas.values():
             before, after = int(value[cell_value(a, f)]), int(value[cell_value(a, t)])
@@ -345,7 +347,8 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
                 args, prevail, effects = step_of[("stay", cell, cell, None)]
                 yield "stay", args, cell, [(pos[x], n), *prevail], effects
 
-    form = {"waypoints": free_waypoints, "areas": free_areas, "axioms": clear_of_first, "flags": clear_of_first}[collisions]
+    form = {"waypoints": free_waypoints, "areas": free_areas, "axioms": clear_of_first,
+            "flags": clear_of_first}[collisions]
     beside = functools.cache(lambda t: list(form(t)))  # many second-arm steps end at each waypoint
     for kind, args, t, prevail, effects in free_second() if follow is None else following_second():
         for where, clear in beside(t):

@@ -145,7 +145,8 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     planned = [t for t in tries if t.steps is not None]
     best = min(planned, key=lambda t: len(t.steps)) if planned else tries[0]
     tried = f"the best of {len(tries)} divisions" if len(tries) > 1 else "one division"
-    config = f"parts split between the arms ({tried}), {best.how}, each part task solved optimally by {PART_PLANNER}"
+    config = (f"parts split between the arms ({tried}), {best.how}, "
+              f"each part task solved optimally by {PART_PLANNER}")
     stats = {"tours": best.tours, "divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
     if best.steps is None:
         if best.failed is not None:
