@@ -121,9 +121,12 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                     # in a parked search or a new one (on the sweep's 3/10/2 the one, on 4/10/2 the
                     # other): where both wait, a core on each kind; within a kind the highest bound
                     # first (the least room for the arms' interference).
-                    kinds = {d in first_layer for d in running}
-                    choice = startable if resumable and startable and True not in kinds else \
-                        resumable if resumable and startable and False not in kinds else resumable + startable
+                    kinds = {d in first_layer for d in running}  # True: a new search, False: a resumed one
+                    choice = resumable + startable
+                    if resumable and startable and True not in kinds:
+                        choice = startable
+                    elif resumable and startable and False not in kinds:
+                        choice = resumable
                     if not choice:
                         break
                     d = min(choice, key=lambda d: (-bounds[d], d in parked))

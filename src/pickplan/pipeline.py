@@ -216,7 +216,7 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     # one division for split: the proof does not need fast's best plan (a division search starts
     # only once the f limit reaches its bound, whatever the plan to beat), only a cheap one that
     # may be at the lower bound (then nothing is searched); trying more cost 1-2 s on the sweep's
-    # slowest instances for nothing
+    # slowest instances for nothing (beyond FAST_SPLIT_PARTS the batches keep split's default)
     head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas", 1)
     if head.plan is not None and on_plan is not None:
         on_plan(head.plan)

@@ -226,9 +226,10 @@ def run_planner(
     process with every plan shorter than all before it, as soon as its file is complete.
     The memory limit is shared: each member gets an equal part of it. `makespan` ranks plans (the
     number of actions unless the caller knows better: idle steps are actions but no steps).
-    `stop_above()`, if given, is a plan cost the caller does not need to reach: a member whose
-    A* f layer (PlannerRun.f_layer) gets there is stopped as UNSOLVABLE, as Fast Downward ends
-    a search whose bound leaves no plan (it has shown there is none cheaper)."""
+    `stop_above()`, if given, is a plan cost the caller does not need to reach: an optimal
+    member without a plan whose A* f layer (PlannerRun.f_layer) gets there is stopped as
+    UNSOLVABLE, as Fast Downward ends a search whose bound leaves no plan (it has shown there
+    is none cheaper)."""
     if via not in ROUTES:
         raise InputError(f"via: unknown route '{via}' (known: {', '.join(ROUTES)})")
     config = planner_config(planner)
@@ -318,12 +319,16 @@ class Command:
         if limit is not None and hard != resource.RLIM_INFINITY:
             limit = min(limit, hard)  # a process may not raise its hard limit
 
-        def limit_memory():  # what the driver does for its search (RLIMIT_AS: FD reports running out, exit 22)
-            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-
         with open(self.stdin) if self.stdin else nullcontext() as stdin:
-            return subprocess.Popen(self.argv, stdin=stdin, stdout=log, stderr=subprocess.STDOUT, cwd=folder,
-                                    start_new_session=True, preexec_fn=limit_memory if limit else None)
+            process = subprocess.Popen(self.argv, stdin=stdin, stdout=log, stderr=subprocess.STDOUT, cwd=folder,
+                                       start_new_session=True)
+        if limit:  # what the driver does for its search (RLIMIT_AS: FD reports running out, exit 22), set
+            # from outside: a preexec_fn may deadlock the child where other threads run (pickplan.split's do)
+            try:
+                resource.prlimit(process.pid, resource.RLIMIT_AS, (limit, limit))
+            except ProcessLookupError:  # it has already ended
+                pass
+        return process
 
 
 def planner_command(config: SearchConfig, inputs: list[Path], plan_file: Path,
@@ -484,7 +489,8 @@ def _race(runs: list[PlannerRun], start: float, time_limit: float | None, on_pla
                         on_plan(actions, run.config.name)
             if ended and run.config.name not in outcomes:
                 outcomes[run.config.name] = run.outcome(run.plans_seen > 0)
-            elif not ended and stop_above is not None and (run.f_layer() or 0) >= stop_above():
+            elif not ended and stop_above is not None and run.config.proves_optimal and not run.plans_seen \
+                    and (run.f_layer() or 0) >= stop_above():
                 run.kill()
                 outcomes[run.config.name] = Outcome.UNSOLVABLE
         proof = next((r for r in runs if outcomes.get(r.config.name) in (Outcome.SOLVED_OPTIMALLY, Outcome.UNSOLVABLE)),

@@ -131,21 +131,26 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     # One division per core at a time (each runs its searches one after another). The shortest
     # plan so far is the one to beat: a division whose bound is no less is not planned, and a
     # search around a tour stops once A* has shown that it holds nothing shorter.
-    workers = min(len(divisions), os.cpu_count() or 1)
+    workers = min(len(divisions), len(os.sched_getaffinity(0)))
     share = max(1, memory_limit_mb // workers) if memory_limit_mb else None
     shortest = _Shortest()
 
     def attempt(division: Candidate) -> _Split | None:
-        if division.bound is not None and division.bound >= shortest.steps:
+        if division.bound is not None and shortest.steps < float("inf") and division.bound >= shortest.steps:
             return None
         return _split(prepared, division, started, time_limit, share, via, shortest)
 
     with ThreadPoolExecutor(workers) as pool:
-        tries = [t for t in pool.map(attempt, divisions) if t is not None]
+        try:
+            tries = [t for t in pool.map(attempt, divisions) if t is not None]
+        except BaseException:  # Ctrl-C: the other threads' searches around a tour stop at their next poll
+            shortest.offer(-float("inf"))
+            raise
     planned = [t for t in tries if t.steps is not None]
-    best = min(planned, key=lambda t: len(t.steps)) if planned else tries[0]
-    tried = f"the best of {len(tries)} divisions" if len(tries) > 1 else "one division"
-    config = (f"parts split between the arms ({tried}), {best.how}, "
+    best = min(planned, key=lambda t: len(t.steps)) if planned else \
+        next((t for t in tries if t.failed is not None), tries[0])  # a planner's failure says more
+    which = f"the best of {len(tries)} divisions" if len(tries) > 1 else "one division"
+    config = (f"parts split between the arms ({which}), {best.how}, "
               f"each part task solved optimally by {PART_PLANNER}")
     stats = {"tours": best.tours, "divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
     if best.steps is None:
@@ -163,7 +168,7 @@ class _Shortest:
         self.steps = float("inf")
         self._lock = threading.Lock()
 
-    def offer(self, steps: int) -> None:
+    def offer(self, steps: float) -> None:
         with self._lock:
             self.steps = min(self.steps, steps)
 
@@ -176,7 +181,7 @@ class _Split:
     how: str
     tours: list[int | None]  # each arm's tour, where solved
     searched: list[dict]  # the part searches' stats
-    failed: SearchResult | None = None  # a tour search that found nothing
+    failed: SearchResult | None = None  # a tour search that found nothing (not a search around a tour)
 
 
 def _split(prepared, division: Candidate, started: float, time_limit: float | None, memory_limit_mb: int | None,
@@ -201,29 +206,37 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
 
     def tried(steps, how, failed=None) -> _Split:
         if steps is not None:
-            shortest.offer(len(steps))
+            shortest.offer(len(steps))  # the coordinated tours' (a plan around a tour is offered at once)
         return _Split(steps, how, [None if t is None else len(t) for t in tours], searched, failed)
 
     # The busier arm leads; the other arm's plan is made around the leader's tour where the SAS
     # task can say so. If that plan is much longer than it should be or none exists, the other
     # arm leads as well and the shorter plan wins; without any, the two tours are coordinated.
+    # A plan around a tour is no shorter than the tour, and the tours coordinated are a plan
+    # around either: where both searches ended with none shorter than the shortest so far (or
+    # none at all), nothing is left to try.
     busier = int(division.work[1] > division.work[0])
-    steps, how = None, ""
+    steps, how, exhausted = None, "", True
     if via == "sas" and not task.swap_guards():
         for leader in (busier, 1 - busier):
             if (failed := tour(leader)) is not None:
                 if steps is None:
                     return tried(None, "", failed)
                 break
+            if len(tours[leader]) >= shortest.steps:
+                continue
             around, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb,
                                      lambda: shortest.steps)
             searched.append(result.stats)
+            exhausted &= result.outcome == Outcome.UNSOLVABLE
             if around is not None and (steps is None or len(around) < len(steps)):
                 steps = around
                 shortest.offer(len(steps))
                 how = f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour"
             if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
                 break
+        if steps is None and exhausted:
+            return tried(None, "")
     if steps is None:
         if (failed := tour(0) or tour(1)) is not None:
             return tried(None, "", failed)
