@@ -84,16 +84,17 @@ class Candidate:
 
 
 def candidate_divisions(task: Task, count: int = 1, divisions: Divisions | None = None) -> list[Candidate]:
-    """Up to `count` divisions worth planning. While there are at most MAX_DIVISIONS, first the balanced one (the
-    busiest arm's work the least, ties to the least total), then those of the least tour
-    bounds (ties to the least busiest arm's work), only divisions in which each arm can
-    deliver its parts alone (not two that must trade places; where none can, the balanced
-    one alone, which no plan follows). Neither measure sees the arms'
+    """Up to `count` divisions worth planning. While there are at most MAX_DIVISIONS: first
+    the balanced one (the busiest arm's work the least, ties to the least total), then those
+    of the least tour bounds (ties to the least busiest arm's work), only divisions in which
+    each arm can deliver its parts alone (not two that must trade places; where none can,
+    the balanced one alone, which no plan follows). Neither measure sees the arms'
     interference, and each misleads on some instances: split's plans from the least-tours
-    division took 1.7x the optimum on the sweep's seed-1 10-part instances, where the balanced
-    one gave 1.04x; on seed 3 the balanced one gave 1.4x, the least-tours one 1.0-1.03x.
-    Beyond MAX_DIVISIONS, one division whatever `count`, greedily: parts fewer arms can carry first, each to
-    the arm whose work stays the smaller. `divisions`: division_bounds(task), if at hand."""
+    division took 1.7x the optimum on the sweep's seed-1 10-part instances, where the
+    balanced one gave 1.04x; on seed 3 the balanced one gave 1.4x, the least-tours one
+    1.0-1.03x. Beyond MAX_DIVISIONS, one division whatever `count`, greedily: parts fewer
+    arms can carry first, each to the arm whose work stays the smaller. `divisions`:
+    division_bounds(task), if at hand."""
     pieces, _, busy = _work(task)
     divisions = divisions if divisions is not None else division_bounds(task)
     if divisions is not None:

@@ -34,7 +34,6 @@ alive at once.
 from __future__ import annotations
 
 import dataclasses
-import os
 import tempfile
 import time
 from collections.abc import Callable
@@ -44,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from .bounds import Divisions
-from .planner import ARM_PDBS, CONFIGS, Outcome, PlannerRun
+from .planner import ARM_PDBS, CONFIGS, Outcome, PlannerRun, cores
 from .sas import COST_PER_STEP, joint_sas
 from .task import Task
 
@@ -78,7 +77,7 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
     bounds = divisions.bounds
     order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], divisions.tours[:, d].sum()))
     waiting = [d for d in order if bounds[d] < best]
-    parallel = min(parallel or os.cpu_count() or 1, max(len(waiting), 1))
+    parallel = min(parallel or cores(), max(len(waiting), 1))
     share = max(1, int(memory_limit_mb * (1 - PARKED_SHARE) / parallel)) if memory_limit_mb else None
     stats = {"divisions": len(order), "searched": 0, "settled by bound": len(order) - len(waiting), "unsettled": 0,
              "sent back": 0}

@@ -558,6 +558,11 @@ _PATTERNS = {
 }
 
 
+def cores() -> int:
+    """The CPUs this process may run on: how many searches pickplan runs side by side."""
+    return len(os.sched_getaffinity(0))
+
+
 def largest_peak(stats: list[dict]) -> dict:
     """{"search_peak_mb": the largest} over several searches' stats ({} if none reports one): the
     figure of a planner that runs searches one after another."""

@@ -27,7 +27,6 @@ optimum is 73 (docs/benchmarks.md). It comes with the full task's lower bound.
 
 from __future__ import annotations
 
-import os
 import threading
 import time
 from collections import deque
@@ -38,7 +37,7 @@ from dataclasses import dataclass
 from .bounds import Candidate, candidate_divisions
 from .errors import InputError
 from .plan import KINDS, steps_from_actions
-from .planner import Outcome, SearchResult, largest_peak, run_planner
+from .planner import Outcome, SearchResult, cores, largest_peak, run_planner
 from .sas import COST_PER_STEP
 from .task import Task, alone, arms_reversed
 
@@ -131,7 +130,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     # One division per core at a time (each runs its searches one after another). The shortest
     # plan so far is the one to beat: a division whose bound is no less is not planned, and a
     # search around a tour stops once A* has shown that it holds nothing shorter.
-    workers = min(len(divisions), len(os.sched_getaffinity(0)))
+    workers = min(len(divisions), cores())
     share = max(1, memory_limit_mb // workers) if memory_limit_mb else None
     shortest = _Shortest()
 
