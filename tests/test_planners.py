@@ -8,6 +8,7 @@ import pytest
 
 import pickplan
 import pickplan.pipeline
+import pickplan.split
 from conftest import open_db, open_scene, write_scene
 from pickplan.cli import main
 from pickplan.planner import CONFIGS, PLANNERS
@@ -224,6 +225,89 @@ def test_split_plans_the_other_arm_around_the_busier_arms_tour(tmp_path, seed_db
     pickplan.check(solution.plan, scene, db)
     assert solution.plan.makespan >= best >= max(t for t in solution.search.stats["tours"] if t is not None) > 0
     assert solution.plan.lower_bound <= best
+
+
+def alone(task, arm: int, parts: list[str]):
+    """The task of one arm by itself: only the named parts, the other arm parked at its start
+    (it may not move or grip), no collisions between them. Its optimal plans are the arm's
+    least tours."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    other = task.arms[1 - arm]
+    parked = np.zeros_like(other.usable)
+    parked[task.grid.flat(other.start)] = True
+    arms = list(task.arms)
+    arms[1 - arm] = replace(other, usable=parked, grip=np.zeros_like(other.grip))
+    used = arms[0].usable | arms[1].usable
+    return replace(task, arms=tuple(arms), pieces=tuple(p for p in task.pieces if p.name in parts),
+                   moves=task.moves[used[task.moves[:, 0]] & used[task.moves[:, 1]]],
+                   clear={(0, 1): np.outer(arms[0].usable, arms[1].usable)},
+                   clear_unless_swap={(0, 1): np.zeros((len(used), len(used)), bool)})
+
+
+@pytest.mark.parametrize("which", ["published 4 parts, mode 4", "a part lies at another's place"])
+def test_splits_tours_are_each_arms_least_tour_alone(tmp_path, seed_db, which):
+    """split takes each arm's tour from the tour bound's Held-Karp table instead of searching:
+    for every set of parts an arm can carry, the tour is a tour (moves the mode allows, every
+    part picked and dropped at its waypoints in three phases, a part lying at another's place
+    picked before that one is dropped) and as short as A*'s optimum on the arm's task alone."""
+    import itertools
+
+    from pickplan.pipeline import ground_forms
+    from pickplan.plan import steps_from_actions
+    from pickplan.planner import run_planner
+    from pickplan.split import _tour
+
+    if which.startswith("published"):
+        path = write_scene(tmp_path / "s.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS)
+    else:  # c's place is a's pick
+        path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
+    task = pickplan.prepare(path).task
+    pieces = {p.name: p for p in task.pieces}
+    moves = {tuple(m) for m in task.moves.tolist()}
+    checked = 0
+    for arm, spec in enumerate(task.arms):
+        carried = [p.name for p in task.pieces if spec.name in p.carriers]
+        for size in range(1, len(carried) + 1):
+            for parts in itertools.combinations(carried, size):
+                steps = _tour(task, arm, list(parts))
+                here, held, picked, dropped = spec.start, None, [], []
+                for kind, phase, part, cell in steps:
+                    if kind == "move":
+                        assert (task.grid.flat(here), task.grid.flat(cell)) in moves
+                    else:
+                        assert cell == here == (pieces[part].pick if kind == "pick" else pieces[part].place)
+                    if (kind, phase) == ("pick", 3):
+                        assert held is None
+                        held = part
+                        picked.append(part)
+                    if (kind, phase) == ("drop", 3):
+                        assert held == part
+                        held = None
+                        dropped.append(part)
+                    here = cell
+                assert sorted(dropped) == sorted(parts) == sorted(picked)
+                for part in parts:  # a part lying at another one's place leaves before that one comes
+                    for other in parts:
+                        if pieces[other].place == pieces[part].pick:
+                            assert picked.index(part) < dropped.index(other)
+                sub = alone(task, arm, list(parts))
+                result = run_planner(None, "arm-pdbs", 120, None, "sas", ground_forms(sub, "arm-pdbs"))
+                assert len(steps) == len(steps_from_actions(sub, "joint", result.actions)), (spec.name, parts)
+                checked += 1
+    assert checked >= 6
+
+
+def test_split_refuses_more_parts_per_arm_than_its_tours_take(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(pickplan.split, "MAX_TOUR_PARTS", 1)  # a small cell: 3 parts are too many for one arm
+    path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
+    out = tmp_path / "out"
+    code = main(["solve", str(path), "-o", str(out), "--planner", "split"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "at most 1 parts per arm" in err and len(err.splitlines()) == 1, err
+    assert not out.exists()
 
 
 def sas_structure_errors(text: str) -> list[str]:

@@ -36,6 +36,7 @@ from .task import Task, TaskPiece, move_distances
 
 PHASE_STEPS = 3
 MAX_DIVISIONS = 4096
+MAX_TOUR_PARTS = 16  # tour_order's Held-Karp table: 2^n sets x n parts (8 MB at 16)
 
 
 @dataclass(frozen=True)
@@ -126,17 +127,44 @@ def _every_division(n_arms: int, n_parts: int) -> np.ndarray | None:
 
 def tour_steps(task: Task, arm: int, pieces: list[TaskPiece]) -> np.ndarray:
     """float [2^n]: the least steps in which the arm alone delivers the parts of each set
-    (bit k: pieces[k]), inf where it cannot carry one of them. Held-Karp over (set, last
-    part delivered), built up by set size."""
-    n = len(pieces)
-    if n == 0:
+    (bit k: pieces[k]), inf where it cannot carry one of them."""
+    if not pieces:
         return np.zeros(1)
+    tours = _held_karp(task, arm, pieces)[0].min(axis=1)
+    tours[0] = 0
+    return tours
+
+
+def tour_order(task: Task, arm: int, pieces: list[TaskPiece]) -> list[int] | None:
+    """The order (indices into pieces) in which the arm alone delivers all of them in the
+    least steps (tour_steps' tour of the full set), None if it cannot. Followed back through
+    the Held-Karp table: the last part, then a part before it whose steps add up, and so on."""
+    if not pieces:
+        return []
+    last, from_start, carry, between = _held_karp(task, arm, pieces)
+    done = (1 << len(pieces)) - 1
+    k = int(np.argmin(last[done]))
+    if not np.isfinite(last[done, k]):
+        return None
+    order = [k]
+    while (rest := done & ~(1 << k)) != 0:  # (the table's steps are whole numbers: exact sums)
+        k = next(j for j in range(len(pieces))
+                 if rest >> j & 1 and last[rest, j] + between[j, k] + carry[k] == last[done, k])
+        order.append(k)
+        done = rest
+    return order[::-1]
+
+
+def _held_karp(task: Task, arm: int, pieces: list[TaskPiece]):
+    """float [2^n, n]: the least steps in which the arm alone delivers each set of parts with
+    part k last (inf: not at all), built up by set size; and _distances' arrays."""
+    n = len(pieces)
     from_start, carry, between = _distances(task, arm, pieces)
     bits = 1 << np.arange(n)
     # a part lying at another part's place must be picked before that part is dropped there
     blocked_by = np.array([sum(int(bits[q]) for q, other in enumerate(pieces) if other.place == p.pick)
                            for p in pieces], dtype=np.int64)
-    last = np.full((1 << n, n), np.inf)  # [set, k]: least steps to deliver the set, part k last
+    last = np.full((1 << n, n), np.inf)
     last[bits, np.arange(n)] = from_start + carry
     sets = np.arange(1 << n)
     size = ((sets[:, None] >> np.arange(n)) & 1).sum(axis=1)
@@ -147,9 +175,7 @@ def tour_steps(task: Task, arm: int, pieces: list[TaskPiece]) -> np.ndarray:
         rows, k = np.nonzero(((done[:, None] & bits) == 0) & ((done[:, None] & blocked_by) == 0))
         after = done[rows] | bits[k]
         last[after, k] = np.minimum(last[after, k], then[rows, k])
-    tours = last.min(axis=1)
-    tours[0] = 0
-    return tours
+    return last, from_start, carry, between
 
 
 def _pending(task: Task) -> list[TaskPiece]:

@@ -5,19 +5,20 @@ optimal searches.
    the one in which the busiest arm has the least work, its approaches and carries, and
    those of the least tour bounds); steps 2-4 plan each (one per core at a time) and the
    shortest plan wins.
-2. The busier arm's tour over its parts is solved optimally on the task of that arm alone
-   (pickplan.task.alone: the other arm parked, no collisions).
+2. The busier arm's least tour over its parts alone (the other arm parked, no collisions)
+   comes from the tour bound's Held-Karp table (pickplan.bounds.tour_order), between its
+   waypoints one of the ways of the least moves (pickplan.task.move_path): no search.
 3. The other arm's plan is solved optimally around that tour: the joint SAS task in which
    the leader follows its tour, waiting wherever it may (pickplan.sas.joint_sas, follow).
    If that plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
-   leader was in the way), steps 2-3 run again with the other arm leading; the shorter wins.
+   leader was in the way), step 3 runs again with the other arm leading; the shorter wins.
 4. Where step 3 is not available (swap guards; the files and up routes) or finds no plan,
-   the other arm's tour is solved alone as well and the two tours are coordinated
-   (coordinate): the shortest schedule in which, step by step, both arms advance along
-   their tours or one waits (only between pick and drop phases, as a stay), every step
-   ending collision-free, without swaps where the scene forbids them, and no drop onto a
-   waypoint where the other arm's part still lies; a breadth-first search over the pairs
-   (steps done by the first arm, by the second) finds it exactly.
+   the two arms' tours are coordinated (coordinate): the shortest schedule in which, step
+   by step, both arms advance along their tours or one waits (only between pick and drop
+   phases, as a stay), every step ending collision-free, without swaps where the scene
+   forbids them, and no drop onto a waypoint where the other arm's part still lies; a
+   breadth-first search over the pairs (steps done by the first arm, by the second) finds
+   it exactly.
 
 The plan is checked against the full scene like every other plan. It is not optimal
 (the leader's tour is chosen blind to the other arm, the divisions are guesses), but
@@ -34,12 +35,12 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
-from .bounds import Candidate, candidate_divisions
+from .bounds import MAX_TOUR_PARTS, Candidate, candidate_divisions, tour_order
 from .errors import InputError
 from .plan import KINDS, steps_from_actions
 from .planner import Outcome, SearchResult, cores, largest_peak, run_planner
 from .sas import COST_PER_STEP
-from .task import Task, alone, arms_reversed
+from .task import Task, arms_reversed, move_path
 
 PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
 
@@ -150,7 +151,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         next((t for t in tries if t.failed is not None), tries[0])  # a planner's failure says more
     which = f"the best of {len(tries)} divisions" if len(tries) > 1 else "one division"
     config = (f"parts split between the arms ({which}), {best.how}, "
-              f"each part task solved optimally by {PART_PLANNER}")
+              f"each arm's tour the least alone (Held-Karp), a plan around a tour solved optimally by {PART_PLANNER}")
     stats = {"tours": best.tours, "divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
     if best.steps is None:
         if best.failed is not None:
@@ -180,7 +181,7 @@ class _Split:
     how: str
     tours: list[int | None]  # each arm's tour, where solved
     searched: list[dict]  # the part searches' stats
-    failed: SearchResult | None = None  # a tour search that found nothing (not a search around a tour)
+    failed: SearchResult | None = None  # a search around a tour that ran out of time or memory, or failed
 
 
 def _split(prepared, division: Candidate, started: float, time_limit: float | None, memory_limit_mb: int | None,
@@ -194,16 +195,13 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
     tours: list[list[Step] | None] = [None, None]
     searched: list[dict] = []
 
-    def tour(n: int) -> SearchResult | None:
-        """Solve arm n's tour into tours[n]; the planner's result if it found none."""
+    def tour(n: int) -> bool:
+        """Arm n's tour into tours[n]; False if it cannot deliver its parts alone."""
         if tours[n] is None:
-            tours[n], result = _tour(task, n, parts[n], time_left(time_limit, started), memory_limit_mb, via)
-            searched.append(result.stats if result is not None else {})
-            if tours[n] is None:
-                return result
-        return None
+            tours[n] = _tour(task, n, parts[n])
+        return tours[n] is not None
 
-    def tried(steps, how, failed=None) -> _Split:
+    def tried(steps, how) -> _Split:
         if steps is not None:
             shortest.offer(len(steps))  # the coordinated tours' (a plan around a tour is offered at once)
         return _Split(steps, how, [None if t is None else len(t) for t in tours], searched, failed)
@@ -214,20 +212,20 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
     # A plan around a tour is no shorter than the tour, and the tours coordinated are a plan
     # around either: where both searches ended with none shorter than the shortest so far (or
     # none at all), nothing is left to try.
+    if not (tour(0) and tour(1)):
+        return tried(None, "")  # an arm cannot deliver its parts alone (a division no plan follows)
     busier = int(division.work[1] > division.work[0])
-    steps, how, exhausted = None, "", True
+    steps, how, exhausted, failed = None, "", True, None
     if via == "sas" and not task.swap_guards():
         for leader in (busier, 1 - busier):
-            if (failed := tour(leader)) is not None:
-                if steps is None:
-                    return tried(None, "", failed)
-                break
             if len(tours[leader]) >= shortest.steps:
                 continue
             around, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb,
                                      lambda: shortest.steps)
             searched.append(result.stats)
             exhausted &= result.outcome == Outcome.UNSOLVABLE
+            if result.outcome in (Outcome.TIMEOUT, Outcome.OUT_OF_MEMORY, Outcome.ERROR):
+                failed = result
             if around is not None and (steps is None or len(around) < len(steps)):
                 steps = around
                 shortest.offer(len(steps))
@@ -237,28 +235,31 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
         if steps is None and exhausted:
             return tried(None, "")
     if steps is None:
-        if (failed := tour(0) or tour(1)) is not None:
-            return tried(None, "", failed)
         steps, how = coordinate(task, tours), "the two tours coordinated"
     return tried(steps, how)
 
 
-def _tour(task: Task, arm: int, parts: list[str], time_limit, memory_limit_mb,
-          via) -> tuple[list[Step] | None, SearchResult | None]:
-    """The arm's optimal tour over its parts, alone (None if the planner found none), and the
-    planner's result (None for an arm without parts)."""
-    from .pddl import render
-    from .pipeline import ground_forms
-
-    if not parts:
-        return [], None
-    sub = alone(task, arm, parts)
-    sas = ground_forms(sub, PART_PLANNER) if via == "sas" else None
-    result = run_planner(None if via == "sas" else render(sub, "joint"), PART_PLANNER, time_limit, memory_limit_mb,
-                         via, sas)
-    if result.actions is None:
-        return None, result
-    return [step[task.arms[arm].name] for step in steps_from_actions(sub, "joint", result.actions)], result
+def _tour(task: Task, arm: int, parts: list[str]) -> list[Step] | None:
+    """The arm's least tour over its parts alone (the steps an optimal search on its task
+    alone, pickplan.task.alone, would find, without the search), as steps: to each part's
+    pick, the pick's three phases, on to its place, the drop's. None if it cannot deliver
+    them."""
+    if len(parts) > MAX_TOUR_PARTS:
+        raise InputError(f"--planner split: at most {MAX_TOUR_PARTS} parts per arm, and a division gives "
+                         f"{task.arms[arm].name} {len(parts)} (--planner fast plans many parts in batches)")
+    pieces = [p for p in task.pieces if p.name in parts]
+    order = tour_order(task, arm, pieces)
+    if order is None:
+        return None
+    grid, spec = task.grid, task.arms[arm]
+    steps, here = [], grid.flat(spec.start)
+    for piece in (pieces[k] for k in order):
+        for kind, cell in (("pick", piece.pick), ("drop", piece.place)):
+            way = move_path(grid, task.moves, spec, here, grid.flat(cell))
+            steps += [("move", 0, None, grid.cell(c)) for c in way]
+            steps += [(kind, phase, piece.name, cell) for phase in (1, 2, 3)]
+            here = grid.flat(cell)
+    return steps
 
 
 def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_mb,

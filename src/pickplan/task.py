@@ -225,23 +225,6 @@ def _moves(grid: Grid, mode: int, usable: np.ndarray) -> np.ndarray:
     return moves[np.lexsort((moves[:, 1], moves[:, 0]))]
 
 
-def alone(task: Task, arm: int, pieces: list[str]) -> Task:
-    """The task of one arm by itself, for planning the arms one at a time (pickplan.split):
-    only the named parts, the other arm parked at its start (it may not move or grip) and
-    no collisions between them. Its plans are this arm's tours, not plans of the task."""
-    assert len(task.arms) == 2, "two arms"
-    other = task.arms[1 - arm]
-    parked = np.zeros_like(other.usable)
-    parked[task.grid.flat(other.start)] = True
-    arms = list(task.arms)
-    arms[1 - arm] = replace(other, usable=parked, grip=np.zeros_like(other.grip))
-    anywhere = np.outer(arms[0].usable, arms[1].usable)
-    used = arms[0].usable | arms[1].usable
-    return replace(task, arms=tuple(arms), pieces=tuple(p for p in task.pieces if p.name in pieces),
-                   moves=task.moves[used[task.moves[:, 0]] & used[task.moves[:, 1]]],
-                   clear={(0, 1): anywhere}, clear_unless_swap={(0, 1): np.zeros_like(anywhere)})
-
-
 def arms_reversed(task: Task) -> Task:
     """The same task with the two arms in the other order (the joint encoding's first arm
     acts first in each step, and the SAS task can tie only the second to a tour)."""
@@ -274,3 +257,19 @@ def move_distances(grid: Grid, moves: np.ndarray, arm: TaskArm, sources) -> np.n
         reached |= frontier
         moved += 1
     return dist[0] if np.ndim(sources) == 0 else dist
+
+
+def move_path(grid: Grid, moves: np.ndarray, arm: TaskArm, source: int, target: int) -> list[int]:
+    """The flat cells one least-moves way from source to target visits after the source
+    (move_distances' grid; [] if they are the same): each step onto the lowest-numbered
+    neighbour one move nearer the target. Raises ValueError if the arm cannot get there."""
+    to_target = move_distances(grid, moves, arm, target)
+    if not np.isfinite(to_target[source]):
+        raise ValueError(f"arm {arm.name} cannot move from cell {source} to cell {target}")
+    steps = arm_moves(moves, arm)
+    path, here = [], source
+    while here != target:
+        onward = steps[steps[:, 0] == here, 1]
+        here = int(onward[to_target[onward] == to_target[here] - 1].min())
+        path.append(here)
+    return path
