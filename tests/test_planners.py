@@ -100,10 +100,10 @@ FAST_SHORT_OF_OPTIMAL = {
 }
 
 
-def test_the_divisions_find_what_fast_missed_and_anytime_reports_both(tmp_path, seed_db):
+def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path, seed_db):
     scene = write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL)
-    fast = pickplan.solve(scene, planner="fast")
-    assert fast.plan.makespan == 19 and not fast.plan.optimal  # guard: fast's plan is not the best here
+    split = pickplan.solve(scene, planner="split")
+    assert split.plan.makespan == 19 and not split.plan.optimal  # guard: split's plan is not the best here
     reported = []
     solution = pickplan.solve(scene, planner="anytime", time_limit=120, on_plan=reported.append)
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and solution.plan.makespan == 18
@@ -112,6 +112,27 @@ def test_the_divisions_find_what_fast_missed_and_anytime_reports_both(tmp_path, 
     optimal = pickplan.solve(scene, planner="optimal", time_limit=120)
     assert optimal.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and optimal.plan.makespan == 18
     assert optimal.search.stats["plan to beat"] == 19 and optimal.search.stats["unsettled"] == 0
+
+
+def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed_db, monkeypatch):
+    """Up to FAST_PROOF_PARTS parts fast gives the division proof FAST_PROOF_S after split's
+    plan: here it finds the optimum split missed; with no time for it, or too many parts,
+    split's plan stands, unproven (and says why)."""
+    scene = write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL)
+    fast = pickplan.solve(scene, planner="fast", time_limit=120)
+    assert fast.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and fast.plan.makespan == 18
+    assert fast.search.config.startswith("fast's plan (split) to beat, then A*"), fast.search.config
+    assert fast.search.stats["plan to beat"] == 19
+    monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_S", 0)
+    unproven = pickplan.solve(scene, planner="fast", time_limit=120)
+    assert unproven.outcome == pickplan.Outcome.SOLVED and unproven.plan.makespan == 19
+    assert not unproven.plan.optimal and unproven.search.config.endswith("unfinished after 0 s")
+    monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_PARTS", 1)
+    many = pickplan.solve(scene, planner="fast", time_limit=120)
+    assert many.plan.makespan == 19 and many.search.config.startswith("parts split between the arms")
+    loaded = pickplan.load_scene(scene)
+    for solution in (fast, unproven, many):
+        pickplan.check(solution.plan, loaded, pickplan.load_database(loaded.database))
 
 
 def test_a_search_stops_once_it_has_shown_it_cannot_beat_a_plan(tmp_path, seed_db):

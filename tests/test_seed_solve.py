@@ -77,8 +77,9 @@ def test_fast_planner_gives_a_valid_plan(optimal_by_mode, seed_db, tmp_path):
     assert "split" in fast.search.config  # two arms: split, not LAMA
     loaded = pickplan.load_scene(scene)
     pickplan.check(fast.plan, loaded, pickplan.load_database(loaded.database))
-    assert fast.plan.optimal == (fast.plan.makespan == fast.plan.lower_bound)  # proven only by the bound
     assert fast.plan.makespan >= optimal_by_mode[2][1].plan.makespan
+    # a few parts: proven by the bound, or by the division searches within fast's budget
+    assert not fast.plan.optimal or fast.plan.makespan == optimal_by_mode[2][1].plan.makespan
 
 
 def test_time_limit(seed_db, tmp_path):

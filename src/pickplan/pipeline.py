@@ -116,6 +116,11 @@ def solve(
         solution = _fast_two_arms(prepared, share, memory_limit_mb, via)
         if solution.plan is not None and planner == "anytime" and on_plan is not None:
             on_plan(solution.plan)
+        few = sum(not p.delivered_at_start for p in prepared.task.pieces) <= min(FAST_PROOF_PARTS, FAST_SPLIT_PARTS)
+        if planner == "fast" and few and solution.plan is not None and not solution.plan.optimal and \
+                via in ("auto", "sas") and prepared.divisions is not None:
+            return _proven_by_divisions(prepared, time_limit, memory_limit_mb, head=solution,
+                                        proof_limit=FAST_PROOF_S, started=planner_start)
         if solution.plan is not None and (planner == "fast" or solution.plan.optimal):
             return solution  # (an anytime plan as short as the lower bound needs no proof)
         head_start = solution if solution.plan is not None else None
@@ -178,6 +183,12 @@ def solve(
 # starts: as good plans, 2-4x faster on the fine grid (docs/benchmarks.md, session 5).
 FAST_SPLIT_PARTS = 10
 FAST_BATCH = 8
+# Up to this many parts (and not for batches), where the lower bound does not prove split's
+# plan, fast gives the division proof (optimal's searches) FAST_PROOF_S more: on the sweep's
+# instances of up to 8 parts optimal took at most about 1 s, and split's plan was up to 1.21x
+# the optimum there (docs/benchmarks.md, session 8).
+FAST_PROOF_PARTS = 8
+FAST_PROOF_S = 1.0
 
 
 def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
@@ -206,18 +217,22 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
 
 
 def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
-                         on_plan: Callable[[Plan], None] | None = None) -> Solution:
+                         on_plan: Callable[[Plan], None] | None = None, head: Solution | None = None,
+                         proof_limit: float | None = None, started: float | None = None) -> Solution:
     """--planner optimal and anytime on two arms: fast's plan (at most half the time), then the
     division searches of pickplan.divisions prove it optimal or find the optimum. on_plan gets
-    fast's plan and every shorter one, checked."""
+    fast's plan and every shorter one, checked. `head`: fast's plan, if at hand (--planner
+    fast), and `started` when its planning began; proof_limit: at most so many seconds for the
+    divisions."""
     from .divisions import prove
 
-    started = time.perf_counter()
+    started = time.perf_counter() if started is None else started
     # one division for split: the proof does not need fast's best plan (a division search starts
     # only once the f limit reaches its bound, whatever the plan to beat), only a cheap one that
     # may be at the lower bound (then nothing is searched); trying more cost 1-2 s on the sweep's
     # slowest instances for nothing (beyond FAST_SPLIT_PARTS the batches keep split's default)
-    head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas", 1)
+    if head is None:
+        head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas", 1)
     if head.plan is not None and on_plan is not None:
         on_plan(head.plan)
     to_beat = head.plan.makespan if head.plan is not None else None
@@ -236,10 +251,13 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
         proof = None
         config, stats = f"{beat}, as short as the lower bound", {"plan to beat": to_beat}
     else:
-        proof = prove(prepared.task, prepared.divisions, to_beat, time_left(time_limit, started), memory_limit_mb,
+        limit = time_left(time_limit, started)
+        limit = proof_limit if limit is None else limit if proof_limit is None else min(limit, proof_limit)
+        proof = prove(prepared.task, prepared.divisions, to_beat, limit, memory_limit_mb,
                       better if on_plan is not None else None)
+        unfinished = "" if proof.proven else ", unfinished" + ("" if limit is None else f" after {limit:.3g} s")
         config = (f"{beat} to beat, then A* on per-arm pattern databases over {proof.stats['searched']} of "
-                  f"{proof.stats['divisions']} divisions of the parts (pickplan.divisions)")
+                  f"{proof.stats['divisions']} divisions of the parts (pickplan.divisions){unfinished}")
         stats = proof.stats | {"plan to beat": to_beat}
     stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # fast's part searches' and the divisions'
     elapsed = time.perf_counter() - started

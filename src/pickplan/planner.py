@@ -153,10 +153,11 @@ PLANNERS = {p.name: p for p in (
     PlannerConfig("optimal-small", "proves the least makespan: SymK and blind A* side by side, the first proof "
                   "wins (faster than optimal on small tasks)", ("symk-bd", "blind")),
     # On two arms (joint encoding) pickplan.pipeline.solve runs split or split batches first
-    # and comes here only where they find no plan.
-    PlannerConfig("fast", "a good plan quickly, no optimality guarantee: on two arms split (up to 10 parts) or "
-                  "batches of 8 parts solved by split; LAMA's first plan otherwise and where those find none",
-                  ("lama-first",)),
+    # (up to FAST_PROOF_PARTS parts then the division proof, for at most FAST_PROOF_S) and
+    # comes here only where they find no plan.
+    PlannerConfig("fast", "a good plan quickly, no optimality guarantee: on two arms split (up to 10 parts; up "
+                  "to 8, then at most 1 s of optimal's division searches) or batches of 8 parts solved by split; "
+                  "LAMA's first plan otherwise and where those find none", ("lama-first",)),
     # On two arms (joint encoding) pickplan.pipeline.solve first runs fast's split (at most half
     # the time) and reports its plan; then, up to 12 parts, the division searches as optimal
     # does (their better plans reported); beyond, LAMA and SymK race, and only plans shorter
