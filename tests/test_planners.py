@@ -280,6 +280,7 @@ def test_splits_tours_are_each_arms_least_tour_alone(tmp_path, seed_db, which):
     from pickplan.plan import steps_from_actions
     from pickplan.planner import run_planner
     from pickplan.split import _tour
+    from pickplan.task import arm_moves
 
     if which.startswith("published"):
         path = write_scene(tmp_path / "s.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS)
@@ -287,9 +288,9 @@ def test_splits_tours_are_each_arms_least_tour_alone(tmp_path, seed_db, which):
         path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     task = pickplan.prepare(path).task
     pieces = {p.name: p for p in task.pieces}
-    moves = {tuple(m) for m in task.moves.tolist()}
     checked = 0
     for arm, spec in enumerate(task.arms):
+        moves = {tuple(m) for m in arm_moves(task.moves, spec).tolist()}
         carried = [p.name for p in task.pieces if spec.name in p.carriers]
         for size in range(1, len(carried) + 1):
             for parts in itertools.combinations(carried, size):
@@ -457,6 +458,27 @@ def test_split_plans_another_division_where_the_first_ones_tours_never_fit(tmp_p
     solution = pickplan.solve(path, planner="split", time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED
     assert solution.search.stats["divisions tried"] == 2 and solution.search.stats["tours"] == [0, 10]
+    scene = pickplan.load_scene(path)
+    pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
+
+
+def test_split_gives_no_plan_for_a_division_an_arm_cannot_deliver(tmp_path):
+    import time
+
+    from pickplan.bounds import Candidate
+    from pickplan.split import _Shortest, _split
+
+    prepared = pickplan.prepare(parked_in_the_way_scene(tmp_path))  # only the right arm reaches part a
+    tried = _split(prepared, Candidate({"a": 1}, [0.0, 0.0], None), time.perf_counter(), 60, None, "sas",
+                   _Shortest())
+    assert tried.steps is None and tried.tours == [0, None] and tried.failed is None
+
+
+def test_fast_falls_back_to_lama_where_split_refuses_the_parts(tmp_path, monkeypatch):
+    monkeypatch.setattr(pickplan.split, "MAX_TOUR_PARTS", 1)  # every division gives some arm two parts
+    path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
+    solution = pickplan.solve(path, planner="fast", time_limit=120)
+    assert solution.plan is not None and solution.search.config == CONFIGS["lama-first"].label
     scene = pickplan.load_scene(path)
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 

@@ -80,6 +80,7 @@ def test_fast_planner_gives_a_valid_plan(optimal_by_mode, seed_db, tmp_path):
     assert fast.plan.makespan >= optimal_by_mode[2][1].plan.makespan
     # a few parts: proven by the bound, or by the division searches within fast's budget
     assert not fast.plan.optimal or fast.plan.makespan == optimal_by_mode[2][1].plan.makespan
+    assert fast.plan.optimal or fast.plan.makespan > fast.plan.lower_bound
 
 
 def test_time_limit(seed_db, tmp_path):

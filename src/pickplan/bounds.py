@@ -36,7 +36,7 @@ from .task import Task, TaskPiece, move_distances
 
 PHASE_STEPS = 3
 MAX_DIVISIONS = 4096
-MAX_TOUR_PARTS = 16  # tour_order's Held-Karp table: 2^n sets x n parts (8 MB at 16)
+MAX_TOUR_PARTS = 16  # tour_order's Held-Karp table: 2^n sets x n parts (8 MB at 16, ~40 MB while built)
 
 
 @dataclass(frozen=True)
@@ -141,7 +141,7 @@ def tour_order(task: Task, arm: int, pieces: list[TaskPiece]) -> list[int] | Non
     the Held-Karp table: the last part, then a part before it whose steps add up, and so on."""
     if not pieces:
         return []
-    last, from_start, carry, between = _held_karp(task, arm, pieces)
+    last, _, carry, between = _held_karp(task, arm, pieces)
     done = (1 << len(pieces)) - 1
     k = int(np.argmin(last[done]))
     if not np.isfinite(last[done, k]):

@@ -64,6 +64,7 @@ class DivisionProof:
     # sent back (paused searches killed to free memory), search_peak_mb (the largest search's peak memory)
     stats: dict = field(default_factory=dict)
     log: str = ""  # the last search's Fast Downward log
+    out_of_time: bool = False  # stopped at the time limit
 
 
 def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: float | None = None,
@@ -81,7 +82,7 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
     share = max(1, int(memory_limit_mb * (1 - PARKED_SHARE) / parallel)) if memory_limit_mb else None
     stats = {"divisions": len(order), "searched": 0, "settled by bound": len(order) - len(waiting), "unsettled": 0,
              "sent back": 0}
-    actions, log = None, ""
+    actions, log, out_of_time = None, "", False
     running: dict[int, PlannerRun] = {}
     parked: dict[int, PlannerRun] = {}  # paused at an f layer above the limit
     deferred: dict[int, int] = {}  # divisions whose parked search was killed to free memory -> its f layer
@@ -106,6 +107,7 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                 if time_limit is not None and time.perf_counter() - started > time_limit:  # none starts late
                     left = [d for d in [*waiting, *deferred] if bounds[d] < best]
                     stats["unsettled"] += len(running) + len(parked) + len(left)
+                    out_of_time = True
                     break
                 for d in [d for d in [*waiting, *deferred] if ruled_out(d)]:  # by a plan found since
                     waiting.remove(d) if d in waiting else deferred.pop(d)
@@ -177,7 +179,8 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
             for run in (*running.values(), *parked.values()):
                 run.kill()
     makespan = None if best == float("inf") else int(best)
-    return DivisionProof(actions, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats, log)
+    return DivisionProof(actions, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats, log,
+                         out_of_time)
 
 
 # A search ends settled when it found its division's least plan (below the bound) or showed

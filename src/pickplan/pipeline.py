@@ -116,9 +116,7 @@ def solve(
         solution = _fast_two_arms(prepared, share, memory_limit_mb, via)
         if solution.plan is not None and planner == "anytime" and on_plan is not None:
             on_plan(solution.plan)
-        few = sum(not p.delivered_at_start for p in prepared.task.pieces) <= min(FAST_PROOF_PARTS, FAST_SPLIT_PARTS)
-        if planner == "fast" and few and solution.plan is not None and not solution.plan.optimal and \
-                via in ("auto", "sas") and prepared.divisions is not None:
+        if planner == "fast" and _fast_proves(prepared, solution, via, time_limit, planner_start):
             return _proven_by_divisions(prepared, time_limit, memory_limit_mb, head=solution,
                                         proof_limit=FAST_PROOF_S, started=planner_start)
         if solution.plan is not None and (planner == "fast" or solution.plan.optimal):
@@ -195,13 +193,12 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
                    via: str, divisions_tried: int | None = None) -> Solution:
     """fast's plan; divisions_tried: of the parts between the arms, for split (None: its default)."""
     from .batches import batch_order, solve_in_batches
-    from .split import solve_split
 
     if sum(not p.delivered_at_start for p in prepared.task.pieces) > FAST_SPLIT_PARTS:
         try:
             batch_order(prepared.task)
         except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
-            return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried)
+            return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried)
         started = time.perf_counter()
         narrowed = min(prepared.task.layers, max(arm.start[2] for arm in prepared.task.arms) + 1)
         if narrowed < prepared.task.layers:  # the layers that hold the arms' starts, if that is fewer
@@ -213,7 +210,29 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
                 pass
             time_limit = time_left(time_limit, started)
         return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split")
-    return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried)
+    return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried)
+
+
+def _fast_proves(prepared: Prepared, solution: Solution, via: str, time_limit: float | None, started: float) -> bool:
+    """Whether fast gives split's plan the division proof: a plan the lower bound does not
+    prove, of at most FAST_PROOF_PARTS parts (split's, not batches'), on the sas route, with
+    time left."""
+    few = sum(not p.delivered_at_start for p in prepared.task.pieces) <= min(FAST_PROOF_PARTS, FAST_SPLIT_PARTS)
+    return few and solution.plan is not None and not solution.plan.optimal and via in ("auto", "sas") and \
+        prepared.divisions is not None and (time_limit is None or time.perf_counter() - started < time_limit)
+
+
+def _split_or_none(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None, via: str,
+                   divisions_tried: int | None) -> Solution:
+    """split's plan of all the parts, or no plan where split refuses them (more parts for one
+    arm than its tours take): fast then falls back to LAMA."""
+    from .split import solve_split
+
+    started = time.perf_counter()
+    try:
+        return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried)
+    except InputError as refused:
+        return combined_failure(prepared, Outcome.NO_PLAN, "split", str(refused), started, {})
 
 
 def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
@@ -255,11 +274,12 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
         limit = proof_limit if limit is None else limit if proof_limit is None else min(limit, proof_limit)
         proof = prove(prepared.task, prepared.divisions, to_beat, limit, memory_limit_mb,
                       better if on_plan is not None else None)
-        unfinished = "" if proof.proven else ", unfinished" + ("" if limit is None else f" after {limit:.3g} s")
+        unfinished = f", unfinished after {limit:.3g} s" if proof.out_of_time else "" if proof.proven else \
+            ", unfinished"
         config = (f"{beat} to beat, then A* on per-arm pattern databases over {proof.stats['searched']} of "
                   f"{proof.stats['divisions']} divisions of the parts (pickplan.divisions){unfinished}")
         stats = proof.stats | {"plan to beat": to_beat}
-    stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # fast's part searches' and the divisions'
+    stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # split's searches' and the divisions'
     elapsed = time.perf_counter() - started
     timings["planner_s"] = elapsed
     if proof is not None and proof.actions is not None:

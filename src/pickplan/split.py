@@ -48,8 +48,8 @@ Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.step
 # A plan longer than this times the larger of its leader's tour and the lower bound (the leader
 # was in the way): try the other arm as the leader too.
 LEADER_SLACK = 1.2
-# A* on per-arm pattern databases (planner config arm-pdbs): on these tasks one arm's work is
-# separate or fixed, and the databases make split about 4x (2-11x) faster than part tasks by
+# A* on per-arm pattern databases (planner config arm-pdbs) for the searches around a tour: the
+# leader's work is fixed there, and the databases made split about 4x (2-11x) faster than
 # SymK and blind A* side by side (--planner optimal-small), which pay set-up or expansions
 # (docs/benchmarks.md, session 5).
 PART_PLANNER = "arm-pdbs"
@@ -128,6 +128,11 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     via = "sas" if via == "auto" else via
     started = time.perf_counter()
     divisions = candidate_divisions(task, divisions_tried or DIVISIONS_TRIED, prepared.divisions)
+    for division in divisions:
+        for n, arm in enumerate(task.arms):
+            if (count := sum(a == n for a in division.arm_of.values())) > MAX_TOUR_PARTS:
+                raise InputError(f"--planner split: at most {MAX_TOUR_PARTS} parts per arm, and its division of "
+                                 f"the parts gives {arm.name} {count}")
     # One division per core at a time (each runs its searches one after another). The shortest
     # plan so far is the one to beat: a division whose bound is no less is not planned, and a
     # search around a tour stops once A* has shown that it holds nothing shorter.
@@ -150,8 +155,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     best = min(planned, key=lambda t: len(t.steps)) if planned else \
         next((t for t in tries if t.failed is not None), tries[0])  # a planner's failure says more
     which = f"the best of {len(tries)} divisions" if len(tries) > 1 else "one division"
-    config = (f"parts split between the arms ({which}), {best.how}, "
-              f"each arm's tour the least alone (Held-Karp), a plan around a tour solved optimally by {PART_PLANNER}")
+    config = f"parts split between the arms ({which}), each arm's tour the least alone (Held-Karp), {best.how}"
     stats = {"tours": best.tours, "divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
     if best.steps is None:
         if best.failed is not None:
@@ -179,8 +183,8 @@ class _Split:
 
     steps: list[dict] | None  # None: no plan
     how: str
-    tours: list[int | None]  # each arm's tour, where solved
-    searched: list[dict]  # the part searches' stats
+    tours: list[int | None]  # each arm's tour (None: it cannot deliver its parts alone)
+    searched: list[dict]  # the searches around a tour: their stats
     failed: SearchResult | None = None  # a search around a tour that ran out of time or memory, or failed
 
 
@@ -192,14 +196,9 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
 
     task = prepared.task
     parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in range(len(task.arms))]
-    tours: list[list[Step] | None] = [None, None]
+    tours = [_tour(task, n, parts[n]) for n in range(len(task.arms))]
     searched: list[dict] = []
-
-    def tour(n: int) -> bool:
-        """Arm n's tour into tours[n]; False if it cannot deliver its parts alone."""
-        if tours[n] is None:
-            tours[n] = _tour(task, n, parts[n])
-        return tours[n] is not None
+    failed: SearchResult | None = None
 
     def tried(steps, how) -> _Split:
         if steps is not None:
@@ -212,10 +211,10 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
     # A plan around a tour is no shorter than the tour, and the tours coordinated are a plan
     # around either: where both searches ended with none shorter than the shortest so far (or
     # none at all), nothing is left to try.
-    if not (tour(0) and tour(1)):
+    if None in tours:
         return tried(None, "")  # an arm cannot deliver its parts alone (a division no plan follows)
     busier = int(division.work[1] > division.work[0])
-    steps, how, exhausted, failed = None, "", True, None
+    steps, how, exhausted = None, "", True
     if via == "sas" and not task.swap_guards():
         for leader in (busier, 1 - busier):
             if len(tours[leader]) >= shortest.steps:
@@ -229,7 +228,8 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
             if around is not None and (steps is None or len(around) < len(steps)):
                 steps = around
                 shortest.offer(len(steps))
-                how = f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour"
+                how = (f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour "
+                       f"(solved optimally by {PART_PLANNER})")
             if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
                 break
         if steps is None and exhausted:
@@ -241,12 +241,9 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
 
 def _tour(task: Task, arm: int, parts: list[str]) -> list[Step] | None:
     """The arm's least tour over its parts alone (the steps an optimal search on its task
-    alone, pickplan.task.alone, would find, without the search), as steps: to each part's
-    pick, the pick's three phases, on to its place, the drop's. None if it cannot deliver
-    them."""
-    if len(parts) > MAX_TOUR_PARTS:
-        raise InputError(f"--planner split: at most {MAX_TOUR_PARTS} parts per arm, and a division gives "
-                         f"{task.arms[arm].name} {len(parts)} (--planner fast plans many parts in batches)")
+    alone would find, the other arm parked and no collisions, without the search), as steps:
+    to each part's pick, the pick's three phases, on to its place, the drop's. None if it
+    cannot deliver them."""
     pieces = [p for p in task.pieces if p.name in parts]
     order = tour_order(task, arm, pieces)
     if order is None:

@@ -261,15 +261,16 @@ def move_distances(grid: Grid, moves: np.ndarray, arm: TaskArm, sources) -> np.n
 
 def move_path(grid: Grid, moves: np.ndarray, arm: TaskArm, source: int, target: int) -> list[int]:
     """The flat cells one least-moves way from source to target visits after the source
-    (move_distances' grid; [] if they are the same): each step onto the lowest-numbered
-    neighbour one move nearer the target. Raises ValueError if the arm cannot get there."""
-    to_target = move_distances(grid, moves, arm, target)
-    if not np.isfinite(to_target[source]):
+    (move_distances' grid; [] if they are the same), traced back from the target: each
+    cell's predecessor the lowest-numbered cell one move nearer the source from which a
+    move leads to it. Raises ValueError if the arm cannot get there."""
+    from_source = move_distances(grid, moves, arm, source)
+    if not np.isfinite(from_source[target]):
         raise ValueError(f"arm {arm.name} cannot move from cell {source} to cell {target}")
     steps = arm_moves(moves, arm)
-    path, here = [], source
-    while here != target:
-        onward = steps[steps[:, 0] == here, 1]
-        here = int(onward[to_target[onward] == to_target[here] - 1].min())
+    path, here = [], target
+    while here != source:
         path.append(here)
-    return path
+        before = steps[steps[:, 1] == here, 0]
+        here = int(before[from_source[before] == from_source[here] - 1].min())
+    return path[::-1]
