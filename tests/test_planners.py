@@ -476,6 +476,7 @@ def test_split_gives_no_plan_for_a_division_an_arm_cannot_deliver(tmp_path):
 
 def test_fast_falls_back_to_lama_where_split_refuses_the_parts(tmp_path, monkeypatch):
     monkeypatch.setattr(pickplan.split, "MAX_TOUR_PARTS", 1)  # every division gives some arm two parts
+    monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_PARTS", 0)  # as with the many parts this happens with
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.plan is not None and solution.search.config == CONFIGS["lama-first"].label
@@ -483,13 +484,19 @@ def test_fast_falls_back_to_lama_where_split_refuses_the_parts(tmp_path, monkeyp
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 
 
-def test_fast_falls_back_to_lama_where_split_finds_no_plan(tmp_path):
+def test_fast_falls_back_to_lama_where_split_finds_no_plan(tmp_path, monkeypatch):
     path = parked_in_the_way_scene(tmp_path)  # split's tours never fit (the test above)
+    proven = pickplan.solve(path, planner="fast", time_limit=120)  # a few parts: the division searches plan
+    assert proven.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
+    assert proven.search.config.startswith("no plan to beat, then A*"), proven.search.config
+    scene = pickplan.load_scene(path)
+    assert proven.plan.makespan == optimal_makespan(scene, pickplan.load_database(scene.database))
+    monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_PARTS", 0)  # as with many parts: LAMA
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
     assert solution.search.config == CONFIGS["lama-first"].label
-    scene = pickplan.load_scene(path)
-    pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
+    for plan in (proven.plan, solution.plan):
+        pickplan.check(plan, scene, pickplan.load_database(scene.database))
 
 
 def test_fast_solves_many_parts_in_split_batches(tmp_path, monkeypatch):

@@ -117,9 +117,11 @@ def solve(
         if solution.plan is not None and planner == "anytime" and on_plan is not None:
             on_plan(solution.plan)
         if planner == "fast" and _fast_proves(prepared, solution, via, time_limit, planner_start):
-            return _proven_by_divisions(prepared, time_limit, memory_limit_mb, head=solution,
-                                        proof_limit=FAST_PROOF_S, started=planner_start)
-        if solution.plan is not None and (planner == "fast" or solution.plan.optimal):
+            proven = _proven_by_divisions(prepared, time_limit, memory_limit_mb, head=solution,
+                                          proof_limit=FAST_PROOF_S, started=planner_start)
+            if proven.plan is not None or proven.outcome == Outcome.UNSOLVABLE:
+                return proven  # (split's plan, proven or not, or a shorter one; or the proof that none exists)
+        elif solution.plan is not None and (planner == "fast" or solution.plan.optimal):
             return solution  # (an anytime plan as short as the lower bound needs no proof)
         head_start = solution if solution.plan is not None else None
         time_limit = time_left(time_limit, planner_start)  # LAMA (and SymK) below, with the time that is left
@@ -214,11 +216,11 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
 
 
 def _fast_proves(prepared: Prepared, solution: Solution, via: str, time_limit: float | None, started: float) -> bool:
-    """Whether fast gives split's plan the division proof: a plan the lower bound does not
-    prove, of at most FAST_PROOF_PARTS parts (split's, not batches'), on the sas route, with
-    time left."""
+    """Whether fast gives split's plan, or split's failure, the division proof: no plan or one
+    the lower bound does not prove, of at most FAST_PROOF_PARTS parts (split's, not
+    batches'), on the sas route, with time left."""
     few = sum(not p.delivered_at_start for p in prepared.task.pieces) <= min(FAST_PROOF_PARTS, FAST_SPLIT_PARTS)
-    return few and solution.plan is not None and not solution.plan.optimal and via in ("auto", "sas") and \
+    return few and (solution.plan is None or not solution.plan.optimal) and via in ("auto", "sas") and \
         prepared.divisions is not None and (time_limit is None or time.perf_counter() - started < time_limit)
 
 

@@ -154,7 +154,7 @@ PLANNERS = {p.name: p for p in (
                   "wins (faster than optimal on small tasks)", ("symk-bd", "blind")),
     # On two arms (joint encoding) pickplan.pipeline.solve runs split or split batches first
     # (up to FAST_PROOF_PARTS parts then the division proof, for at most FAST_PROOF_S) and
-    # comes here only where they find no plan.
+    # comes here only where none of them finds a plan.
     PlannerConfig("fast", "a good plan quickly, no optimality guarantee: on two arms split (up to 10 parts; up "
                   "to 8, then at most 1 s of optimal's division searches) or batches of 8 parts solved by split; "
                   "LAMA's first plan otherwise and where those find none", ("lama-first",)),
