@@ -121,7 +121,7 @@ def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed
     scene = write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL)
     fast = pickplan.solve(scene, planner="fast", time_limit=120)
     assert fast.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and fast.plan.makespan == 18
-    assert fast.search.config.startswith("fast's plan (split) to beat, then A*"), fast.search.config
+    assert fast.search.config.startswith("split's plan to beat, then A*"), fast.search.config
     assert fast.search.stats["plan to beat"] == 19
     monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_S", 0)
     unproven = pickplan.solve(scene, planner="fast", time_limit=120)

@@ -252,7 +252,8 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     # only once the f limit reaches its bound, whatever the plan to beat), only a cheap one that
     # may be at the lower bound (then nothing is searched); trying more cost 1-2 s on the sweep's
     # slowest instances for nothing (beyond FAST_SPLIT_PARTS the batches keep split's default)
-    if head is None:
+    own = head is None  # the plan to beat is made here, by fast's planner (else it is fast's own call)
+    if own:
         head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas", 1)
     if head.plan is not None and on_plan is not None:
         on_plan(head.plan)
@@ -267,7 +268,8 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
         on_plan(_checked_plan(prepared, actions, False, info("A* on a division of the parts (pickplan.divisions)",
                                                              {}), {}))
 
-    beat = f"fast's plan ({head.search.engine})" if head.plan is not None else "no plan"
+    beat = "no plan" if head.plan is None else f"fast's plan ({head.search.engine})" if own else \
+        f"{head.search.engine}'s plan"
     if head.plan is not None and head.plan.optimal:  # as short as the lower bound: nothing to search
         proof = None
         config, stats = f"{beat}, as short as the lower bound", {"plan to beat": to_beat}
