@@ -154,6 +154,32 @@ def test_a_search_stops_once_it_has_shown_it_cannot_beat_a_plan(tmp_path, seed_d
     assert stopped.outcome == pickplan.Outcome.UNSOLVABLE and stopped.actions is None
 
 
+def test_a_search_reports_its_f_layer_and_the_least_heuristic_value_it_met(tmp_path, seed_db):
+    """What the division scheduler reads from a running search's log (pickplan.planner.PlannerRun):
+    the f layers climb to the plan's cost, and the least heuristic value met falls to 0 at the
+    goal."""
+    import time
+
+    from pickplan.pipeline import ground_forms
+    from pickplan.planner import PlannerRun
+    from pickplan.sas import COST_PER_STEP
+
+    task = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS)).task
+    sas = ground_forms(task, "arm-pdbs")["flags"]
+    (tmp_path / "task.sas").write_text(sas.text)
+    run = PlannerRun.start(CONFIGS["arm-pdbs"], [tmp_path / "task.sas"], tmp_path / "run", 2000, sas)
+    layers, least = [], []
+    while not run.poll():
+        layers.append(run.f_layer())
+        least.append(run.least_h())
+        time.sleep(0.01)
+    assert run.new_plans() and run.f_layer() == COST_PER_STEP * 41 and run.least_h() == 0
+    seen = [x for x in layers if x is not None]
+    assert seen == sorted(seen) and [x for x in least if x is not None] == sorted(
+        [x for x in least if x is not None], reverse=True)
+    run.kill()
+
+
 # The sweep's instance 2/6/1 (mode 2): optimum 41 steps, lower bound 36, four divisions.
 SIX_PARTS = {
     "arms": [{"name": "right", "start_mm": [200, -450, 180]}, {"name": "left", "start_mm": [200, 450, 180]}],

@@ -120,8 +120,10 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                     startable = [d for d in waiting if COST_PER_STEP * bounds[d] <= limit] if may_start else []
                     # A plan at the limit itself ends every other search in its layer, and it may lie
                     # in a parked search or a new one (on the sweep's 3/10/2 the one, on 4/10/2 the
-                    # other): where both wait, a core on each kind; within a kind the highest bound
-                    # first (the least room for the arms' interference).
+                    # other): where both wait, a core on each kind. Within a kind: of the parked
+                    # searches the one that has met the least heuristic value (the nearest a goal
+                    # has come), of the new ones the highest bound (the least room for the arms'
+                    # interference).
                     kinds = {d in first_layer for d in running}  # True: a new search, False: a resumed one
                     choice = resumable + startable
                     if resumable and startable and True not in kinds:
@@ -130,7 +132,7 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
                         choice = resumable
                     if not choice:
                         break
-                    d = min(choice, key=lambda d: (-bounds[d], d in parked))
+                    d = min(choice, key=lambda d: (parked[d].least_h() or 0 if d in parked else 0, -bounds[d]))
                     if d in parked:
                         running[d] = parked.pop(d)
                         running[d].resume()

@@ -374,8 +374,9 @@ class PlannerRun:
     plans_seen: int = 0
     retval: int | None = None
     sampled_peak_mb: float | None = None
-    log_read: int = 0  # bytes of the log f_layer() has read
+    log_read: int = 0  # bytes of the log f_layer() and least_h() have read
     last_f_layer: int | None = None
+    least_h_seen: int | None = None
 
     @classmethod
     def start(cls, config: SearchConfig, paths: list[Path], folder: Path, memory_limit_mb: int | None,
@@ -437,8 +438,18 @@ class PlannerRun:
 
     def f_layer(self) -> int | None:
         """The f-value A* last reached (Fast Downward prints "f = N" as it starts expanding each
-        new f layer): every state below it has been expanded. None before the first. Reads
-        only the log's new complete lines (it is called often, on many runs)."""
+        new f layer): every state below it has been expanded. None before the first."""
+        self._read_progress()
+        return self.last_f_layer
+
+    def least_h(self) -> int | None:
+        """The least heuristic value the search has met so far (Fast Downward prints each new
+        best); None before the first."""
+        self._read_progress()
+        return self.least_h_seen
+
+    def _read_progress(self) -> None:
+        """Reads only the log's new complete lines (it is called often, on many runs)."""
         with open(self.folder / "log.txt", "rb") as log:
             log.seek(self.log_read)
             new = log.read()
@@ -446,7 +457,8 @@ class PlannerRun:
         self.log_read += len(complete)
         if layers := re.findall(rb"\] f = (\d+),", complete):
             self.last_f_layer = int(layers[-1])
-        return self.last_f_layer
+        if values := re.findall(rb"New best heuristic value for [^:]*: (\d+)", complete):
+            self.least_h_seen = min(int(v) for v in [*values, self.least_h_seen or values[0]])
 
     def pause(self) -> None:
         """Stop the process where it is (SIGSTOP), keeping its memory; resume() goes on."""
