@@ -458,7 +458,8 @@ class PlannerRun:
         if layers := re.findall(rb"\] f = (\d+),", complete):
             self.last_f_layer = int(layers[-1])
         if values := re.findall(rb"New best heuristic value for [^:]*: (\d+)", complete):
-            self.least_h_seen = min(int(v) for v in [*values, self.least_h_seen or values[0]])
+            least = min(map(int, values))
+            self.least_h_seen = least if self.least_h_seen is None else min(self.least_h_seen, least)
 
     def pause(self) -> None:
         """Stop the process where it is (SIGSTOP), keeping its memory; resume() goes on."""
