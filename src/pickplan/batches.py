@@ -25,7 +25,7 @@ from .planner import largest_peak
 
 def batch_order(task) -> list[str]:
     """Part names in an order that never places a part where a later one still lies."""
-    remaining = [p for p in task.pieces if not p.delivered_at_start]
+    remaining = list(task.pending)
     order = []
     while remaining:
         free = next((p for p in remaining if not any(o.pick == p.place for o in remaining if o is not p)), None)

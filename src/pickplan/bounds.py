@@ -67,7 +67,7 @@ def makespan_lower_bound(task: Task, divisions: Divisions | None = None) -> int 
 
 def division_bounds(task: Task) -> Divisions | None:
     """The tour bound of every division (None beyond MAX_DIVISIONS)."""
-    pieces = _pending(task)
+    pieces = list(task.pending)
     if (arm_of := _every_division(len(task.arms), len(pieces))) is None:
         return None
     bits = 1 << np.arange(len(pieces))
@@ -178,10 +178,6 @@ def _held_karp(task: Task, arm: int, pieces: list[TaskPiece]):
     return last, from_start, carry, between
 
 
-def _pending(task: Task) -> list[TaskPiece]:
-    return [p for p in task.pieces if not p.delivered_at_start]
-
-
 def _distances(task: Task, arm: int, pieces: list[TaskPiece]):
     """Per part, for one arm: moves from its start to the pick, steps to carry it (pick, move,
     drop), and [q, n] moves from q's place to n's pick (inf on the diagonal and for parts
@@ -205,7 +201,7 @@ def _distances(task: Task, arm: int, pieces: list[TaskPiece]):
 def _work(task: Task):
     """The parts still to deliver and, per arm and part, the steps to finish it alone and the
     steps the arm is busy with it (inf: it cannot carry it)."""
-    pieces = _pending(task)
+    pieces = list(task.pending)
     finish = np.full((len(task.arms), len(pieces)), np.inf)
     busy = np.full((len(task.arms), len(pieces)), np.inf)
     for a in range(len(task.arms)):

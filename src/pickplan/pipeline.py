@@ -196,7 +196,7 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
     """fast's plan; divisions_tried: of the parts between the arms, for split (None: its default)."""
     from .batches import batch_order, solve_in_batches
 
-    if sum(not p.delivered_at_start for p in prepared.task.pieces) > FAST_SPLIT_PARTS:
+    if len(prepared.task.pending) > FAST_SPLIT_PARTS:
         try:
             batch_order(prepared.task)
         except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
@@ -219,7 +219,7 @@ def _fast_proves(prepared: Prepared, solution: Solution, via: str, time_limit: f
     """Whether fast gives split's plan, or split's failure, the division proof: no plan or one
     the lower bound does not prove, of at most FAST_PROOF_PARTS parts (split's, not
     batches'), on the sas route, with time left."""
-    few = sum(not p.delivered_at_start for p in prepared.task.pieces) <= min(FAST_PROOF_PARTS, FAST_SPLIT_PARTS)
+    few = len(prepared.task.pending) <= min(FAST_PROOF_PARTS, FAST_SPLIT_PARTS)
     return few and (solution.plan is None or not solution.plan.optimal) and via in ("auto", "sas") and \
         prepared.divisions is not None and (time_limit is None or time.perf_counter() - started < time_limit)
 

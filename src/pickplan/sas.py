@@ -174,7 +174,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
         stage[arm.name] = b.var(f"stage-{arm.name}", ["<none of those>", *(f"Atom {s}({arm.name})" for s in STAGES)])
     lying = {p: b.var(f"lying-{p}", [f"Atom lying({p})", f"NegatedAtom lying({p})"]) for p in parts}
     delivered = {p: b.var(f"delivered-{p}", [f"Atom delivered({p})", f"NegatedAtom delivered({p})"]) for p in parts}
-    targets = sorted({grid.flat(p.place) for p in task.pieces if not p.delivered_at_start})
+    targets = sorted({grid.flat(p.place) for p in task.pending})
     vacant = {w: b.var(f"vacant-{w}", [f"Atom vacant({names[w]})",
                                        f"NegatedAtom vacant({names[w]})"]) for w in targets}
     YES, NO = 0, 1

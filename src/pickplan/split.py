@@ -70,7 +70,7 @@ def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
     forbid_swaps = task.scene.swaps == "forbid"
     # a drop onto the pick waypoint of a part the other arm carries waits for that pick's end
     picked_at = [{s[2]: i + 1 for i, s in enumerate(tour) if s[0] == "pick" and s[1] == 3} for tour in tours]
-    lies = {p.pick: p.name for p in task.pieces if not p.delivered_at_start}
+    lies = {p.pick: p.name for p in task.pending}
 
     def cell(n: int, done: int):
         return starts[n] if done == 0 else tours[n][done - 1][3]

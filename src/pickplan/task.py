@@ -68,6 +68,11 @@ class Task:
     def mode(self) -> int:
         return self.scene.mode
 
+    @property
+    def pending(self) -> tuple[TaskPiece, ...]:
+        """The parts still to deliver (those not already at their place)."""
+        return tuple(p for p in self.pieces if not p.delivered_at_start)
+
     def arm_pairs(self):
         return itertools.combinations(range(len(self.arms)), 2)
 
@@ -91,8 +96,8 @@ class Task:
     def initially_vacant_targets(self) -> list[Cell]:
         """Target waypoints where nothing lies at the start (a drop needs its target vacant;
         a target where another part lies becomes vacant when that part's pick ends)."""
-        lying = {p.pick for p in self.pieces if not p.delivered_at_start}
-        return sorted({p.place for p in self.pieces if not p.delivered_at_start and p.place not in lying})
+        lying = {p.pick for p in self.pending}
+        return sorted({p.place for p in self.pending if p.place not in lying})
 
     def used_cells(self) -> np.ndarray:
         """Flat cells at least one arm may occupy, ascending."""
