@@ -111,7 +111,24 @@ def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path,
     assert [p.planner.engine for p in reported] == ["split", "divisions (sas)"]
     optimal = pickplan.solve(scene, planner="optimal", time_limit=120)
     assert optimal.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and optimal.plan.makespan == 18
-    assert optimal.search.stats["plan to beat"] == 19 and optimal.search.stats["unsettled"] == 0
+    # optimal wants no plan but the proven one: split's, above the lower bound, is not made
+    assert optimal.plan.lower_bound < 19 and optimal.search.stats["plan to beat"] is None
+    assert optimal.search.config.startswith("no plan to beat") and optimal.search.stats["unsettled"] == 0
+
+
+def test_split_stops_where_it_cannot_beat_a_given_length(tmp_path, seed_db):
+    """solve_split(shorter_than=N): only a plan of fewer than N steps counts (optimal's head
+    asks for one at the lower bound): the searches around a tour stop at that layer."""
+    from pickplan.split import solve_split
+
+    prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL))
+    assert solve_split(prepared).plan.makespan == 19
+    assert solve_split(prepared, shorter_than=20).plan.makespan == 19
+    refused = solve_split(prepared, shorter_than=19)
+    assert refused.plan is None and refused.outcome == pickplan.Outcome.NO_PLAN
+    assert refused.search.config.endswith("no plan shorter than 19 steps"), refused.search.config
+    skipped = solve_split(prepared, shorter_than=prepared.lower_bound)  # no division's bound is below it
+    assert skipped.plan is None and skipped.search.stats["divisions tried"] == 0
 
 
 def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed_db, monkeypatch):

@@ -109,7 +109,7 @@ def solve(
     head_start = None  # anytime on two arms: fast's plan first (at most half the time), then the race
     two_arms = len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint"
     if two_arms and planner in ("optimal", "anytime") and via in ("auto", "sas") and prepared.divisions is not None:
-        return _proven_by_divisions(prepared, time_limit, memory_limit_mb, on_plan)
+        return _proven_by_divisions(prepared, time_limit, memory_limit_mb, on_plan, any_head=planner == "anytime")
     # (on the files and up routes split can only coordinate the tours: anytime's race starts at once)
     if two_arms and (planner == "fast" or planner == "anytime" and via in ("auto", "sas")):
         share = time_limit if planner == "fast" or time_limit is None else time_limit / 2
@@ -192,15 +192,16 @@ FAST_PROOF_S = 1.0
 
 
 def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
-                   via: str, divisions_tried: int | None = None) -> Solution:
-    """fast's plan; divisions_tried: of the parts between the arms, for split (None: its default)."""
+                   via: str, divisions_tried: int | None = None, shorter_than: int | None = None) -> Solution:
+    """fast's plan; divisions_tried and shorter_than: for split (None: its default; any plan),
+    not for batches."""
     from .batches import batch_order, solve_in_batches
 
     if len(prepared.task.pending) > FAST_SPLIT_PARTS:
         try:
             batch_order(prepared.task)
         except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
-            return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried)
+            return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than)
         started = time.perf_counter()
         narrowed = min(prepared.task.layers, max(arm.start[2] for arm in prepared.task.arms) + 1)
         if narrowed < prepared.task.layers:  # the layers that hold the arms' starts, if that is fewer
@@ -212,7 +213,7 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
                 pass
             time_limit = time_left(time_limit, started)
         return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split")
-    return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried)
+    return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than)
 
 
 def _fast_proves(prepared: Prepared, solution: Solution, via: str, time_limit: float | None, started: float) -> bool:
@@ -225,36 +226,43 @@ def _fast_proves(prepared: Prepared, solution: Solution, via: str, time_limit: f
 
 
 def _split_or_none(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None, via: str,
-                   divisions_tried: int | None) -> Solution:
+                   divisions_tried: int | None, shorter_than: int | None = None) -> Solution:
     """split's plan of all the parts, or no plan where split refuses them (more parts for one
     arm than its tours take): fast then falls back to LAMA."""
     from .split import solve_split
 
     started = time.perf_counter()
     try:
-        return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried)
+        return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than)
     except InputError as refused:
         return combined_failure(prepared, Outcome.NO_PLAN, "split", str(refused), started, {})
 
 
 def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
                          on_plan: Callable[[Plan], None] | None = None, head: Solution | None = None,
-                         proof_limit: float | None = None, started: float | None = None) -> Solution:
+                         proof_limit: float | None = None, started: float | None = None,
+                         any_head: bool = True) -> Solution:
     """--planner optimal and anytime on two arms: fast's plan (at most half the time), then the
     division searches of pickplan.divisions prove it optimal or find the optimum. on_plan gets
     fast's plan and every shorter one, checked. `head`: fast's plan, if at hand (--planner
     fast), and `started` when its planning began; proof_limit: at most so many seconds for the
-    divisions."""
+    divisions. Without any_head (--planner optimal), fast's plan counts only if it is as short
+    as the lower bound."""
     from .divisions import prove
 
     started = time.perf_counter() if started is None else started
-    # one division for split: the proof does not need fast's best plan (a division search starts
+    # One division for split: the proof does not need fast's best plan (a division search starts
     # only once the f limit reaches its bound, whatever the plan to beat), only a cheap one that
     # may be at the lower bound (then nothing is searched); trying more cost 1-2 s on the sweep's
-    # slowest instances for nothing (beyond FAST_SPLIT_PARTS the batches keep split's default)
+    # slowest instances for nothing (beyond FAST_SPLIT_PARTS the batches keep split's default).
+    # Where no plan but the proven one is wanted (optimal), split's searches around a tour stop
+    # at the lower bound's layer: searched through, they cost up to 3.9 s on the sweep (on
+    # 4/10/3, to show that no plan follows one tour) for a plan no shorter than the proof's
+    # first. anytime keeps split's plan: its first, and its answer at the time limit.
     own = head is None  # the plan to beat is made here, by fast's planner (else it is fast's own call)
     if own:
-        head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas", 1)
+        head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas", 1,
+                              None if any_head else prepared.lower_bound + 1)
     if head.plan is not None and on_plan is not None:
         on_plan(head.plan)
     to_beat = head.plan.makespan if head.plan is not None else None

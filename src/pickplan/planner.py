@@ -138,12 +138,12 @@ class PlannerConfig:
 
 PLANNERS = {p.name: p for p in (
     # On two arms (joint encoding, sas route) with at most 12 parts pickplan.pipeline.solve proves
-    # the optimum division by division instead (pickplan.divisions): fast's plan, then A* on
-    # per-arm pattern databases over the divisions of the parts whose bound is below it.
+    # the optimum division by division instead (pickplan.divisions): split's plan if it is at the
+    # lower bound, else A* on per-arm pattern databases over the divisions of the parts.
     # Elsewhere SymK, whose time on one task swings 3x with the variable order its BDD
     # ordering starts from (docs/benchmarks.md): the two cores run two orders.
-    PlannerConfig("optimal", "proves the least makespan: on two arms (up to 12 parts) fast's plan, then A* "
-                  "over the divisions of the parts between the arms that could hold a shorter one; otherwise "
+    PlannerConfig("optimal", "proves the least makespan: on two arms (up to 12 parts) split's plan if it is as "
+                  "short as the lower bound, else A* over the divisions of the parts between the arms; otherwise "
                   "symbolic bidirectional search (SymK) from two variable orders side by side, the first proof "
                   "wins", ("symk-bd", "symk-bd-pre")),
     # optimal's SymK pair on every route, for a side-by-side comparison with the division searches.

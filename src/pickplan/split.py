@@ -119,7 +119,10 @@ def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
 
 
 def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int | None = None, via: str = "auto",
-                divisions_tried: int | None = None):
+                divisions_tried: int | None = None, shorter_than: int | None = None):
+    """split's plan (see the module text); with `shorter_than`, only a plan of fewer steps
+    counts: a division whose bound is no less is not planned, and a search around a tour
+    stops as soon as it has shown that it holds none (no plan then)."""
     from .pipeline import combined_failure, combined_solution  # pipeline dispatches here
 
     task = prepared.task
@@ -139,6 +142,8 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     workers = min(len(divisions), cores())
     share = max(1, memory_limit_mb // workers) if memory_limit_mb else None
     shortest = _Shortest()
+    if shorter_than is not None:
+        shortest.offer(shorter_than)
 
     def attempt(division: Candidate) -> _Split | None:
         if division.bound is not None and shortest.steps < float("inf") and division.bound >= shortest.steps:
@@ -151,17 +156,21 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         except BaseException:  # Ctrl-C: the other threads' searches around a tour stop at their next poll
             shortest.offer(-float("inf"))
             raise
-    planned = [t for t in tries if t.steps is not None]
-    best = min(planned, key=lambda t: len(t.steps)) if planned else \
-        next((t for t in tries if t.failed is not None), tries[0])  # a planner's failure says more
-    which = f"the best of {len(tries)} divisions" if len(tries) > 1 else "one division"
+    # (coordinated tours may be no shorter than shorter_than: they do not count)
+    planned = [t for t in tries if t.steps is not None and (shorter_than is None or len(t.steps) < shorter_than)]
+    which = {0: "none planned: every division's bound too high", 1: "one division"}.get(
+        len(tries), f"the best of {len(tries)} divisions")
+    stats = {"divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
+    if not planned:
+        failed = next((t.failed for t in tries if t.failed is not None), None)  # a planner's failure says more
+        if failed is not None:
+            return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
+        shorter = "" if shorter_than is None else f" shorter than {shorter_than} steps"
+        return combined_failure(prepared, Outcome.NO_PLAN, "split", f"parts split between the arms ({which}): "
+                                f"no plan{shorter}", started, stats)
+    best = min(planned, key=lambda t: len(t.steps))
     config = f"parts split between the arms ({which}), each arm's tour the least alone (Held-Karp), {best.how}"
-    stats = {"tours": best.tours, "divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
-    if best.steps is None:
-        if best.failed is not None:
-            return combined_failure(prepared, best.failed.outcome, "split", best.failed.config, started, {},
-                                    best.failed.log)
-        return combined_failure(prepared, Outcome.NO_PLAN, "split", config, started, stats)
+    stats = {"tours": best.tours} | stats
     return combined_solution(prepared, best.steps, "split", config, started, stats)
 
 
