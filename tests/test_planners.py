@@ -116,6 +116,36 @@ def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path,
     assert optimal.search.config.startswith("no plan to beat") and optimal.search.stats["unsettled"] == 0
 
 
+# The sweep's instance 2/2/2 (mode 2): p1 goes where the right arm starts, p0 beside it.
+PLACES_AT_A_START = {
+    "arms": [{"name": "right", "start_mm": [300, -150, 180]}, {"name": "left", "start_mm": [400, 150, 180]}],
+    "pieces": [{"name": "p0", "pick_mm": [500, 150], "place_mm": [400, -150]},
+               {"name": "p1", "pick_mm": [600, -150], "place_mm": [300, -150]}],
+}
+
+
+def test_split_skips_only_tours_that_no_plan_can_follow(tmp_path, seed_db):
+    """Where the leader's tour, waits and all, is never clear of a waypoint the other arm must
+    pick or drop at for four step ends in a row, split does not search around it: here the
+    search finds no plan around every such tour, and one around the others."""
+    from pickplan.split import _around, _leaves_room, _tour
+
+    task = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **PLACES_AT_A_START)).task
+    skipped = followed = 0
+    for leader in (0, 1):
+        for parts in ([], ["p0"], ["p1"], ["p0", "p1"]):  # the leader's
+            tour = _tour(task, leader, parts)
+            if tour is None:
+                continue
+            others = [p for p in ("p0", "p1") if p not in parts]
+            around, result = _around(task, leader, tour, 60, 2000, lambda: float("inf"))
+            if not _leaves_room(task, leader, tour, others):
+                assert around is None and result.outcome == pickplan.Outcome.UNSOLVABLE, (leader, parts)
+                skipped += 1
+            followed += around is not None
+    assert skipped >= 3 and followed >= 1  # guard: both kinds occur
+
+
 def test_split_stops_where_it_cannot_beat_a_given_length(tmp_path, seed_db):
     """solve_split(shorter_than=N): only a plan of fewer than N steps counts (optimal's head
     asks for one at the lower bound): the searches around a tour stop at that layer."""

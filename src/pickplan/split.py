@@ -12,6 +12,8 @@ optimal searches.
    the leader follows its tour, waiting wherever it may (pickplan.sas.joint_sas, follow).
    If that plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
    leader was in the way), step 3 runs again with the other arm leading; the shorter wins.
+   A tour that leaves the other arm no room for one of its picks or drops (the leader, waits
+   and all, never clear of that waypoint long enough: _leaves_room) is not searched around.
 4. Where step 3 is not available (swap guards; the files and up routes) or finds no plan,
    the two arms' tours are coordinated (coordinate): the shortest schedule in which, step
    by step, both arms advance along their tours or one waits (only between pick and drop
@@ -35,11 +37,13 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
+import numpy as np
+
 from .bounds import MAX_TOUR_PARTS, Candidate, candidate_divisions, tour_order
 from .errors import InputError
 from .plan import KINDS, steps_from_actions
 from .planner import Outcome, SearchResult, cores, largest_peak, run_planner
-from .sas import COST_PER_STEP
+from .sas import BUSY_KINDS, COST_PER_STEP
 from .task import Task, arms_reversed, move_path
 
 PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
@@ -226,8 +230,8 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
     steps, how, exhausted = None, "", True
     if via == "sas" and not task.swap_guards():
         for leader in (busier, 1 - busier):
-            if len(tours[leader]) >= shortest.steps:
-                continue
+            if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], parts[1 - leader]):
+                continue  # (no plan around this tour is shorter, or none follows it at all)
             around, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb,
                                      lambda: shortest.steps)
             searched.append(result.stats)
@@ -266,6 +270,27 @@ def _tour(task: Task, arm: int, parts: list[str]) -> list[Step] | None:
             steps += [(kind, phase, piece.name, cell) for phase in (1, 2, 3)]
             here = grid.flat(cell)
     return steps
+
+
+def _leaves_room(task: Task, leader: int, tour: list[Step], parts: list[str]) -> bool:
+    """Whether the leader's tour leaves the other arm room for each pick and drop of its
+    parts: an arm picking or dropping at a waypoint is there at four step ends in a row (it
+    arrives, then three phases), and the leader meanwhile either waits at one waypoint of
+    its tour (after a step it may wait after) or goes on along it, clear of that waypoint
+    each time. Where some pick or drop has neither, no plan follows the tour: a search
+    around it would only show that (on the sweep's 4/10/2 in 0.15-0.26 s, each of the four
+    divisions' busier arms)."""
+    grid = task.grid
+    along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
+    may_wait = np.array([True, *(PDDL_KINDS[(kind, phase)] not in BUSY_KINDS for kind, phase, *_ in tour)])
+    free = task.free(0, 1) if leader == 1 else task.free(0, 1).T  # [the other arm's waypoint, the leader's]
+    for piece in task.pieces:
+        if piece.name in parts:
+            for cell in (piece.pick, piece.place):
+                clear = free[grid.flat(cell), along]
+                if not (clear & may_wait).any() and not (np.convolve(clear, np.ones(4), "valid") == 4).any():
+                    return False
+    return True
 
 
 def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_mb,
