@@ -116,6 +116,26 @@ def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path,
     assert optimal.search.config.startswith("no plan to beat") and optimal.search.stats["unsettled"] == 0
 
 
+# The sweep's instance 3/10/2 (mode 3): optimal proves its 65 steps in 7-10 s (docs/benchmarks.md).
+TEN_PARTS = {
+    "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [600, 150, 180]}],
+    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
+        ([600, -150], [300, 150]), ([500, 250], [400, 150]), ([400, -250], [300, 50]), ([300, 150], [200, -350]),
+        ([600, 150], [400, -50]), ([400, 250], [300, -250]), ([400, 150], [400, -350]), ([500, 50], [500, -450]),
+        ([600, 50], [500, -150]), ([600, -50], [400, -150])])],
+}
+
+
+def test_optimal_cut_short_ends_without_a_plan_and_names_what_keeps_one(tmp_path, seed_db, capsys):
+    """optimal keeps no plan but the proven one (split's counts only at the lower bound):
+    stopped by its time limit long before the proof, it ends without a plan (exit 4) and
+    says which planner keeps the best plan found within a limit."""
+    path = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **TEN_PARTS)
+    assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--time-limit", "0.5"]) == 4
+    assert "--planner anytime keeps the best plan found within the limit" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 # The sweep's instance 2/2/2 (mode 2): p1 goes where the right arm starts, p0 beside it.
 PLACES_AT_A_START = {
     "arms": [{"name": "right", "start_mm": [300, -150, 180]}, {"name": "left", "start_mm": [400, 150, 180]}],

@@ -167,7 +167,10 @@ def _solve(args) -> int:
         if args.json:
             print(json.dumps(summary))
         else:
-            print(f"pickplan: {OUTCOME_TEXT[solution.outcome]} ({solution.search.time_s:.1f} s)", file=sys.stderr)
+            # optimal keeps no plan but the proven one (pickplan.pipeline._proven_by_divisions)
+            hint = "; --planner anytime keeps the best plan found within the limit" \
+                if solution.outcome == Outcome.TIMEOUT and args.planner == "optimal" else ""
+            print(f"pickplan: {OUTCOME_TEXT[solution.outcome]} ({solution.search.time_s:.1f} s){hint}", file=sys.stderr)
         return EXIT_BY_OUTCOME[solution.outcome]
     written = write_files(args.out, {"plan.json": plan.to_json(), **pddl_files})
     summary.update(makespan=plan.makespan, duration_s=plan.duration_s, optimal=plan.optimal,
