@@ -13,7 +13,8 @@ pickplan and of the planner processes that ran to their end: on a shared machine
 steadier measure; a portfolio member that was killed is not counted, as its search process
 is no child of pickplan's), peak MB (the largest Fast Downward
 / SymK process: each reports its own peak; pickplan's own process is not counted), and
-the winning member of a portfolio. Proven makespans of the same case must agree: the
+the winning member of a portfolio; for anytime its first plan's makespan and time (first
+plan, first s). Proven makespans of the same case must agree: the
 summary says so, or names the cases where they do not.
 """
 
@@ -35,7 +36,8 @@ from pickplan.pipeline import PlanRejected
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from core import DATABASE, machine_info, peak_mb, random_scene, write_results  # noqa: E402  (same instances)
 
-COLUMNS = ("case", "planner", "outcome", "makespan", "proven", "lower bound", "total s", "cpu s", "peak MB", "winner")
+COLUMNS = ("case", "planner", "outcome", "makespan", "proven", "lower bound", "total s", "cpu s", "peak MB", "winner",
+           "first plan", "first s")
 
 
 def cpu_s() -> float:
@@ -53,8 +55,15 @@ def scene_file(scene: pickplan.Scene, folder: Path, name: str) -> Path:
 def run_case(case: str, path: Path, planner: str, args) -> dict:
     row = {"case": case, "planner": planner}
     start, cpu_start = time.perf_counter(), cpu_s()
+    first = []  # anytime's first plan: (makespan, seconds since the start)
+
+    def on_plan(plan: pickplan.Plan) -> None:
+        if not first:
+            first.append((plan.makespan, time.perf_counter() - start))
+
     try:
-        sol = pickplan.solve(path, planner=planner, time_limit=args.time_limit, memory_limit_mb=args.memory_limit)
+        sol = pickplan.solve(path, planner=planner, time_limit=args.time_limit, memory_limit_mb=args.memory_limit,
+                             on_plan=on_plan if planner == "anytime" else None)
     except PlanRejected as exc:
         return row | {"outcome": "plan-rejected", "error": str(exc), "total s": time.perf_counter() - start}
     stats = sol.search.stats
@@ -68,6 +77,8 @@ def run_case(case: str, path: Path, planner: str, args) -> dict:
         "peak MB": peak_mb(stats),
         "winner": stats.get("winner"),
         "members": stats.get("members"),
+        "first plan": first[0][0] if first else None,
+        "first s": first[0][1] if first else None,
     }
 
 

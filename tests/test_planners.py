@@ -136,6 +136,39 @@ def test_optimal_cut_short_ends_without_a_plan_and_names_what_keeps_one(tmp_path
     assert not (tmp_path / "out").exists()
 
 
+# The sweep's instance 3/10/3 (mode 3): split on its balanced division alone gives 88 steps
+# (the other arm's tour there admits no plan at all), over its divisions 61-62; optimum 61.
+SPLIT_NEEDS_DIVISIONS = {
+    "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [500, -150, 180]}],
+    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
+        ([400, -50], [400, 250]), ([400, -150], [200, 450]), ([200, 350], [300, 350]), ([300, -150], [400, 50]),
+        ([400, 250], [400, -50]), ([400, 150], [200, -350]), ([600, -50], [300, 250]), ([300, 450], [400, -150]),
+        ([300, 350], [300, 450]), ([400, 450], [500, 250])])],
+}
+
+
+def test_anytime_reports_splits_plans_division_by_division(tmp_path, seed_db):
+    """anytime's first plans are fast's: split over its divisions, each division's plan
+    reported as soon as it is shorter than all before (not only once all are planned)."""
+    from pickplan.split import solve_split
+
+    scene = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **SPLIT_NEEDS_DIVISIONS)
+    several = solve_split(pickplan.prepare(scene))
+    one_division = solve_split(pickplan.prepare(scene), divisions_tried=1)
+    assert one_division.plan.makespan > 1.2 * several.plan.makespan  # guard: one division is far off here
+    reported = []
+    solution = pickplan.solve(scene, planner="anytime", time_limit=120, on_plan=reported.append)
+    split_plans = [p for p in reported if p.planner.engine == "split"]
+    assert split_plans and reported[:len(split_plans)] == split_plans  # split's come first
+    assert all("(one division)" in p.planner.config for p in split_plans)
+    assert split_plans[-1].makespan <= 1.1 * solution.plan.makespan and solution.plan.optimal
+    makespans = [p.makespan for p in reported]
+    assert makespans == sorted(set(makespans), reverse=True)  # each shorter than all before
+    loaded = pickplan.load_scene(scene)
+    for plan in reported:
+        pickplan.check(plan, loaded, pickplan.load_database(loaded.database))
+
+
 # The sweep's instance 2/2/2 (mode 2): p1 goes where the right arm starts, p0 beside it.
 PLACES_AT_A_START = {
     "arms": [{"name": "right", "start_mm": [300, -150, 180]}, {"name": "left", "start_mm": [400, 150, 180]}],

@@ -113,9 +113,8 @@ def solve(
     # (on the files and up routes split can only coordinate the tours: anytime's race starts at once)
     if two_arms and (planner == "fast" or planner == "anytime" and via in ("auto", "sas")):
         share = time_limit if planner == "fast" or time_limit is None else time_limit / 2
-        solution = _fast_two_arms(prepared, share, memory_limit_mb, via)
-        if solution.plan is not None and planner == "anytime" and on_plan is not None:
-            on_plan(solution.plan)
+        solution = _fast_two_arms(prepared, share, memory_limit_mb, via,
+                                  on_plan=on_plan if planner == "anytime" else None)
         if planner == "fast" and _fast_proves(prepared, solution, via, time_limit, planner_start):
             proven = _proven_by_divisions(prepared, time_limit, memory_limit_mb, head=solution,
                                           proof_limit=FAST_PROOF_S, started=planner_start)
@@ -192,28 +191,42 @@ FAST_PROOF_S = 1.0
 
 
 def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
-                   via: str, divisions_tried: int | None = None, shorter_than: int | None = None) -> Solution:
+                   via: str, divisions_tried: int | None = None, shorter_than: int | None = None,
+                   on_plan: Callable[[Plan], None] | None = None) -> Solution:
     """fast's plan; divisions_tried and shorter_than: for split (None: its default; any plan),
-    not for batches."""
-    from .batches import batch_order, solve_in_batches
+    not for batches. on_plan gets the plans as they come: split's division by division,
+    batches' once combined."""
+    from .batches import batch_order
 
-    if len(prepared.task.pending) > FAST_SPLIT_PARTS:
+    batched = len(prepared.task.pending) > FAST_SPLIT_PARTS
+    if batched:
         try:
             batch_order(prepared.task)
         except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
-            return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than)
-        started = time.perf_counter()
-        narrowed = min(prepared.task.layers, max(arm.start[2] for arm in prepared.task.arms) + 1)
-        if narrowed < prepared.task.layers:  # the layers that hold the arms' starts, if that is fewer
-            try:
-                solution = solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split", narrowed)
-                if solution.plan is not None:
-                    return solution
-            except InputError:  # a part (the scene is valid: prepare built it) only the upper layers reach
-                pass
-            time_limit = time_left(time_limit, started)
-        return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split")
-    return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than)
+            batched = False
+    if not batched:
+        return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than, on_plan)
+    solution = _fast_batches(prepared, time_limit, memory_limit_mb, via)
+    if solution.plan is not None and on_plan is not None:
+        on_plan(solution.plan)
+    return solution
+
+
+def _fast_batches(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None, via: str) -> Solution:
+    """fast's plan beyond FAST_SPLIT_PARTS: batches of FAST_BATCH parts, each solved by split."""
+    from .batches import solve_in_batches
+
+    started = time.perf_counter()
+    narrowed = min(prepared.task.layers, max(arm.start[2] for arm in prepared.task.arms) + 1)
+    if narrowed < prepared.task.layers:  # the layers that hold the arms' starts, if that is fewer
+        try:
+            solution = solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split", narrowed)
+            if solution.plan is not None:
+                return solution
+        except InputError:  # a part (the scene is valid: prepare built it) only the upper layers reach
+            pass
+        time_limit = time_left(time_limit, started)
+    return solve_in_batches(prepared, FAST_BATCH, time_limit, memory_limit_mb, via, "split")
 
 
 def _fast_proves(prepared: Prepared, solution: Solution, via: str, time_limit: float | None, started: float) -> bool:
@@ -226,14 +239,15 @@ def _fast_proves(prepared: Prepared, solution: Solution, via: str, time_limit: f
 
 
 def _split_or_none(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None, via: str,
-                   divisions_tried: int | None, shorter_than: int | None = None) -> Solution:
+                   divisions_tried: int | None, shorter_than: int | None = None,
+                   on_plan: Callable[[Plan], None] | None = None) -> Solution:
     """split's plan of all the parts, or no plan where split refuses them (more parts for one
     arm than its tours take): fast then falls back to LAMA."""
     from .split import solve_split
 
     started = time.perf_counter()
     try:
-        return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than)
+        return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than, on_plan)
     except InputError as refused:
         return combined_failure(prepared, Outcome.NO_PLAN, "split", str(refused), started, {})
 
@@ -251,19 +265,20 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     from .divisions import prove
 
     started = time.perf_counter() if started is None else started
-    # One division for split: the proof does not need fast's best plan (a division search starts
-    # only once the f limit reaches its bound, whatever the plan to beat), only a cheap one that
-    # may be at the lower bound (then nothing is searched); trying more cost 1-2 s on the sweep's
-    # slowest instances for nothing (beyond FAST_SPLIT_PARTS the batches keep split's default).
-    # Where no plan but the proven one is wanted (optimal), split's searches around a tour stop
-    # at the lower bound's layer: searched through, they cost up to 3.9 s on the sweep (on
-    # 4/10/3, to show that no plan follows one tour) for a plan no shorter than the proof's
-    # first. anytime keeps split's plan: its first, and its answer at the time limit.
+    # The proof does not need fast's plan (a division search starts only once the f limit
+    # reaches its bound, whatever the plan to beat), only one at the lower bound (then nothing
+    # is searched): optimal asks split, on one division, for that alone (its searches around
+    # a tour stop at the bound's layer; searched through, they cost up to 3.9 s on the sweep
+    # for a longer plan, on 4/10/3 to show that no plan follows one tour). anytime's plans
+    # before the proof's are fast's, split's over its divisions as each comes: on the sweep's
+    # 8-10 parts the first within 1 s everywhere (2.2 s on one division), the last at most
+    # 1.135x the optimum (1.44x); the proof then ends later by the rest of split's time
+    # (docs/benchmarks.md, session 9).
     own = head is None  # the plan to beat is made here, by fast's planner (else it is fast's own call)
-    if own:
-        head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas", 1,
-                              None if any_head else prepared.lower_bound + 1)
-    if head.plan is not None and on_plan is not None:
+    if own:  # (its plans go to on_plan as they come)
+        head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas",
+                              *((None, None) if any_head else (1, prepared.lower_bound + 1)), on_plan)
+    elif head.plan is not None and on_plan is not None:
         on_plan(head.plan)
     to_beat = head.plan.makespan if head.plan is not None else None
     timings = dict(prepared.timings)

@@ -123,10 +123,13 @@ def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
 
 
 def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int | None = None, via: str = "auto",
-                divisions_tried: int | None = None, shorter_than: int | None = None):
+                divisions_tried: int | None = None, shorter_than: int | None = None,
+                on_plan: Callable | None = None):
     """split's plan (see the module text); with `shorter_than`, only a plan of fewer steps
     counts: a division whose bound is no less is not planned, and a search around a tour
-    stops as soon as it has shown that it holds none (no plan then)."""
+    stops as soon as it has shown that it holds none (no plan then). on_plan(plan), if given,
+    gets each division's plan that is shorter than all before it, checked, as soon as it is
+    made (one call at a time, from the threads planning divisions)."""
     from .pipeline import combined_failure, combined_solution  # pipeline dispatches here
 
     task = prepared.task
@@ -148,11 +151,20 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     shortest = _Shortest()
     if shorter_than is not None:
         shortest.offer(shorter_than)
+    reported = _Shortest()  # the shortest plan given to on_plan
 
     def attempt(division: Candidate) -> _Split | None:
         if division.bound is not None and shortest.steps < float("inf") and division.bound >= shortest.steps:
             return None
-        return _split(prepared, division, started, time_limit, share, via, shortest)
+        tried = _split(prepared, division, started, time_limit, share, via, shortest)
+        if on_plan is not None and tried.steps is not None and len(tried.steps) < min(reported.steps,
+                                                                                       shorter_than or float("inf")):
+            with reported.lock:  # (and checked again under it: another thread may have reported meanwhile)
+                if len(tried.steps) < reported.steps:
+                    reported.steps = len(tried.steps)
+                    on_plan(combined_solution(prepared, tried.steps, "split", _config("one division", tried), started,
+                                              {"tours": tried.tours}).plan)
+        return tried
 
     with ThreadPoolExecutor(workers) as pool:
         try:
@@ -173,9 +185,11 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         return combined_failure(prepared, Outcome.NO_PLAN, "split", f"parts split between the arms ({which}): "
                                 f"no plan{shorter}", started, stats)
     best = min(planned, key=lambda t: len(t.steps))
-    config = f"parts split between the arms ({which}), each arm's tour the least alone (Held-Karp), {best.how}"
-    stats = {"tours": best.tours} | stats
-    return combined_solution(prepared, best.steps, "split", config, started, stats)
+    return combined_solution(prepared, best.steps, "split", _config(which, best), started, {"tours": best.tours} | stats)
+
+
+def _config(which: str, split: _Split) -> str:
+    return f"parts split between the arms ({which}), each arm's tour the least alone (Held-Karp), {split.how}"
 
 
 class _Shortest:
@@ -183,10 +197,10 @@ class _Shortest:
 
     def __init__(self):
         self.steps = float("inf")
-        self._lock = threading.Lock()
+        self.lock = threading.Lock()
 
     def offer(self, steps: float) -> None:
-        with self._lock:
+        with self.lock:
             self.steps = min(self.steps, steps)
 
 
