@@ -107,8 +107,10 @@ def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path,
     reported = []
     solution = pickplan.solve(scene, planner="anytime", time_limit=120, on_plan=reported.append)
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and solution.plan.makespan == 18
-    assert [p.makespan for p in reported] == [19, 18]
-    assert [p.planner.engine for p in reported] == ["split", "divisions (sas)"]
+    # split's plans as its divisions come (which comes first depends on timing), then the optimum
+    makespans = [p.makespan for p in reported]
+    assert makespans == sorted(set(makespans), reverse=True) and makespans[-2:] == [19, 18]
+    assert [p.planner.engine for p in reported] == ["split"] * (len(reported) - 1) + ["divisions (sas)"]
     optimal = pickplan.solve(scene, planner="optimal", time_limit=120)
     assert optimal.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and optimal.plan.makespan == 18
     # optimal wants no plan but the proven one: split's, above the lower bound, is not made
