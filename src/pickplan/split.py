@@ -148,17 +148,16 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     # search around a tour stops once A* has shown that it holds nothing shorter.
     workers = min(len(divisions), cores())
     share = max(1, memory_limit_mb // workers) if memory_limit_mb else None
+    counts = float("inf") if shorter_than is None else shorter_than  # a plan counts below this many steps
     shortest = _Shortest()
-    if shorter_than is not None:
-        shortest.offer(shorter_than)
+    shortest.offer(counts)
     reported = _Shortest()  # the shortest plan given to on_plan
 
     def attempt(division: Candidate) -> _Split | None:
         if division.bound is not None and shortest.steps < float("inf") and division.bound >= shortest.steps:
             return None
         tried = _split(prepared, division, started, time_limit, share, via, shortest)
-        if on_plan is not None and tried.steps is not None and len(tried.steps) < min(reported.steps,
-                                                                                       shorter_than or float("inf")):
+        if on_plan is not None and tried.steps is not None and len(tried.steps) < min(reported.steps, counts):
             with reported.lock:  # (and checked again under it: another thread may have reported meanwhile)
                 if len(tried.steps) < reported.steps:
                     reported.steps = len(tried.steps)
@@ -173,7 +172,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
             shortest.offer(-float("inf"))
             raise
     # (coordinated tours may be no shorter than shorter_than: they do not count)
-    planned = [t for t in tries if t.steps is not None and (shorter_than is None or len(t.steps) < shorter_than)]
+    planned = [t for t in tries if t.steps is not None and len(t.steps) < counts]
     which = {0: "none planned: every division's bound too high", 1: "one division"}.get(
         len(tries), f"the best of {len(tries)} divisions")
     stats = {"divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
