@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import threading
 
 import pytest
 
@@ -128,11 +129,23 @@ TEN_PARTS = {
 }
 
 
-def test_optimal_cut_short_ends_without_a_plan_and_names_what_keeps_one(tmp_path, seed_db, capsys):
-    """optimal keeps no plan but the proven one (split's counts only at the lower bound):
-    stopped by its time limit long before the proof, it ends without a plan (exit 4) and
-    says which planner keeps the best plan found within a limit."""
-    path = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **TEN_PARTS)
+# A random instance of 11 parts (mode 3): optimal proves 65 steps in about 3 s; fast's batches
+# (beyond 10 parts) give 77.
+ELEVEN_PARTS = {
+    "arms": [{"name": "right", "start_mm": [300, 250, 180]}, {"name": "left", "start_mm": [500, 350, 180]}],
+    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
+        ([500, 50], [400, 450]), ([400, -350], [600, -250]), ([300, -350], [400, 150]), ([300, 450], [400, -150]),
+        ([400, -150], [200, -450]), ([200, 350], [600, 250]), ([500, -150], [500, 50]), ([300, 150], [400, 250]),
+        ([500, 250], [200, 450]), ([300, -250], [300, 450]), ([500, -250], [400, -450])])],
+}
+
+
+@pytest.mark.parametrize("parts", [TEN_PARTS, ELEVEN_PARTS])
+def test_optimal_cut_short_ends_without_a_plan_and_names_what_keeps_one(tmp_path, seed_db, capsys, parts):
+    """optimal makes no plan the proof does not need (split's counts only at the lower bound,
+    whatever the number of parts): stopped by its time limit long before the proof, it ends
+    without a plan (exit 4) and says which planner keeps the best plan found within a limit."""
+    path = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **parts)
     assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--time-limit", "0.5"]) == 4
     assert "--planner anytime keeps the best plan found within the limit" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
@@ -158,6 +171,9 @@ def test_anytime_reports_splits_plans_division_by_division(tmp_path, seed_db):
     several = solve_split(pickplan.prepare(scene))
     one_division = solve_split(pickplan.prepare(scene), divisions_tried=1)
     assert one_division.plan.makespan > 1.2 * several.plan.makespan  # guard: one division is far off here
+    callers = []
+    solve_split(pickplan.prepare(scene), on_plan=lambda plan: callers.append(threading.current_thread()))
+    assert callers and threading.main_thread() not in callers  # from split's threads, as each division ends
     reported = []
     solution = pickplan.solve(scene, planner="anytime", time_limit=120, on_plan=reported.append)
     split_plans = [p for p in reported if p.planner.engine == "split"]

@@ -167,7 +167,7 @@ def _solve(args) -> int:
         if args.json:
             print(json.dumps(summary))
         else:
-            # optimal keeps no plan but the proven one (pickplan.pipeline._proven_by_divisions)
+            # optimal makes no plan its proof does not need (pickplan.pipeline._proven_by_divisions)
             hint = "; --planner anytime keeps the best plan found within the limit" \
                 if solution.outcome == Outcome.TIMEOUT and args.planner == "optimal" else ""
             print(f"pickplan: {OUTCOME_TEXT[solution.outcome]} ({solution.search.time_s:.1f} s){hint}", file=sys.stderr)

@@ -9,8 +9,8 @@ task A* with the maximum of per-arm pattern databases (planner config arm-pdbs: 
 position, hand, stage and delivered parts, now all of its own parts) knows each arm's
 exact remaining work alone, and has only the arms' interference left to search.
 
-1. A plan to beat: U steps, if any (pickplan.pipeline gives split's to fast and anytime;
-   optimal's only where it is at the lower bound, and then nothing is searched).
+1. A plan to beat: U steps, if any (pickplan.pipeline gives fast's to fast and anytime, and
+   to optimal split's only where it is at the lower bound: then nothing is searched).
 2. Every division gets its tour bound (pickplan.bounds.division_bounds); a division whose
    bound is U or more cannot hold a shorter plan and is never searched.
 3. The others are searched by A* with bound 2U on the division's task (its operators cost

@@ -188,13 +188,15 @@ FAST_BATCH = 8
 # the optimum there (docs/benchmarks.md, session 8).
 FAST_PROOF_PARTS = 8
 FAST_PROOF_S = 1.0
+# optimal's plan to beat: split's, of this many divisions, and only at the lower bound. Two:
+# the balanced one is skipped where its bound is above it, and the next has the least bound
+# (on the sweep's 4/10/3 a plan at the bound there: 1.4 -> 0.4 s; docs/benchmarks.md, session 9).
+OPTIMAL_HEAD_DIVISIONS = 2
 
 
 def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
-                   via: str, divisions_tried: int | None = None, shorter_than: int | None = None,
-                   on_plan: Callable[[Plan], None] | None = None) -> Solution:
-    """fast's plan; divisions_tried and shorter_than: for split (None: its default; any plan),
-    not for batches. on_plan gets the plans as they come: split's division by division,
+                   via: str, on_plan: Callable[[Plan], None] | None = None) -> Solution:
+    """fast's plan. on_plan gets the plans as they come: split's division by division,
     batches' once combined."""
     from .batches import batch_order
 
@@ -205,7 +207,7 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
         except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
             batched = False
     if not batched:
-        return _split_or_none(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than, on_plan)
+        return _split_or_none(prepared, time_limit, memory_limit_mb, via, on_plan=on_plan)
     solution = _fast_batches(prepared, time_limit, memory_limit_mb, via)
     if solution.plan is not None and on_plan is not None:
         on_plan(solution.plan)
@@ -239,10 +241,10 @@ def _fast_proves(prepared: Prepared, solution: Solution, via: str, time_limit: f
 
 
 def _split_or_none(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None, via: str,
-                   divisions_tried: int | None, shorter_than: int | None = None,
+                   divisions_tried: int | None = None, shorter_than: int | None = None,
                    on_plan: Callable[[Plan], None] | None = None) -> Solution:
-    """split's plan of all the parts, or no plan where split refuses them (more parts for one
-    arm than its tours take): fast then falls back to LAMA."""
+    """split's plan of all the parts (see pickplan.split.solve_split), or no plan where split
+    refuses them (more parts for one arm than its tours take): fast then falls back to LAMA."""
     from .split import solve_split
 
     started = time.perf_counter()
@@ -256,28 +258,31 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
                          on_plan: Callable[[Plan], None] | None = None, head: Solution | None = None,
                          proof_limit: float | None = None, started: float | None = None,
                          any_head: bool = True) -> Solution:
-    """--planner optimal and anytime on two arms: fast's plan (at most half the time), then the
-    division searches of pickplan.divisions prove it optimal or find the optimum. on_plan gets
-    fast's plan and every shorter one, checked. `head`: fast's plan, if at hand (--planner
-    fast), and `started` when its planning began; proof_limit: at most so many seconds for the
-    divisions. Without any_head (--planner optimal), fast's plan counts only if it is as short
-    as the lower bound."""
+    """--planner optimal and anytime on two arms: a plan to beat (at most half the time), then
+    the division searches of pickplan.divisions prove it optimal or find the optimum. The plan
+    to beat is fast's (any_head: anytime), or split's only if it is as short as the lower bound
+    (optimal); `head`: fast's plan, if at hand (--planner fast), and `started` when its
+    planning began. on_plan gets the plan to beat and every shorter one, checked.
+    proof_limit: at most so many seconds for the divisions."""
     from .divisions import prove
 
     started = time.perf_counter() if started is None else started
     # The proof does not need fast's plan (a division search starts only once the f limit
     # reaches its bound, whatever the plan to beat), only one at the lower bound (then nothing
-    # is searched): optimal asks split, on one division, for that alone (its searches around
-    # a tour stop at the bound's layer; searched through, they cost up to 3.9 s on the sweep
-    # for a longer plan, on 4/10/3 to show that no plan follows one tour). anytime's plans
+    # is searched): optimal asks split for that alone, whatever the number of parts (its
+    # searches around a tour stop at the bound's layer; searched through, they cost up to 3.9 s
+    # on the sweep for a longer plan, on 4/10/3 to show that no plan follows one tour). anytime's plans
     # before the proof's are fast's, split's over its divisions as each comes: on the sweep's
     # 8-10 parts the first within 1 s everywhere (2.2 s on one division), the last at most
     # 1.135x the optimum (1.44x); the proof then ends later by the rest of split's time
     # (docs/benchmarks.md, session 9).
-    own = head is None  # the plan to beat is made here, by fast's planner (else it is fast's own call)
-    if own:  # (its plans go to on_plan as they come)
-        head = _fast_two_arms(prepared, None if time_limit is None else time_limit / 2, memory_limit_mb, "sas",
-                              *((None, None) if any_head else (1, prepared.lower_bound + 1)), on_plan)
+    own = head is None  # the plan to beat is made here (else it is fast's own call)
+    half = None if time_limit is None else time_limit / 2
+    if own and any_head:  # (its plans go to on_plan as they come)
+        head = _fast_two_arms(prepared, half, memory_limit_mb, "sas", on_plan)
+    elif own:
+        head = _split_or_none(prepared, half, memory_limit_mb, "sas", OPTIMAL_HEAD_DIVISIONS,
+                              prepared.lower_bound + 1)
     elif head.plan is not None and on_plan is not None:
         on_plan(head.plan)
     to_beat = head.plan.makespan if head.plan is not None else None
@@ -291,7 +296,7 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
         on_plan(_checked_plan(prepared, actions, False, info("A* on a division of the parts (pickplan.divisions)",
                                                              {}), {}))
 
-    beat = "no plan" if head.plan is None else f"fast's plan ({head.search.engine})" if own else \
+    beat = "no plan" if head.plan is None else f"fast's plan ({head.search.engine})" if own and any_head else \
         f"{head.search.engine}'s plan"
     if head.plan is not None and head.plan.optimal:  # as short as the lower bound: nothing to search
         proof = None
