@@ -715,5 +715,9 @@ def test_a_plan_that_meets_the_lower_bound_is_reported_optimal(tmp_path, capsys)
     solution = pickplan.solve(scene, planner="split")
     assert solution.plan.makespan == solution.plan.lower_bound == optimal_makespan(scene, pickplan.load_database(scene.database))
     assert solution.plan.optimal and solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
+    reported = []  # optimal's plan to beat is split's at the bound: reported, and nothing is searched
+    optimal = pickplan.solve(scene, planner="optimal", on_plan=reported.append)
+    assert [p.makespan for p in reported] == [optimal.plan.makespan] == [solution.plan.makespan]
+    assert optimal.search.config == "split's plan, as short as the lower bound", optimal.search.config
     assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--planner", "split"]) == 0
     assert "optimal (proven: it meets the lower bound)" in capsys.readouterr().out

@@ -271,8 +271,8 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     # reaches its bound, whatever the plan to beat), only one at the lower bound (then nothing
     # is searched): optimal asks split for that alone, whatever the number of parts (its
     # searches around a tour stop at the bound's layer; searched through, they cost up to 3.9 s
-    # on the sweep for a longer plan, on 4/10/3 to show that no plan follows one tour). anytime's plans
-    # before the proof's are fast's, split's over its divisions as each comes: on the sweep's
+    # on the sweep for a longer plan, on 4/10/3 to show that no plan follows one tour).
+    # anytime's plans before the proof's are fast's, split's over its divisions as each comes: on the sweep's
     # 8-10 parts the first within 1 s everywhere (2.2 s on one division), the last at most
     # 1.135x the optimum (1.44x); the proof then ends later by the rest of split's time
     # (docs/benchmarks.md, session 9).
@@ -282,7 +282,7 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
         head = _fast_two_arms(prepared, half, memory_limit_mb, "sas", on_plan)
     elif own:
         head = _split_or_none(prepared, half, memory_limit_mb, "sas", OPTIMAL_HEAD_DIVISIONS,
-                              prepared.lower_bound + 1)
+                              prepared.lower_bound + 1, on_plan)
     elif head.plan is not None and on_plan is not None:
         on_plan(head.plan)
     to_beat = head.plan.makespan if head.plan is not None else None

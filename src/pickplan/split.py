@@ -184,7 +184,8 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         return combined_failure(prepared, Outcome.NO_PLAN, "split", f"parts split between the arms ({which}): "
                                 f"no plan{shorter}", started, stats)
     best = min(planned, key=lambda t: len(t.steps))
-    return combined_solution(prepared, best.steps, "split", _config(which, best), started, {"tours": best.tours} | stats)
+    stats = {"tours": best.tours} | stats
+    return combined_solution(prepared, best.steps, "split", _config(which, best), started, stats)
 
 
 def _config(which: str, split: _Split) -> str:
