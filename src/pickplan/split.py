@@ -157,9 +157,9 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
         if division.bound is not None and shortest.steps < float("inf") and division.bound >= shortest.steps:
             return None
         tried = _split(prepared, division, started, time_limit, share, via, shortest)
-        if on_plan is not None and tried.steps is not None and len(tried.steps) < min(reported.steps, counts):
-            with reported.lock:  # (and checked again under it: another thread may have reported meanwhile)
-                if len(tried.steps) < reported.steps:
+        if on_plan is not None and tried.steps is not None:
+            with reported.lock:  # (one report at a time, each shorter than all before)
+                if len(tried.steps) < min(reported.steps, counts):
                     reported.steps = len(tried.steps)
                     on_plan(combined_solution(prepared, tried.steps, "split", _config("one division", tried), started,
                                               {"tours": tried.tours}).plan)
