@@ -544,14 +544,15 @@ def test_every_part_already_placed_is_a_plan_of_no_steps(tmp_path, planner):
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and solution.plan.makespan == 0
 
 
-def test_split_coordinates_two_tours_where_it_cannot_plan_around_one(tmp_path, seed_db):
-    """Through the files route the SAS task's tour-following is not available: both arms'
-    optimal tours, coordinated; the arms wait where the tours would collide."""
+def test_split_plans_around_a_tour_without_search_where_the_sas_task_is_not_available(tmp_path, seed_db):
+    """Through the files route the SAS task's tour-following is not available: the other arm
+    is planned around the leader's tour in the order it would take its parts alone
+    (pickplan.around); some arm waits where the tours would collide."""
     path = write_scene(tmp_path / "published4.yaml", seed_db, mode=1, **PUBLISHED_4_PARTS)
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
     solution = pickplan.solve(scene, database=db, planner="split", via="files", time_limit=120)
-    assert solution.outcome == pickplan.Outcome.SOLVED and "coordinated" in solution.search.config
+    assert solution.outcome == pickplan.Outcome.SOLVED and "in the order it would take alone" in solution.search.config
     pickplan.check(solution.plan, scene, db)
     tours = solution.search.stats["tours"]
     assert solution.plan.makespan >= 46 > max(tours) > 0  # 46: the optimum; the tours collide, some arm waits
@@ -571,21 +572,24 @@ def test_split_never_beats_the_exhaustive_optimum(tmp_path, cells):
     assert solution.plan.makespan >= optimal_makespan(scene, db)
 
 
-def parked_in_the_way_scene(folder):
-    """One part, which only the right arm reaches; its place is the left arm's start. The left
-    arm could step aside (a plan exists), but split's tours keep it there: with swaps forbidden
-    split can only coordinate tours, and the left arm's tour is empty."""
+def corridor_scene(folder, left_reach=((0, 2), (0, 3), (1, 3))):
+    """One part, from (0, 1) to the left arm's start (1, 3), mode 1. The right arm's least tour
+    runs up the column i = 0 and over to (1, 3); the left arm, which must leave (1, 3) for the
+    drop, may stand only at left_reach: by default in that column, so it blocks every way of
+    the tour (nor can it carry the part). A plan exists all the same: the right arm comes
+    round by (1, 1) and (1, 2) while the left arm waits in the column."""
     db = open_db(nx=2, ny=4)
     db.reach["left"][:] = False
-    db.reach["left"][1, 2:, 0] = True
-    return write_scene(folder / "scene.yaml", db.write(folder / "db"), mode=2,
+    for i, j in left_reach:
+        db.reach["left"][i, j, 0] = True
+    return write_scene(folder / "scene.yaml", db.write(folder / "db"), mode=1,
                        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
                              {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
                        pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 3)}])
 
 
-def test_split_says_no_plan_when_a_parked_arm_blocks_the_other_for_good(tmp_path, capsys):
-    path = parked_in_the_way_scene(tmp_path)
+def test_split_says_no_plan_where_none_follows_its_tours(tmp_path, capsys):
+    path = corridor_scene(tmp_path)
     scene = pickplan.load_scene(path)
     assert optimal_makespan(scene, pickplan.load_database(scene.database)) is not None  # a plan exists
     out = tmp_path / "out"
@@ -596,12 +600,12 @@ def test_split_says_no_plan_when_a_parked_arm_blocks_the_other_for_good(tmp_path
 
 
 def test_split_plans_another_division_where_the_first_ones_tours_never_fit(tmp_path):
-    # the part to the right arm (the balanced division): the left arm, with nothing to do, stays
-    # at its start, the part's place, and the tours never fit; with the part, the left arm leaves
-    path = open_scene(tmp_path, [((0, 1), (1, 3))])
+    # the left arm may also carry the part (its column reaches the pick), but the right arm's
+    # work is less: that division comes first, and no plan follows its tour (the test above)
+    path = corridor_scene(tmp_path, left_reach=((0, 1), (0, 2), (0, 3), (1, 3)))
     solution = pickplan.solve(path, planner="split", time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED
-    assert solution.search.stats["divisions tried"] == 2 and solution.search.stats["tours"] == [0, 10]
+    assert solution.search.stats["divisions tried"] == 2 and solution.search.stats["tours"] == [0, 12]
     scene = pickplan.load_scene(path)
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 
@@ -612,9 +616,9 @@ def test_split_gives_no_plan_for_a_division_an_arm_cannot_deliver(tmp_path):
     from pickplan.bounds import Candidate
     from pickplan.split import _Shortest, _split
 
-    prepared = pickplan.prepare(parked_in_the_way_scene(tmp_path))  # only the right arm reaches part a
+    prepared = pickplan.prepare(corridor_scene(tmp_path))  # only the right arm reaches part a
     tried = _split(prepared, Candidate({"a": 1}, [0.0, 0.0], None), time.perf_counter(), 60, None, "sas",
-                   _Shortest())
+                   _Shortest(), lambda *plan: None)
     assert tried.steps is None and tried.tours == [0, None] and tried.failed is None
 
 
@@ -629,7 +633,7 @@ def test_fast_falls_back_to_lama_where_split_refuses_the_parts(tmp_path, monkeyp
 
 
 def test_fast_falls_back_to_lama_where_split_finds_no_plan(tmp_path, monkeypatch):
-    path = parked_in_the_way_scene(tmp_path)  # split's tours never fit (the test above)
+    path = corridor_scene(tmp_path)  # no plan follows split's tours (the test above)
     proven = pickplan.solve(path, planner="fast", time_limit=120)  # a few parts: the division searches plan
     assert proven.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
     assert proven.search.config.startswith("no plan to beat, then A*"), proven.search.config

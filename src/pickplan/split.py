@@ -8,19 +8,19 @@ optimal searches.
 2. The busier arm's least tour over its parts alone (the other arm parked, no collisions)
    comes from the tour bound's Held-Karp table (pickplan.bounds.tour_order), between its
    waypoints one of the ways of the least moves (pickplan.task.move_path): no search.
-3. The other arm's plan is solved optimally around that tour: the joint SAS task in which
-   the leader follows its tour, waiting wherever it may (pickplan.sas.joint_sas, follow).
-   If that plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
-   leader was in the way), step 3 runs again with the other arm leading; the shorter wins.
-   A tour that leaves the other arm no room for one of its picks or drops (the leader, waits
-   and all, never clear of that waypoint long enough: _leaves_room) is not searched around.
-4. Where step 3 is not available (swap guards; the files and up routes) or finds no plan,
-   the two arms' tours are coordinated (coordinate): the shortest schedule in which, step
-   by step, both arms advance along their tours or one waits (only between pick and drop
-   phases, as a stay), every step ending collision-free, without swaps where the scene
-   forbids them, and no drop onto a waypoint where the other arm's part still lies; a
-   breadth-first search over the pairs (steps done by the first arm, by the second) finds
-   it exactly.
+3. The other arm's plan is made around that tour, the leader following it and waiting
+   wherever it may: first with the other arm's parts in the order it would take alone
+   (pickplan.around: a breadth-first sweep in numpy, milliseconds, no search), then, where
+   that plan is longer than the longer of the two tours (which no plan around the tour can
+   beat), solved optimally with its order free: the joint SAS task in which the leader
+   follows its tour (pickplan.sas.joint_sas, follow), by A*. Neither goes on once it has
+   shown that it cannot beat the shortest plan so far. A* needs the sas route and a scene
+   without swap guards; elsewhere the sweep's plan stands alone.
+4. If the plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
+   leader was in the way), or there is none, step 3 runs again with the other arm leading;
+   the shorter plan wins. A tour that leaves the other arm no room for one of its picks or
+   drops (the leader, waits and all, never clear of that waypoint long enough: _leaves_room)
+   is not planned around.
 
 The plan is checked against the full scene like every other plan. It is not optimal
 (the leader's tour is chosen blind to the other arm, the divisions are guesses), but
@@ -32,13 +32,14 @@ from __future__ import annotations
 
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
+from .around import around_in_order
 from .bounds import MAX_TOUR_PARTS, Candidate, candidate_divisions, tour_order
 from .errors import InputError
 from .plan import KINDS, steps_from_actions
@@ -61,65 +62,6 @@ PART_PLANNER = "arm-pdbs"
 # 10-part instances (4 seeds x 4 modes) the worst plan went from 2.2x to 1.14x the optimum
 # (docs/benchmarks.md, session 7).
 DIVISIONS_TRIED = 4
-
-
-def coordinate(task: Task, tours: list[list[Step]]) -> list[dict] | None:
-    """The shortest joint schedule of the two tours (see the module text), as steps of the
-    plan (arm name -> step); None if the tours cannot be coordinated (one blocks the other
-    for good)."""
-    names = [arm.name for arm in task.arms]
-    grid, free = task.grid, task.free(0, 1)
-    starts = [arm.start for arm in task.arms]
-    lengths = [len(t) for t in tours]
-    forbid_swaps = task.scene.swaps == "forbid"
-    # a drop onto the pick waypoint of a part the other arm carries waits for that pick's end
-    picked_at = [{s[2]: i + 1 for i, s in enumerate(tour) if s[0] == "pick" and s[1] == 3} for tour in tours]
-    lies = {p.pick: p.name for p in task.pending}
-
-    def cell(n: int, done: int):
-        return starts[n] if done == 0 else tours[n][done - 1][3]
-
-    def busy(n: int, done: int) -> bool:  # between the phases of a pick or drop: it cannot wait
-        return done > 0 and tours[n][done - 1][0] in ("pick", "drop") and tours[n][done - 1][1] in (1, 2)
-
-    def may_take(n: int, done: int, other_done: int) -> bool:
-        kind, phase, _, where = tours[n][done]
-        part = lies.get(where)
-        if kind != "drop" or phase != 1 or part is None or part not in picked_at[1 - n]:
-            return True
-        return other_done >= picked_at[1 - n][part]
-
-    came_from = {(0, 0): None}
-    queue = deque([(0, 0)])
-    goal = tuple(lengths)
-    while queue and goal not in came_from:
-        done = queue.popleft()
-        for advance in ((1, 1), (1, 0), (0, 1)):
-            nxt = tuple(min(d + a, L) for d, a, L in zip(done, advance, lengths))
-            if nxt == done or nxt in came_from:
-                continue
-            if any(nxt[n] == done[n] and busy(n, done[n]) for n in (0, 1)):
-                continue
-            if any(nxt[n] > done[n] and not may_take(n, done[n], done[1 - n]) for n in (0, 1)):
-                continue
-            ends = [cell(n, nxt[n]) for n in (0, 1)]
-            if not free[grid.flat(ends[0]), grid.flat(ends[1])]:
-                continue
-            if forbid_swaps and ends[0] == cell(1, done[1]) and ends[1] == cell(0, done[0]):
-                continue
-            came_from[nxt] = done
-            queue.append(nxt)
-    if goal not in came_from:
-        return None
-    path = [goal]
-    while came_from[path[-1]] is not None:
-        path.append(came_from[path[-1]])
-    path.reverse()
-    steps = []
-    for before, after in zip(path, path[1:]):
-        steps.append({names[n]: tours[n][after[n] - 1] if after[n] > before[n] else ("stay", 0, None, cell(n, before[n]))
-                      for n in (0, 1)})
-    return steps
 
 
 def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int | None = None, via: str = "auto",
@@ -153,25 +95,31 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     shortest.offer(counts)
     reported = _Shortest()  # the shortest plan given to on_plan
 
+    def report(steps: list[dict], how: str, tours: list[int | None]) -> None:
+        """A division's plan as soon as it is made: the one to beat, and to on_plan if it is
+        shorter than all before it (one report at a time)."""
+        shortest.offer(len(steps))
+        if on_plan is not None:
+            with reported.lock:
+                if len(steps) < min(reported.steps, counts):
+                    reported.steps = len(steps)
+                    on_plan(combined_solution(prepared, steps, "split", _config("one division", how), started,
+                                              {"tours": tours}).plan)
+
     def attempt(division: Candidate) -> _Split | None:
         if division.bound is not None and shortest.steps < float("inf") and division.bound >= shortest.steps:
             return None
-        tried = _split(prepared, division, started, time_limit, share, via, shortest)
-        if on_plan is not None and tried.steps is not None:
-            with reported.lock:  # (one report at a time, each shorter than all before)
-                if len(tried.steps) < min(reported.steps, counts):
-                    reported.steps = len(tried.steps)
-                    on_plan(combined_solution(prepared, tried.steps, "split", _config("one division", tried), started,
-                                              {"tours": tried.tours}).plan)
-        return tried
+        return _split(prepared, division, started, time_limit, share, via, shortest, report)
 
-    with ThreadPoolExecutor(workers) as pool:
+    # (one BLAS thread: pickplan.around's matrix products are small, and more threads only spin
+    # after each, taking the CPU of the planner processes beside: twice its CPU time, no faster)
+    with threadpool_limits(1, "blas"), ThreadPoolExecutor(workers) as pool:
         try:
             tries = [t for t in pool.map(attempt, divisions) if t is not None]
         except BaseException:  # Ctrl-C: the other threads' searches around a tour stop at their next poll
             shortest.offer(-float("inf"))
             raise
-    # (coordinated tours may be no shorter than shorter_than: they do not count)
+    # (A* around a tour may end with a plan as long as the one to beat, found before it was stopped: no count)
     planned = [t for t in tries if t.steps is not None and len(t.steps) < counts]
     which = {0: "none planned: every division's bound too high", 1: "one division"}.get(
         len(tries), f"the best of {len(tries)} divisions")
@@ -185,11 +133,11 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
                                 f"no plan{shorter}", started, stats)
     best = min(planned, key=lambda t: len(t.steps))
     stats = {"tours": best.tours} | stats
-    return combined_solution(prepared, best.steps, "split", _config(which, best), started, stats)
+    return combined_solution(prepared, best.steps, "split", _config(which, best.how), started, stats)
 
 
-def _config(which: str, split: _Split) -> str:
-    return f"parts split between the arms ({which}), each arm's tour the least alone (Held-Karp), {split.how}"
+def _config(which: str, how: str) -> str:
+    return f"parts split between the arms ({which}), each arm's tour the least alone (Held-Karp), {how}"
 
 
 class _Shortest:
@@ -216,54 +164,58 @@ class _Split:
 
 
 def _split(prepared, division: Candidate, started: float, time_limit: float | None, memory_limit_mb: int | None,
-           via: str, shortest: _Shortest) -> _Split:
+           via: str, shortest: _Shortest, report: Callable[[list[dict], str, list], None]) -> _Split:
     """Steps 2-4 of the module text for one division (none of its searches around a tour
-    goes on once it has shown that it cannot beat `shortest`; its plans are offered there)."""
+    goes on once it has shown that it cannot beat `shortest`); report(steps, how, tours)
+    gets each plan it makes that is shorter than its plans before."""
     from .pipeline import time_left
 
     task = prepared.task
     parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in range(len(task.arms))]
     tours = [_tour(task, n, parts[n]) for n in range(len(task.arms))]
+    lengths = [None if t is None else len(t) for t in tours]
     searched: list[dict] = []
     failed: SearchResult | None = None
+    steps, how = None, ""
 
-    def tried(steps, how) -> _Split:
-        if steps is not None:
-            shortest.offer(len(steps))  # the coordinated tours' (a plan around a tour is offered at once)
-        return _Split(steps, how, [None if t is None else len(t) for t in tours], searched, failed)
+    def found(plan: list[dict] | None, made: str) -> None:
+        nonlocal steps, how
+        if plan is not None and (steps is None or len(plan) < len(steps)):
+            steps, how = plan, made
+            report(steps, how, lengths)
 
-    # The busier arm leads; the other arm's plan is made around the leader's tour where the SAS
-    # task can say so. If that plan is much longer than it should be or none exists, the other
-    # arm leads as well and the shorter plan wins; without any, the two tours are coordinated.
-    # A plan around a tour is no shorter than the tour, and the tours coordinated are a plan
-    # around either: where both searches ended with none shorter than the shortest so far (or
-    # none at all), nothing is left to try.
+    # The busier arm leads, and the other arm's plan is made around its tour: first in the
+    # order it would take alone (pickplan.around, no search), then, where the SAS task can
+    # say so and unless that plan is as short as the longer tour (no plan around the tour is
+    # shorter), by A* with its order free. If that plan is much longer than it should be or
+    # none exists, the other arm leads as well, and the shorter plan wins.
     if None in tours:
-        return tried(None, "")  # an arm cannot deliver its parts alone (a division no plan follows)
+        return _Split(None, "", lengths, searched)  # an arm cannot deliver its parts alone (no plan follows)
     busier = int(division.work[1] > division.work[0])
-    steps, how, exhausted = None, "", True
-    if via == "sas" and not task.swap_guards():
-        for leader in (busier, 1 - busier):
-            if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], parts[1 - leader]):
-                continue  # (no plan around this tour is shorter, or none follows it at all)
-            around, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb,
-                                     lambda: shortest.steps)
+    searchable = via == "sas" and not task.swap_guards()
+    for leader in (busier, 1 - busier):
+        follower = 1 - leader
+        if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], parts[follower]):
+            continue  # (no plan around this tour is shorter, or none follows it at all)
+        around = f"{task.arms[follower].name}'s plan made around {task.arms[leader].name}'s tour"
+        swept = around_in_order(task, leader, tours[leader], _order(task, tours[follower]), shortest.steps)
+        found(swept, f"{around}, its parts in the order it would take alone")
+        if searchable and (swept is None or len(swept) > max(lengths)):
+            planned, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb,
+                                      lambda: shortest.steps)
             searched.append(result.stats)
-            exhausted &= result.outcome == Outcome.UNSOLVABLE
             if result.outcome in (Outcome.TIMEOUT, Outcome.OUT_OF_MEMORY, Outcome.ERROR):
                 failed = result
-            if around is not None and (steps is None or len(around) < len(steps)):
-                steps = around
-                shortest.offer(len(steps))
-                how = (f"{task.arms[1 - leader].name}'s plan made around {task.arms[leader].name}'s tour "
-                       f"(solved optimally by {PART_PLANNER})")
-            if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
-                break
-        if steps is None and exhausted:
-            return tried(None, "")
-    if steps is None:
-        steps, how = coordinate(task, tours), "the two tours coordinated"
-    return tried(steps, how)
+            found(planned, f"{around} (solved optimally by {PART_PLANNER})")
+        if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
+            break
+    return _Split(steps, how, lengths, searched, failed)
+
+
+def _order(task: Task, tour: list[Step]) -> list:
+    """The parts in the order the tour picks them."""
+    by_name = {p.name: p for p in task.pieces}
+    return [by_name[part] for kind, phase, part, _ in tour if kind == "pick" and phase == 1]
 
 
 def _tour(task: Task, arm: int, parts: list[str]) -> list[Step] | None:

@@ -1,0 +1,69 @@
+"""pickplan.around: the other arm's shortest plan around a leader's tour, its parts in a
+given order (no search), against A* on the same task with the order free."""
+
+from __future__ import annotations
+
+import pickplan
+from conftest import open_scene, write_scene
+from pickplan import split
+from pickplan.around import around_in_order
+from pickplan.bounds import candidate_divisions
+from pickplan.pipeline import combined_solution
+
+# The sweep's instance 2/6/1 (mode 2): in its first division, the left arm's plan around the
+# right arm's tour takes 41 steps (A*), 58 in the order it would take its parts alone.
+SIX_PARTS = {
+    "arms": [{"name": "right", "start_mm": [200, -450, 180]}, {"name": "left", "start_mm": [200, 450, 180]}],
+    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
+        ([400, -250], [600, 150]), ([500, 150], [400, 50]), ([400, 250], [600, -250]),
+        ([500, -250], [400, 350]), ([500, -350], [600, -50]), ([500, 450], [600, 50])])],
+}
+
+
+def tours_of_the_first_division(prepared):
+    task = prepared.task
+    division = candidate_divisions(task, 1, prepared.divisions)[0]
+    parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in (0, 1)]
+    return [split._tour(task, n, parts[n]) for n in (0, 1)]
+
+
+def checked(prepared, steps):
+    """The plan of these steps, checked against the full scene (raises where it is not valid)."""
+    return combined_solution(prepared, steps, "test", "test", 0.0, {}).plan
+
+
+def test_in_a_stars_order_the_sweep_gives_a_stars_optimum_and_in_another_no_less(tmp_path, seed_db):
+    prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
+    task = prepared.task
+    tours = tours_of_the_first_division(prepared)
+    planned, result = split._around(task, 0, tours[0], 120, None, lambda: float("inf"))
+    assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY  # the real planner, order free
+    by_name = {p.name: p for p in task.pieces}
+    a_stars_order = [by_name[s["left"][2]] for s in planned if s["left"][:2] == ("pick", 1)]
+    swept = around_in_order(task, 0, tours[0], a_stars_order)
+    alone = around_in_order(task, 0, tours[0], split._order(task, tours[1]))
+    assert len(swept) == len(planned) == 41 and len(alone) == 58
+    for steps in (swept, alone):
+        plan = checked(prepared, steps)
+        right = [frame.arms["right"] for frame in plan.frames[1:]]
+        assert [(f.action, f.piece) for f in right if f.action != "stay"] == \
+            [(k, p) for k, _, p, _ in tours[0]]  # the leader follows its tour, with waits
+    assert around_in_order(task, 0, tours[0], a_stars_order, shorter_than=41) is None  # none shorter
+
+
+def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(tmp_path):
+    # each arm's part lies at the other's start: in the same first step, the right arm would
+    # move onto the left arm's waypoint and the left arm onto the right arm's
+    lengths = {}
+    for swaps in ("allow", "forbid"):
+        path = open_scene(tmp_path / swaps, [((0, 1), (1, 1)), ((0, 0), (1, 0))], arms=((0, 0), (0, 1)), mode=1,
+                          swaps=swaps)
+        prepared = pickplan.prepare(path)
+        task = prepared.task
+        tours = [split._tour(task, 0, ["a"]), split._tour(task, 1, ["b"])]
+        steps = around_in_order(task, 0, tours[0], split._order(task, tours[1]))
+        checked(prepared, steps)  # (the check rejects a swap where the scene forbids them)
+        lengths[swaps] = len(steps)
+        swapped = steps[0]["right"][3] == (0, 1, 0) and steps[0]["left"][3] == (0, 0, 0)
+        assert swapped == (swaps == "allow")
+    assert lengths["forbid"] > lengths["allow"] == 8
