@@ -63,7 +63,7 @@ def run_case(case: str, path: Path, planner: str, args) -> dict:
 
     try:
         sol = pickplan.solve(path, planner=planner, time_limit=args.time_limit, memory_limit_mb=args.memory_limit,
-                             on_plan=on_plan if planner == "anytime" else None)
+                             on_plan=on_plan if planner == "anytime" else None, via=args.via)
     except PlanRejected as exc:
         return row | {"outcome": "plan-rejected", "error": str(exc), "total s": time.perf_counter() - start}
     stats = sol.search.stats
@@ -122,6 +122,8 @@ def main() -> None:
     parser.add_argument("--time-limit", type=float, default=10, help="seconds per planner run")
     parser.add_argument("--memory-limit", type=int, default=2000, help="MB per planner run (shared by a portfolio)")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--via", default="auto", choices=("auto", *pickplan.planner.ROUTES),
+                        help="the route to the planner (pickplan.solve's via), for every planner")
     parser.add_argument("--part-planner", default=None,
                         help="planner of split's part tasks (default: pickplan.split.PART_PLANNER), to compare them")
     parser.add_argument("--markdown", type=Path)
@@ -135,7 +137,7 @@ def main() -> None:
     labels = {p: p if p in composite else planners[p].description if p in planners else
               pickplan.planner.planner_config(p).label for p in args.planners}  # unknown names fail here
     machine = machine_info(limits=f"{args.time_limit:g} s, {args.memory_limit} MB per planner run", planners=labels,
-                           part_planner=pickplan.split.PART_PLANNER)
+                           part_planner=pickplan.split.PART_PLANNER, via=args.via)
     db = pickplan.load_database(DATABASE)
 
     rows = []
