@@ -4,7 +4,7 @@ given order (no search), against A* on the same task with the order free."""
 from __future__ import annotations
 
 import pickplan
-from conftest import open_scene, write_scene
+from conftest import open_db, open_scene, write_scene
 from pickplan import split
 from pickplan.around import around_in_order
 from pickplan.bounds import candidate_divisions
@@ -67,3 +67,32 @@ def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(t
         swapped = steps[0]["right"][3] == (0, 1, 0) and steps[0]["left"][3] == (0, 0, 0)
         assert swapped == (swaps == "allow")
     assert lengths["forbid"] > lengths["allow"] == 8
+
+
+def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
+    # the right arm takes a (at its start) onto b, which the left arm, four moves away, picks
+    # later; the left arm takes b onto c, which the right arm picks after its drop of a
+    db = open_db(nx=2, ny=6)
+    path = write_scene(tmp_path / "scene.yaml", db.write(tmp_path / "db"), mode=2,
+                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
+                             {"name": "left", "start_mm": db.xyz(1, 5, 0)}],
+                       pieces=[{"name": n, "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)}
+                               for n, (pick, place) in zip("abc", [((0, 0), (1, 1)), ((1, 1), (0, 4)),
+                                                                   ((0, 4), (1, 0))])])
+    prepared = pickplan.prepare(path)
+    task = prepared.task
+    tours = [split._tour(task, 0, ["a", "c"]), split._tour(task, 1, ["b"])]
+    for leader in (0, 1):
+        steps = around_in_order(task, leader, tours[leader], split._order(task, tours[1 - leader]))
+        plan = checked(prepared, steps)  # (the check rejects a drop onto a part that still lies there)
+
+        def end_of(arm, kind, piece, phase):
+            return next(f.t for f in plan.frames if (f.arms[arm].action, f.arms[arm].piece, f.arms[arm].phase) ==
+                        (kind, piece, phase))
+        assert end_of("right", "drop", "a", 1) > end_of("left", "pick", "b", 3)
+        assert end_of("left", "drop", "b", 1) > end_of("right", "pick", "c", 3)
+    # the left arm with b and c: b's drop onto c, which it picks only later, is no plan
+    by_name = {p.name: p for p in task.pieces}
+    a_alone = split._tour(task, 0, ["a"])
+    assert around_in_order(task, 0, a_alone, [by_name["b"], by_name["c"]]) is None
+    assert around_in_order(task, 0, a_alone, [by_name["c"], by_name["b"]]) is not None

@@ -10,8 +10,8 @@ allowed as in the joint encoding: the follower may not stay in the middle of a p
 drop, nor the leader after a step it may not wait after (pickplan.sas.BUSY_KINDS); a drop
 onto the pick waypoint of a part the other arm picks waits for that pick's end; the
 step must end collision-free, and where the scene forbids swaps, the follower may not move
-from b to a while the leader moves from a to b. The first frame that holds the end of both gives the least
-makespan for this order, and the steps are traced back through the frames.
+from b to a while the leader moves from a to b. The first frame that holds the end of both
+gives the least makespan for this order, and the steps are traced back through the frames.
 
 The same task with the follower's order free is the SAS task that pickplan.split solves
 with A* (pickplan.sas.joint_sas, follow=): this sweep gives its optimum whenever the order
@@ -24,11 +24,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from .plan import KINDS
 from .sas import BUSY_KINDS
 from .task import Task, TaskPiece, arm_moves
 
-PDDL_KIND = {("move", 0): "move", ("stay", 0): "stay", ("pick", 1): "pick-descend", ("pick", 2): "pick-close",
-             ("pick", 3): "pick-rise", ("drop", 1): "drop-descend", ("drop", 2): "drop-open", ("drop", 3): "drop-rise"}
+PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
+
+
+def may_wait_after(tour: list[tuple]) -> np.ndarray:
+    """bool [steps of the tour + 1]: whether the arm may wait once it has done so many of its
+    steps (at the start, yes; in the middle of a pick or drop, no)."""
+    return np.array([True, *(PDDL_KINDS[(kind, phase)] not in BUSY_KINDS for kind, phase, *_ in tour)])
 
 
 def around_in_order(task: Task, leader: int, tour: list[tuple], order: list[TaskPiece],
@@ -49,7 +55,7 @@ def around_in_order(task: Task, leader: int, tour: list[tuple], order: list[Task
     op_cell = np.array([cell for *_, cell in ops], dtype=np.intp)
     n_steps, n_ops = len(along), len(ops)  # leader: steps done 0..n_steps-1; follower: ops done 0..n_ops
 
-    may_wait = np.array([True, *(PDDL_KIND[(k, ph)] not in BUSY_KINDS for k, ph, *_ in tour)])
+    may_wait = may_wait_after(tour)
     may_start, may_advance = _vacancies(task, tour, ops, n_steps)
     if may_start is None:
         return None
@@ -71,7 +77,7 @@ def around_in_order(task: Task, leader: int, tour: list[tuple], order: list[Task
     at = np.zeros((n_steps, n_ops + 1, len(cells)), bool)
     at[0, 0, number[grid.flat(spec.start)]] = True
     inside = np.zeros((n_steps, n_ops, 2), bool)
-    frames, seen = [(at, inside)], (at.copy(), inside.copy())
+    frames, seen_at, seen_inside = [(at, inside)], at.copy(), inside.copy()
     every_op = np.arange(n_ops)
     while not at[-1, -1].any():
         if len(frames) >= shorter_than:
@@ -83,24 +89,27 @@ def around_in_order(task: Task, leader: int, tour: list[tuple], order: list[Task
         phased = np.empty_like(inside)
         phased[:, :, 0] = at[:, every_op, op_cell] & may_start
         phased[:, :, 1] = inside[:, :, 0]
-        moved[:, every_op + 1, op_cell] |= inside[:, :, 1]
-        # the leader's: it waits where it may, or takes its next step (which the follower may not mirror)
+        done = np.zeros_like(at)  # an op's last phase
+        done[:, every_op + 1, op_cell] = inside[:, :, 1]
+        # the leader's: it waits where it may, or takes its next step (which the follower may not mirror),
+        # as the follower's ops done when the step began allow
         beside = moved
         if len(mirrored):
             beside = moved.copy()
             led, onto = mirrored[:, 0], mirrored[:, 1]
             beside[led, :, onto] = (at[led] & unmirrored[:, None, :]).any(axis=2)
-        at = moved & may_wait[:, None, None]
+        at = (moved | done) & may_wait[:, None, None]
         at[1:] |= beside[:-1] & may_advance[:-1, :, None]
+        at[1:, 1:] |= done[:-1, 1:] & may_advance[:-1, :-1, None]
         inside = phased & may_wait[:, None, None]
         inside[1:] |= phased[:-1] & may_advance[:-1, :-1, None]
         at &= clear[:, None, :]
         inside &= clear[:, op_cell][:, :, None]
         # a shortest plan reaches a state no earlier frame holds at every step: with none, there is no plan
-        if not (at & ~seen[0]).any() and not (inside & ~seen[1]).any():
+        if not (at & ~seen_at).any() and not (inside & ~seen_inside).any():
             return None
-        seen[0][...] |= at
-        seen[1][...] |= inside
+        seen_at |= at
+        seen_inside |= inside
         frames.append((at, inside))
 
     names = (task.arms[leader].name, task.arms[follower].name)
@@ -154,15 +163,17 @@ def _step_back(state, at, inside, moves, may_wait, may_start, may_advance, op_ce
     sweep built the frames forward from the start, so there is one. mirrored: the leader's
     steps done -> (a, b) where its next step goes from a to b and the follower may not
     mirror it."""
-    led, (place, n, k) = state
-    ops_done = n  # (inside an op, its ops done are those before it)
-    leads = ([led] if may_wait[led] else []) + ([led - 1] if led > 0 and may_advance[led - 1, ops_done] else [])
-    for before in leads:
+    led, (place, n, k) = state  # (inside op n, the follower has done n ops)
+    for before in ([led] if may_wait[led] else []) + ([led - 1] if led > 0 else []):
+        waited = before == led
+        if place == "at" and n > 0 and k == op_cell[n - 1] and inside[before, n - 1, 1] and (
+                waited or may_advance[before, n - 1]):
+            return before, ("inside", n - 1, 2)
+        if not (waited or may_advance[before, n]):
+            continue
         if place == "at":
-            if n > 0 and k == op_cell[n - 1] and inside[before, n - 1, 1]:
-                return before, ("inside", n - 1, 2)
             came = np.flatnonzero(at[before, n] & (moves[:, k] > 0))
-            if before < led and mirrored.get(before, (None,))[0] == k:
+            if not waited and mirrored.get(before, (None,))[0] == k:
                 came = came[came != mirrored[before][1]]
             if len(came):
                 return before, ("at", n, k if k in came else int(came[0]))

@@ -39,15 +39,14 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from .around import around_in_order
+from .around import PDDL_KINDS, around_in_order, may_wait_after
 from .bounds import MAX_TOUR_PARTS, Candidate, candidate_divisions, tour_order
 from .errors import InputError
-from .plan import KINDS, steps_from_actions
+from .plan import steps_from_actions
 from .planner import Outcome, SearchResult, cores, largest_peak, run_planner
-from .sas import BUSY_KINDS, COST_PER_STEP
+from .sas import COST_PER_STEP
 from .task import Task, arms_reversed, move_path
 
-PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
 
 Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.steps_from_actions gives them
 # A plan longer than this times the larger of its leader's tour and the lower bound (the leader
@@ -248,7 +247,7 @@ def _leaves_room(task: Task, leader: int, tour: list[Step], parts: list[str]) ->
     divisions' busier arms)."""
     grid = task.grid
     along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
-    may_wait = np.array([True, *(PDDL_KINDS[(kind, phase)] not in BUSY_KINDS for kind, phase, *_ in tour)])
+    may_wait = may_wait_after(tour)
     free = task.free(0, 1) if leader == 1 else task.free(0, 1).T  # [the other arm's waypoint, the leader's]
     for piece in task.pieces:
         if piece.name in parts:
