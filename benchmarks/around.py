@@ -1,0 +1,110 @@
+"""split's plans around a tour: the sweep in the other arm's own order (pickplan.around)
+against A* with the order free (split's search), on the same tours, side by side.
+
+For every instance of the sweep's sizes (benchmarks/core.py's instances), every one of
+split's candidate divisions and both leaders, where a plan can follow the tour
+(split._leaves_room): the leader's least tour alone, the other arm planned around it by
+the sweep (in the order of its own least tour) and by A* (unbounded, the order free):
+
+    python benchmarks/around.py --parts 8 9 10 --seeds 4
+
+Per tour: both makespans and times; the summary counts the tours where the sweep gives
+A*'s optimum, the ratio where it does not, and the tours where its order admits no plan.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+import pickplan
+from pickplan import split
+from pickplan.around import around_in_order
+from pickplan.bounds import candidate_divisions
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from core import DATABASE, machine_info, random_scene, write_results  # noqa: E402  (same instances)
+
+COLUMNS = ("case", "division", "leader", "tour", "sweep", "sweep s", "A*", "A* s")
+
+
+def tours_of(prepared, divisions: int):
+    """(division number, leader, the leader's tour, the other arm's tour) where a plan can follow."""
+    task = prepared.task
+    for n, division in enumerate(candidate_divisions(task, divisions, prepared.divisions)):
+        parts = [[name for name, arm in division.arm_of.items() if arm == a] for a in (0, 1)]
+        tours = [split._tour(task, a, parts[a]) for a in (0, 1)]
+        if None in tours:
+            continue
+        for leader in (0, 1):
+            if split._leaves_room(task, leader, tours[leader], parts[1 - leader]):
+                yield n, leader, tours[leader], tours[1 - leader]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--modes", type=int, nargs="+", default=[1, 2, 3, 4], choices=[1, 2, 3, 4])
+    parser.add_argument("--parts", type=int, nargs="+", default=[8, 9, 10])
+    parser.add_argument("--seeds", type=int, default=4, help="random instances per size")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--time-limit", type=float, default=60, help="seconds per A* search")
+    parser.add_argument("--markdown", type=Path)
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    machine = machine_info(divisions=split.DIVISIONS_TRIED, part_planner=split.PART_PLANNER)
+    db = pickplan.load_database(DATABASE)
+
+    rows = []
+    print(" | ".join(COLUMNS), flush=True)
+    with threadpool_limits(1, "blas"):  # (as split runs the sweep)
+        measure(args, db, rows)
+    lines = summary(rows)
+    print("\n" + "\n".join(lines))
+    table = [f"- {k}: `{v}`" for k, v in machine.items()] + ["", *lines, ""]
+    write_results(args, "# split's plans around a tour: the sweep against A*\n\n" + "\n".join(table), machine, rows)
+
+
+def measure(args, db, rows: list[dict]) -> None:
+    for parts in args.parts:
+        for seed in range(args.seeds):
+            scene = random_scene(db, parts, np.random.default_rng([args.seed, parts, seed]))
+            for mode in args.modes:
+                prepared = pickplan.prepare(scene.model_copy(update={"mode": mode}), database=db)
+                for division, leader, tour, own in tours_of(prepared, split.DIVISIONS_TRIED):
+                    start = time.perf_counter()
+                    swept = around_in_order(prepared.task, leader, tour, split._order(prepared.task, own))
+                    swept_s = time.perf_counter() - start
+                    start = time.perf_counter()
+                    planned, _ = split._around(prepared.task, leader, tour, args.time_limit, None,
+                                               lambda: float("inf"))
+                    row = {"case": f"{mode}/{parts}/{seed}", "division": division, "leader": leader, "tour": len(tour),
+                           "sweep": None if swept is None else len(swept), "sweep s": swept_s,
+                           "A*": None if planned is None else len(planned), "A* s": time.perf_counter() - start}
+                    rows.append(row)
+                    print(" | ".join(str(round(v, 3) if isinstance(v, float) else v) for v in row.values()), flush=True)
+
+
+def summary(rows: list[dict]) -> list[str]:
+    both = [r for r in rows if r["A*"] is not None]
+    swept = [r for r in both if r["sweep"] is not None]
+    ratios = [r["sweep"] / r["A*"] for r in swept]
+    return [
+        f"- tours: {len(rows)}; with a plan around them (A*): {len(both)}",
+        f"- the sweep gives A*'s optimum on {sum(r['sweep'] == r['A*'] for r in swept)}, a longer plan on "
+        f"{sum(r['sweep'] > r['A*'] for r in swept)} (mean {statistics.mean(ratios):.3f}x, worst {max(ratios):.3f}x "
+        f"over all with a plan), none in its order on {len(both) - len(swept)}; shorter than A*'s (an error: A* is "
+        f"optimal over every order): {sum(r['sweep'] < r['A*'] for r in swept)}",
+        f"- seconds per tour, median / max: the sweep {statistics.median(r['sweep s'] for r in rows):.3f} / "
+        f"{max(r['sweep s'] for r in rows):.3f}, A* {statistics.median(r['A* s'] for r in rows):.3f} / "
+        f"{max(r['A* s'] for r in rows):.2f}",
+    ]
+
+
+if __name__ == "__main__":
+    main()
