@@ -21,11 +21,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 import pickplan
 from pickplan import split
-from pickplan.around import around_in_order
+from pickplan.around import around_in_order, one_blas_thread
 from pickplan.bounds import candidate_divisions
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -62,7 +61,7 @@ def main() -> None:
 
     rows = []
     print(" | ".join(COLUMNS), flush=True)
-    with threadpool_limits(1, "blas"):  # (as split runs the sweep)
+    with one_blas_thread():  # (as split runs the sweep)
         measure(args, db, rows)
     lines = summary(rows)
     print("\n" + "\n".join(lines))

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pickplan
 from conftest import open_db, open_scene, write_scene
 from pickplan import split
-from pickplan.around import around_in_order
+from pickplan.around import around_in_order, one_blas_thread
 from pickplan.bounds import candidate_divisions
 from pickplan.pipeline import combined_solution
 
@@ -96,3 +96,19 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
     a_alone = split._tour(task, 0, ["a"])
     assert around_in_order(task, 0, a_alone, [by_name["b"], by_name["c"]]) is None
     assert around_in_order(task, 0, a_alone, [by_name["c"], by_name["b"]]) is not None
+
+
+def test_blas_runs_on_one_thread_while_any_user_is_inside_and_as_before_after_the_last():
+    from threadpoolctl import threadpool_info
+
+    def blas_threads():
+        return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+
+    before = blas_threads()
+    first, second = one_blas_thread(), one_blas_thread()
+    first.__enter__()
+    second.__enter__()  # (as two split calls from two threads of an embedding program)
+    first.__exit__(None, None, None)
+    assert set(blas_threads()) <= {1}  # the second user is still inside
+    second.__exit__(None, None, None)
+    assert blas_threads() == before

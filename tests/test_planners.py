@@ -508,7 +508,7 @@ def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_
     from pickplan.plan import steps_from_actions
     from pickplan.planner import run_planner
     from pickplan.sas import COLLISION_FORMS, joint_sas
-    from pickplan.around import PDDL_KINDS
+    from pickplan.plan import PDDL_KINDS
 
     prepared = pickplan.prepare(write_scene(tmp_path / "published4.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS))
     task = prepared.task

@@ -22,13 +22,42 @@ optimum, and always an upper bound on it.
 
 from __future__ import annotations
 
-import numpy as np
+import threading
+from contextlib import contextmanager
 
-from .plan import KINDS
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from .plan import PDDL_KINDS
 from .sas import BUSY_KINDS
 from .task import Task, TaskPiece, arm_moves
 
-PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (kind, phase) -> PDDL action kind
+
+class _BlasUsers:
+    """The threads inside one_blas_thread: the first to enter sets the limit, the last to leave restores it."""
+
+    lock = threading.Lock()
+    count = 0
+    limits: threadpool_limits | None = None
+
+
+@contextmanager
+def one_blas_thread():
+    """BLAS on one thread while inside (a setting of the whole process, restored when the
+    last of overlapping users leaves): the sweep's matrix products are small, and more
+    threads only spin after each, taking the CPU of the planner processes beside it (twice
+    the sweep's CPU time, no faster)."""
+    with _BlasUsers.lock:
+        if _BlasUsers.count == 0:
+            _BlasUsers.limits = threadpool_limits(1, "blas")
+        _BlasUsers.count += 1
+    try:
+        yield
+    finally:
+        with _BlasUsers.lock:
+            _BlasUsers.count -= 1
+            if _BlasUsers.count == 0:
+                _BlasUsers.limits.restore_original_limits()
 
 
 def may_wait_after(tour: list[tuple]) -> np.ndarray:
@@ -65,12 +94,13 @@ def around_in_order(task: Task, leader: int, tour: list[tuple], order: list[Task
     np.fill_diagonal(moves, 1)
     free = task.free(0, 1) if leader == 0 else task.free(0, 1).T  # [leader's cell, follower's cell]
     clear = free[along][:, cells]  # [leader's steps done, follower's waypoint]
-    # where swaps are forbidden: the leader's steps from a to b (steps done before, a, b)
-    mirrored = np.array([(i, number[a], number[b]) for i, (a, b) in enumerate(zip(along, along[1:]))
-                         if task.scene.swaps == "forbid" and a != b and min(number[a], number[b]) >= 0],
-                        dtype=np.intp).reshape(-1, 3)
-    unmirrored = moves[:, mirrored[:, 1]].T > 0  # [leader's step, from]: the moves onto a, except from b
-    unmirrored[np.arange(len(mirrored)), mirrored[:, 2]] = False
+    # where swaps are forbidden, the leader's steps from a to b the follower may not mirror:
+    # (steps done before, a, b), and for each, the follower's moves onto a but from b
+    mirror = np.array([(i, number[a], number[b]) for i, (a, b) in enumerate(zip(along, along[1:]))
+                       if task.scene.swaps == "forbid" and a != b and min(number[a], number[b]) >= 0],
+                      dtype=np.intp).reshape(-1, 3)
+    onto_a_not_from_b = moves[:, mirror[:, 1]].T > 0  # [mirror step, from]
+    onto_a_not_from_b[np.arange(len(mirror)), mirror[:, 2]] = False
 
     # the states at a step end: at[leader's steps done, follower's ops done, its waypoint], and
     # inside[leader's steps done, op, phases done - 1] for phases 1 and 2 of an op (at its waypoint)
@@ -94,10 +124,10 @@ def around_in_order(task: Task, leader: int, tour: list[tuple], order: list[Task
         # the leader's: it waits where it may, or takes its next step (which the follower may not mirror),
         # as the follower's ops done when the step began allow
         beside = moved
-        if len(mirrored):
+        if len(mirror):
             beside = moved.copy()
-            led, onto = mirrored[:, 0], mirrored[:, 1]
-            beside[led, :, onto] = (at[led] & unmirrored[:, None, :]).any(axis=2)
+            led, onto = mirror[:, 0], mirror[:, 1]
+            beside[led, :, onto] = (at[led] & onto_a_not_from_b[:, None, :]).any(axis=2)
         at = (moved | done) & may_wait[:, None, None]
         at[1:] |= beside[:-1] & may_advance[:-1, :, None]
         at[1:, 1:] |= done[:-1, 1:] & may_advance[:-1, :-1, None]
@@ -111,22 +141,24 @@ def around_in_order(task: Task, leader: int, tour: list[tuple], order: list[Task
         seen_at |= at
         seen_inside |= inside
         frames.append((at, inside))
+    if len(frames) > shorter_than:  # (nothing to do at all: a plan of no steps)
+        return None
 
     names = (task.arms[leader].name, task.arms[follower].name)
     state = (n_steps - 1, ("at", n_ops, int(np.flatnonzero(at[-1, -1])[0])))
     steps = []
-    unmirroring = {int(i): (int(a), int(b)) for i, a, b in mirrored}
+    mirror_of = {int(i): (int(a), int(b)) for i, a, b in mirror}  # steps done -> (a, b)
     for at_before, inside_before in reversed(frames[:-1]):
         before = _step_back(state, at_before, inside_before, moves, may_wait, may_start, may_advance, op_cell,
-                            unmirroring)
-        (led_before, (came_from, *_, origin)), (led, (place, n, k)) = before, state
+                            mirror_of)
+        (led_before, followed_before), (led, (place, n, k)) = before, state
         led_step = tour[led_before] if led_before < led else ("stay", 0, None, grid.cell(int(along[led])))
         if place == "inside":  # phase k of op n
             follow_step = (ops[n][0], k, ops[n][1].name, grid.cell(int(cells[op_cell[n]])))
-        elif came_from == "inside":  # phase 3 of the op before
+        elif followed_before[0] == "inside":  # phase 3 of the op before
             follow_step = (ops[n - 1][0], 3, ops[n - 1][1].name, grid.cell(int(cells[k])))
-        else:
-            follow_step = ("stay" if origin == k else "move", 0, None, grid.cell(int(cells[k])))
+        else:  # a move from that waypoint, or a stay
+            follow_step = ("stay" if followed_before[2] == k else "move", 0, None, grid.cell(int(cells[k])))
         steps.append({names[0]: led_step, names[1]: follow_step})
         state = before
     return steps[::-1]
@@ -137,7 +169,7 @@ def _vacancies(task: Task, tour: list[tuple], ops: list[tuple], n_steps: int):
     pick waypoint of the leader's part waits until the leader's pick has ended);
     may_advance[leader's steps done, follower's ops done]: the leader may take its next
     step (its drop onto a follower's part's pick waypoint waits for that pick's end).
-    (None, None) if the order drops onto a part of its own it picks only later."""
+    (None, None) if a drop is onto a part its own arm picks only later, or no arm picks."""
     lies_at = {p.pick: p.name for p in task.pending}
     risen = {part: i + 1 for i, (kind, phase, part, _) in enumerate(tour) if kind == "pick" and phase == 3}
     picked = {op[1].name: n + 1 for n, op in enumerate(ops) if op[0] == "pick"}  # ops done once it has risen
@@ -151,16 +183,20 @@ def _vacancies(task: Task, tour: list[tuple], ops: list[tuple], n_steps: int):
         elif picked.get(part, len(ops) + 1) > n:
             return None, None
     may_advance = np.ones((n_steps, len(ops) + 1), bool)
-    for i, (kind, phase, _, cell) in enumerate(tour):
-        if kind == "drop" and phase == 1 and lies_at.get(cell) in picked:
-            may_advance[i] = np.arange(len(ops) + 1) >= picked[lies_at[cell]]
+    for i, (kind, phase, piece, cell) in enumerate(tour):
+        part = lies_at.get(cell) if kind == "drop" and phase == 1 else None
+        if part is None or part == piece or risen.get(part, n_steps) <= i:
+            continue
+        if part not in picked:
+            return None, None
+        may_advance[i] = np.arange(len(ops) + 1) >= picked[part]
     return may_start, may_advance
 
 
-def _step_back(state, at, inside, moves, may_wait, may_start, may_advance, op_cell, mirrored):
+def _step_back(state, at, inside, moves, may_wait, may_start, may_advance, op_cell, mirror_of):
     """A state of the frame before (arrays at, inside) from which one step leads to `state`
     ((leader's steps done, ("at", ops done, waypoint) or ("inside", op, phases done))): the
-    sweep built the frames forward from the start, so there is one. mirrored: the leader's
+    sweep built the frames forward from the start, so there is one. mirror_of: the leader's
     steps done -> (a, b) where its next step goes from a to b and the follower may not
     mirror it."""
     led, (place, n, k) = state  # (inside op n, the follower has done n ops)
@@ -173,8 +209,8 @@ def _step_back(state, at, inside, moves, may_wait, may_start, may_advance, op_ce
             continue
         if place == "at":
             came = np.flatnonzero(at[before, n] & (moves[:, k] > 0))
-            if not waited and mirrored.get(before, (None,))[0] == k:
-                came = came[came != mirrored[before][1]]
+            if not waited and mirror_of.get(before, (None,))[0] == k:
+                came = came[came != mirror_of[before][1]]
             if len(came):
                 return before, ("at", n, k if k in came else int(came[0]))
         elif k == 1:

@@ -112,6 +112,7 @@ KINDS = {
     "drop-open": ("drop", 2),
     "drop-rise": ("drop", 3),
 }
+PDDL_KINDS = {step: pddl_kind for pddl_kind, step in KINDS.items()}  # (plan action, phase) -> PDDL action kind
 
 
 class DecodeError(PickplanError):

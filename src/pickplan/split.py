@@ -37,12 +37,11 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
-from .around import PDDL_KINDS, around_in_order, may_wait_after
+from .around import around_in_order, may_wait_after, one_blas_thread
 from .bounds import MAX_TOUR_PARTS, Candidate, candidate_divisions, tour_order
 from .errors import InputError
-from .plan import steps_from_actions
+from .plan import PDDL_KINDS, steps_from_actions
 from .planner import Outcome, SearchResult, cores, largest_peak, run_planner
 from .sas import COST_PER_STEP
 from .task import Task, arms_reversed, move_path
@@ -110,9 +109,7 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
             return None
         return _split(prepared, division, started, time_limit, share, via, shortest, report)
 
-    # (one BLAS thread: pickplan.around's matrix products are small, and more threads only spin
-    # after each, taking the CPU of the planner processes beside: twice its CPU time, no faster)
-    with threadpool_limits(1, "blas"), ThreadPoolExecutor(workers) as pool:
+    with one_blas_thread(), ThreadPoolExecutor(workers) as pool:  # (pickplan.around's small products)
         try:
             tries = [t for t in pool.map(attempt, divisions) if t is not None]
         except BaseException:  # Ctrl-C: the other threads' searches around a tour stop at their next poll
