@@ -88,7 +88,7 @@ def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(publi
     makespans = [p.makespan for p in reported]
     assert makespans and makespans == sorted(set(makespans), reverse=True)  # strictly better each time
     assert makespans[-1] == 46
-    assert (reported[0].planner.engine == "split") == (via == "auto")  # two arms: fast's plan comes first
+    assert reported[0].planner.engine == "split"  # two arms: fast's plan comes first, on either route
     times = [p.planner.time_s for p in reported]
     assert times == sorted(times)
 

@@ -110,8 +110,9 @@ def solve(
     two_arms = len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint"
     if two_arms and planner in ("optimal", "anytime") and via in ("auto", "sas") and prepared.divisions is not None:
         return _proven_by_divisions(prepared, time_limit, memory_limit_mb, on_plan, any_head=planner == "anytime")
-    # (on the files and up routes split has no A* around its tours: anytime's race starts at once)
-    if two_arms and (planner == "fast" or planner == "anytime" and via in ("auto", "sas")):
+    # (on the files route split plans around its tours without A*, in well under a second: anytime's
+    # first plans come from there too, long before the translator has finished for the race's)
+    if two_arms and (planner == "fast" or planner == "anytime" and via in ("auto", "sas", "files")):
         share = time_limit if planner == "fast" or time_limit is None else time_limit / 2
         solution = _fast_two_arms(prepared, share, memory_limit_mb, via,
                                   on_plan=on_plan if planner == "anytime" else None)
