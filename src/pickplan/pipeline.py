@@ -273,10 +273,10 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     # is searched): optimal asks split for that alone, whatever the number of parts (its
     # searches around a tour stop at the bound's layer; searched through, they cost up to 3.9 s
     # on the sweep for a longer plan, on 4/10/3 to show that no plan follows one tour).
-    # anytime's plans before the proof's are fast's, split's over its divisions as each comes: on the sweep's
-    # 8-10 parts the first within 1 s everywhere (2.2 s on one division), the last at most
-    # 1.135x the optimum (1.44x); the proof then ends later by the rest of split's time
-    # (docs/benchmarks.md, session 9).
+    # anytime's plans before the proof's are fast's, split's as each comes (its search-free
+    # sweeps first): on the sweep's 8-10 parts the first within 0.3 s everywhere, the last at
+    # most 1.135x the optimum; the proof then ends later by the rest of split's time
+    # (docs/benchmarks.md, sessions 9 and 10).
     own = head is None  # the plan to beat is made here (else it is fast's own call)
     half = None if time_limit is None else time_limit / 2
     if own and any_head:  # (its plans go to on_plan as they come)

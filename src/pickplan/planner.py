@@ -159,7 +159,7 @@ PLANNERS = {p.name: p for p in (
                   "to 8, then at most 1 s of optimal's division searches) or batches of 8 parts solved by split; "
                   "LAMA's first plan otherwise and where those find none", ("lama-first",)),
     # On two arms (joint encoding) pickplan.pipeline.solve first runs fast's split (at most half
-    # the time) and reports its plans, division by division; then, up to 12 parts, the division searches as optimal
+    # the time) and reports its plans as they come; then, up to 12 parts, the division searches as optimal
     # does (their better plans reported); beyond, LAMA and SymK race, and only plans shorter
     # than split's are reported.
     PlannerConfig("anytime", "prints and writes every better plan as it is found (on two arms fast's plans "
