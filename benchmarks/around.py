@@ -1,15 +1,18 @@
-"""split's plans around a tour: the sweep in the other arm's own order (pickplan.around)
-against A* with the order free (split's search), on the same tours, side by side.
+"""split's plans around a tour: the sweeps of pickplan.around, in the other arm's own order
+and in any order, against A* with the order free (split.reference_around, the search
+split ran before), on the same tours, side by side.
 
 For every instance of the sweep's sizes (benchmarks/core.py's instances), every one of
 split's candidate divisions and both leaders, where a plan can follow the tour
 (split._leaves_room): the leader's least tour alone, the other arm planned around it by
-the sweep (in the order of its own least tour) and by A* (unbounded, the order free):
+the sweep in the order of its own least tour, by the sweep in any order, and by A*, all
+three unbounded:
 
     python benchmarks/around.py --parts 8 9 10 --seeds 4
 
-Per tour: both makespans and times; the summary counts the tours where the sweep gives
-A*'s optimum, the ratio where it does not, and the tours where its order admits no plan.
+Per tour: the makespans and times; the summary counts the tours where each sweep gives
+A*'s optimum (the sweep in any order must, on every tour), the ratio where the one in
+order does not, and the tours where its order admits no plan.
 """
 
 from __future__ import annotations
@@ -24,13 +27,13 @@ import numpy as np
 
 import pickplan
 from pickplan import split
-from pickplan.around import around_in_order, one_blas_thread
+from pickplan.around import around_in_any_order, around_in_order, one_blas_thread
 from pickplan.bounds import candidate_divisions
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from core import DATABASE, machine_info, random_scene, write_results  # noqa: E402  (same instances)
 
-COLUMNS = ("case", "division", "leader", "tour", "sweep", "sweep s", "A*", "A* s")
+COLUMNS = ("case", "division", "leader", "tour", "in order", "in order s", "any order", "any order s", "A*", "A* s")
 
 
 def tours_of(prepared, divisions: int):
@@ -56,7 +59,7 @@ def main() -> None:
     parser.add_argument("--markdown", type=Path)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    machine = machine_info(divisions=split.DIVISIONS_TRIED, part_planner=split.PART_PLANNER)
+    machine = machine_info(divisions=split.DIVISIONS_TRIED, reference_planner=split.REFERENCE_PLANNER)
     db = pickplan.load_database(DATABASE)
 
     rows = []
@@ -66,7 +69,7 @@ def main() -> None:
     lines = summary(rows)
     print("\n" + "\n".join(lines))
     table = [f"- {k}: `{v}`" for k, v in machine.items()] + ["", *lines, ""]
-    write_results(args, "# split's plans around a tour: the sweep against A*\n\n" + "\n".join(table), machine, rows)
+    write_results(args, "# split's plans around a tour: the sweeps against A*\n\n" + "\n".join(table), machine, rows)
 
 
 def measure(args, db, rows: list[dict]) -> None:
@@ -75,33 +78,36 @@ def measure(args, db, rows: list[dict]) -> None:
             scene = random_scene(db, parts, np.random.default_rng([args.seed, parts, seed]))
             for mode in args.modes:
                 prepared = pickplan.prepare(scene.model_copy(update={"mode": mode}), database=db)
+                task = prepared.task
                 for division, leader, tour, own in tours_of(prepared, split.DIVISIONS_TRIED):
-                    start = time.perf_counter()
-                    swept = around_in_order(prepared.task, leader, tour, split._order(prepared.task, own))
-                    swept_s = time.perf_counter() - start
-                    start = time.perf_counter()
-                    planned, _ = split._around(prepared.task, leader, tour, args.time_limit, None,
-                                               lambda: float("inf"))
-                    row = {"case": f"{mode}/{parts}/{seed}", "division": division, "leader": leader, "tour": len(tour),
-                           "sweep": None if swept is None else len(swept), "sweep s": swept_s,
-                           "A*": None if planned is None else len(planned), "A* s": time.perf_counter() - start}
+                    row = {"case": f"{mode}/{parts}/{seed}", "division": division, "leader": leader, "tour": len(tour)}
+                    order = split._order(task, own)
+                    for name, plan in (("in order", lambda: around_in_order(task, leader, tour, order)),
+                                       ("any order", lambda: around_in_any_order(task, leader, tour, order)),
+                                       ("A*", lambda: split.reference_around(task, leader, tour, args.time_limit,
+                                                                             None)[0])):
+                        start = time.perf_counter()
+                        steps = plan()
+                        row |= {name: None if steps is None else len(steps), f"{name} s": time.perf_counter() - start}
                     rows.append(row)
                     print(" | ".join(str(round(v, 3) if isinstance(v, float) else v) for v in row.values()), flush=True)
 
 
 def summary(rows: list[dict]) -> list[str]:
     both = [r for r in rows if r["A*"] is not None]
-    swept = [r for r in both if r["sweep"] is not None]
-    ratios = [r["sweep"] / r["A*"] for r in swept]
+    swept = [r for r in both if r["in order"] is not None]
+    ratios = [r["in order"] / r["A*"] for r in swept]
+    times = ", ".join(f"{name} {statistics.median(r[name + ' s'] for r in rows):.3f} / "
+                      f"{max(r[name + ' s'] for r in rows):.3f}" for name in ("in order", "any order", "A*"))
     return [
         f"- tours: {len(rows)}; with a plan around them (A*): {len(both)}",
-        f"- the sweep gives A*'s optimum on {sum(r['sweep'] == r['A*'] for r in swept)}, a longer plan on "
-        f"{sum(r['sweep'] > r['A*'] for r in swept)} (mean {statistics.mean(ratios):.3f}x, worst {max(ratios):.3f}x "
-        f"over all with a plan), none in its order on {len(both) - len(swept)}; shorter than A*'s (an error: A* is "
-        f"optimal over every order): {sum(r['sweep'] < r['A*'] for r in swept)}",
-        f"- seconds per tour, median / max: the sweep {statistics.median(r['sweep s'] for r in rows):.3f} / "
-        f"{max(r['sweep s'] for r in rows):.3f}, A* {statistics.median(r['A* s'] for r in rows):.3f} / "
-        f"{max(r['A* s'] for r in rows):.2f}",
+        f"- the sweep in any order gives A*'s makespan (or, as A*, none) on "
+        f"{sum(r['any order'] == r['A*'] for r in rows)} of {len(rows)} (an error wherever not)",
+        f"- the sweep in order gives A*'s optimum on {sum(r['in order'] == r['A*'] for r in swept)}, a longer plan on "
+        f"{sum(r['in order'] > r['A*'] for r in swept)} (mean {statistics.mean(ratios):.3f}x, worst "
+        f"{max(ratios):.3f}x over all with a plan), none in its order on {len(both) - len(swept)}; shorter than "
+        f"A*'s (an error: A* is optimal over every order): {sum(r['in order'] < r['A*'] for r in swept)}",
+        f"- seconds per tour, median / max: {times}",
     ]
 
 

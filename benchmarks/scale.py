@@ -42,13 +42,8 @@ def main() -> None:
                         help="how --planner batched solves each batch")
     parser.add_argument("--layers", type=int, help="travel layers the planner may use (default: all); the plan "
                         "is then checked against the scene with all layers, and the gap is to that scene's bound")
-    parser.add_argument("--part-planner", default=None,
-                        help="planner of split's part tasks (default: pickplan.split.PART_PLANNER), to compare them")
     parser.add_argument("--markdown", type=Path)
     args = parser.parse_args()
-    if args.part_planner:
-        pickplan.planner.planner_config(args.part_planner)  # unknown names fail here
-        pickplan.split.PART_PLANNER = args.part_planner
 
     rows = []
     for case in args.cases:

@@ -124,20 +124,15 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--via", default="auto", choices=("auto", *pickplan.planner.ROUTES),
                         help="the route to the planner (pickplan.solve's via), for every planner")
-    parser.add_argument("--part-planner", default=None,
-                        help="planner of split's part tasks (default: pickplan.split.PART_PLANNER), to compare them")
     parser.add_argument("--markdown", type=Path)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    if args.part_planner:
-        pickplan.planner.planner_config(args.part_planner)  # unknown names fail here
-        pickplan.split.PART_PLANNER = args.part_planner
     composite = pickplan.planner.COMPOSITE_PLANNERS
     planners = pickplan.planner.PLANNERS
     labels = {p: p if p in composite else planners[p].description if p in planners else
               pickplan.planner.planner_config(p).label for p in args.planners}  # unknown names fail here
     machine = machine_info(limits=f"{args.time_limit:g} s, {args.memory_limit} MB per planner run", planners=labels,
-                           part_planner=pickplan.split.PART_PLANNER, via=args.via)
+                           via=args.via)
     db = pickplan.load_database(DATABASE)
 
     rows = []

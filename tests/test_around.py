@@ -1,12 +1,15 @@
 """pickplan.around: the other arm's shortest plan around a leader's tour, its parts in a
-given order (no search), against A* on the same task with the order free."""
+given order or in any (no search), against A* on the same task with the order free
+(pickplan.split.reference_around: the real planner)."""
 
 from __future__ import annotations
+
+import itertools
 
 import pickplan
 from conftest import open_db, open_scene, write_scene
 from pickplan import split
-from pickplan.around import around_in_order, one_blas_thread
+from pickplan.around import around_in_any_order, around_in_order, one_blas_thread
 from pickplan.bounds import candidate_divisions
 from pickplan.pipeline import combined_solution
 
@@ -32,23 +35,65 @@ def checked(prepared, steps):
     return combined_solution(prepared, steps, "test", "test", 0.0, {}).plan
 
 
-def test_in_a_stars_order_the_sweep_gives_a_stars_optimum_and_in_another_no_less(tmp_path, seed_db):
+def test_in_any_order_and_in_a_stars_the_sweep_gives_a_stars_optimum_and_in_another_no_less(tmp_path, seed_db):
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
     task = prepared.task
     tours = tours_of_the_first_division(prepared)
-    planned, result = split._around(task, 0, tours[0], 120, None, lambda: float("inf"))
+    planned, result = split.reference_around(task, 0, tours[0], 120, None)
     assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY  # the real planner, order free
     by_name = {p.name: p for p in task.pieces}
     a_stars_order = [by_name[s["left"][2]] for s in planned if s["left"][:2] == ("pick", 1)]
     swept = around_in_order(task, 0, tours[0], a_stars_order)
     alone = around_in_order(task, 0, tours[0], split._order(task, tours[1]))
-    assert len(swept) == len(planned) == 41 and len(alone) == 58
-    for steps in (swept, alone):
+    best = around_in_any_order(task, 0, tours[0], a_stars_order[::-1])  # (the order given does not matter)
+    assert len(swept) == len(best) == len(planned) == 41 and len(alone) == 58
+    for steps in (swept, alone, best):
         plan = checked(prepared, steps)
         right = [frame.arms["right"] for frame in plan.frames[1:]]
         assert [(f.action, f.piece) for f in right if f.action != "stay"] == \
             [(k, p) for k, _, p, _ in tours[0]]  # the leader follows its tour, with waits
     assert around_in_order(task, 0, tours[0], a_stars_order, shorter_than=41) is None  # none shorter
+    assert around_in_any_order(task, 0, tours[0], a_stars_order, lambda: 41) is None
+
+
+def test_in_any_order_the_sweep_gives_a_stars_makespan_around_every_tour(tmp_path, seed_db):
+    """Every candidate division's tours, both leaders, in mode 4 (the grid's three layers):
+    the same least makespan as the real planner, or no plan where it has none."""
+    prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=4, **SIX_PARTS))
+    task = prepared.task
+    compared = 0
+    for division in candidate_divisions(task, 3, prepared.divisions):
+        parts = [[p for p in task.pieces if division.arm_of[p.name] == n] for n in (0, 1)]
+        tours = [split._tour(task, n, [p.name for p in parts[n]]) for n in (0, 1)]
+        for leader in (0, 1):
+            planned, result = split.reference_around(task, leader, tours[leader], 120, None)
+            assert result.outcome in (pickplan.Outcome.SOLVED_OPTIMALLY, pickplan.Outcome.UNSOLVABLE)
+            best = around_in_any_order(task, leader, tours[leader], parts[1 - leader])
+            assert (best is None) == (planned is None), (division.arm_of, leader)
+            if best is not None:
+                assert len(best) == len(planned), (division.arm_of, leader)
+                checked(prepared, best)
+                compared += 1
+    assert compared >= 4  # guard: tours with plans were compared
+
+
+def test_the_sweep_in_any_order_stops_at_a_bound_that_falls_meanwhile_and_at_its_deadline(tmp_path, seed_db):
+    import time
+
+    prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
+    task = prepared.task
+    tours = tours_of_the_first_division(prepared)
+    pieces = [p for p in task.pieces if p.name in {s[2] for s in tours[1] if s[2]}]
+    asked = []
+
+    def falling():  # another division's plan of 30 steps arrives after the tenth frame
+        asked.append(1)
+        return float("inf") if len(asked) <= 10 else 30
+
+    assert around_in_any_order(task, 0, tours[0], pieces, falling) is None
+    assert 10 < len(asked) < 41
+    assert around_in_any_order(task, 0, tours[0], pieces, deadline=time.perf_counter() - 1) is None
+    assert len(around_in_any_order(task, 0, tours[0], pieces)) == 41
 
 
 def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(tmp_path):
@@ -61,12 +106,15 @@ def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(t
         prepared = pickplan.prepare(path)
         task = prepared.task
         tours = [split._tour(task, 0, ["a"]), split._tour(task, 1, ["b"])]
-        steps = around_in_order(task, 0, tours[0], split._order(task, tours[1]))
-        checked(prepared, steps)  # (the check rejects a swap where the scene forbids them)
-        lengths[swaps] = len(steps)
-        swapped = steps[0]["right"][3] == (0, 1, 0) and steps[0]["left"][3] == (0, 0, 0)
-        assert swapped == (swaps == "allow")
-    assert lengths["forbid"] > lengths["allow"] == 8
+        order = split._order(task, tours[1])
+        for sweep in (around_in_order, around_in_any_order):
+            steps = sweep(task, 0, tours[0], order)
+            checked(prepared, steps)  # (the check rejects a swap where the scene forbids them)
+            lengths[swaps, sweep] = len(steps)
+            swapped = steps[0]["right"][3] == (0, 1, 0) and steps[0]["left"][3] == (0, 0, 0)
+            assert swapped == (swaps == "allow")
+    for sweep in (around_in_order, around_in_any_order):
+        assert lengths["forbid", sweep] > lengths["allow", sweep] == 8
 
 
 def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
@@ -82,8 +130,8 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
     prepared = pickplan.prepare(path)
     task = prepared.task
     tours = [split._tour(task, 0, ["a", "c"]), split._tour(task, 1, ["b"])]
-    for leader in (0, 1):
-        steps = around_in_order(task, leader, tours[leader], split._order(task, tours[1 - leader]))
+    for leader, sweep in itertools.product((0, 1), (around_in_order, around_in_any_order)):
+        steps = sweep(task, leader, tours[leader], split._order(task, tours[1 - leader]))
         plan = checked(prepared, steps)  # (the check rejects a drop onto a part that still lies there)
 
         def end_of(arm, kind, piece, phase):
@@ -95,7 +143,8 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
     by_name = {p.name: p for p in task.pieces}
     a_alone = split._tour(task, 0, ["a"])
     assert around_in_order(task, 0, a_alone, [by_name["b"], by_name["c"]]) is None
-    assert around_in_order(task, 0, a_alone, [by_name["c"], by_name["b"]]) is not None
+    c_first = around_in_order(task, 0, a_alone, [by_name["c"], by_name["b"]])
+    assert len(around_in_any_order(task, 0, a_alone, [by_name["b"], by_name["c"]])) == len(c_first)
 
 
 def test_blas_runs_on_one_thread_while_any_user_is_inside_and_as_before_after_the_last():

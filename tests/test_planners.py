@@ -114,9 +114,10 @@ def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path,
     assert [p.planner.engine for p in reported] == ["split"] * (len(reported) - 1) + ["divisions (sas)"]
     optimal = pickplan.solve(scene, planner="optimal", time_limit=120)
     assert optimal.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and optimal.plan.makespan == 18
-    # optimal wants no plan but the proven one: split's, above the lower bound, is not made
-    assert optimal.plan.lower_bound < 19 and optimal.search.stats["plan to beat"] is None
-    assert optimal.search.config.startswith("no plan to beat") and optimal.search.stats["unsettled"] == 0
+    # optimal wants split's plan only at the lower bound: asked for one that short, split lets the
+    # other arm lead too (split alone stops at 19, close enough to the busier arm's tour) and finds it
+    assert optimal.plan.lower_bound == 18 and optimal.search.stats == {"plan to beat": 18}
+    assert optimal.search.config == "split's plan, as short as the lower bound"
 
 
 # The sweep's instance 3/10/2 (mode 3): optimal proves its 65 steps in 7-10 s (docs/benchmarks.md).
@@ -197,9 +198,9 @@ PLACES_AT_A_START = {
 
 def test_split_skips_only_tours_that_no_plan_can_follow(tmp_path, seed_db):
     """Where the leader's tour, waits and all, is never clear of a waypoint the other arm must
-    pick or drop at for four step ends in a row, split does not search around it: here the
-    search finds no plan around every such tour, and one around the others."""
-    from pickplan.split import _around, _leaves_room, _tour
+    pick or drop at for four step ends in a row, split does not plan around it: here A* (the
+    sweeps' reference) finds no plan around every such tour, and one around the others."""
+    from pickplan.split import _leaves_room, _tour, reference_around
 
     task = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **PLACES_AT_A_START)).task
     skipped = followed = 0
@@ -209,7 +210,7 @@ def test_split_skips_only_tours_that_no_plan_can_follow(tmp_path, seed_db):
             if tour is None:
                 continue
             others = [p for p in ("p0", "p1") if p not in parts]
-            around, result = _around(task, leader, tour, 60, 2000, lambda: float("inf"))
+            around, result = reference_around(task, leader, tour, 60, 2000)
             if not _leaves_room(task, leader, tour, others):
                 assert around is None and result.outcome == pickplan.Outcome.UNSOLVABLE, (leader, parts)
                 skipped += 1
@@ -219,15 +220,18 @@ def test_split_skips_only_tours_that_no_plan_can_follow(tmp_path, seed_db):
 
 def test_split_stops_where_it_cannot_beat_a_given_length(tmp_path, seed_db):
     """solve_split(shorter_than=N): only a plan of fewer than N steps counts (optimal's head
-    asks for one at the lower bound): the searches around a tour stop at that layer."""
+    asks for one at the lower bound): the sweeps around a tour stop at that layer."""
     from pickplan.split import solve_split
 
-    prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL))
-    assert solve_split(prepared).plan.makespan == 19
-    assert solve_split(prepared, shorter_than=20).plan.makespan == 19
-    refused = solve_split(prepared, shorter_than=19)
+    from test_around import SIX_PARTS
+
+    prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
+    assert solve_split(prepared).plan.makespan == 41 and prepared.lower_bound == 36
+    assert solve_split(prepared, shorter_than=42).plan.makespan == 41
+    refused = solve_split(prepared, shorter_than=41)
     assert refused.plan is None and refused.outcome == pickplan.Outcome.NO_PLAN
-    assert refused.search.config.endswith("no plan shorter than 19 steps"), refused.search.config
+    assert refused.search.config.endswith("no plan shorter than 41 steps"), refused.search.config
+    assert refused.search.stats["divisions tried"] == 1
     skipped = solve_split(prepared, shorter_than=prepared.lower_bound)  # no division's bound is below it
     assert skipped.plan is None and skipped.search.stats["divisions tried"] == 0
 
@@ -251,25 +255,6 @@ def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed
     loaded = pickplan.load_scene(scene)
     for solution in (fast, unproven, many):
         pickplan.check(solution.plan, loaded, pickplan.load_database(loaded.database))
-
-
-def test_a_search_stops_once_it_has_shown_it_cannot_beat_a_plan(tmp_path, seed_db):
-    """run_planner's stop_above (split's searches around a tour use it with the shortest plan
-    so far): A* stopped when its f layer reaches the given cost has shown that nothing is
-    cheaper, and reports it as a bound would. SIX_PARTS' optimum is 41 steps; A* reaches the
-    f layer of 38 steps in about a third of the time it needs for the plan."""
-    from pickplan.pipeline import ground_forms
-    from pickplan.plan import steps_from_actions
-    from pickplan.planner import run_planner
-    from pickplan.sas import COST_PER_STEP
-
-    task = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS)).task
-    grounded = ground_forms(task, "arm-pdbs")
-    found = run_planner(None, "arm-pdbs", 120, 2000, "sas", grounded, stop_above=lambda: COST_PER_STEP * 42)
-    assert found.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
-    assert len(steps_from_actions(task, "joint", found.actions)) == 41
-    stopped = run_planner(None, "arm-pdbs", 120, 2000, "sas", grounded, stop_above=lambda: COST_PER_STEP * 38)
-    assert stopped.outcome == pickplan.Outcome.UNSOLVABLE and stopped.actions is None
 
 
 def test_a_search_reports_its_f_layer_and_the_least_heuristic_value_it_met(tmp_path, seed_db):
@@ -611,15 +596,12 @@ def test_split_plans_another_division_where_the_first_ones_tours_never_fit(tmp_p
 
 
 def test_split_gives_no_plan_for_a_division_an_arm_cannot_deliver(tmp_path):
-    import time
-
     from pickplan.bounds import Candidate
     from pickplan.split import _Shortest, _split
 
     prepared = pickplan.prepare(corridor_scene(tmp_path))  # only the right arm reaches part a
-    tried = _split(prepared, Candidate({"a": 1}, [0.0, 0.0], None), time.perf_counter(), 60, None, "sas",
-                   _Shortest(), lambda *plan: None)
-    assert tried.steps is None and tried.tours == [0, None] and tried.failed is None
+    tried = _split(prepared, Candidate({"a": 1}, [0.0, 0.0], None), None, _Shortest(), lambda *plan: None)
+    assert tried.steps is None and tried.tours == [0, None] and not tried.timed_out
 
 
 def test_fast_falls_back_to_lama_where_split_refuses_the_parts(tmp_path, monkeypatch):

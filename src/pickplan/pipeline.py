@@ -110,8 +110,8 @@ def solve(
     two_arms = len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint"
     if two_arms and planner in ("optimal", "anytime") and via in ("auto", "sas") and prepared.divisions is not None:
         return _proven_by_divisions(prepared, time_limit, memory_limit_mb, on_plan, any_head=planner == "anytime")
-    # (on the files route split plans around its tours without A*, in well under a second: anytime's
-    # first plans come from there too, long before the translator has finished for the race's)
+    # (split runs no planner, so on the files route anytime's first plans come from it too, long
+    # before the translator has finished for the race's)
     if two_arms and (planner == "fast" or planner == "anytime" and via in ("auto", "sas", "files")):
         share = time_limit if planner == "fast" or time_limit is None else time_limit / 2
         solution = _fast_two_arms(prepared, share, memory_limit_mb, via,
@@ -133,7 +133,7 @@ def solve(
     if planner == "split":  # one arm's tour alone, the other arm planned around it (pickplan.split)
         from .split import solve_split
 
-        return solve_split(prepared, time_limit, memory_limit_mb, via)
+        return solve_split(prepared, time_limit)
     timings = dict(prepared.timings)
     if via == "auto":
         via = "sas" if prepared.pddl.encoding == "joint" else "files"
@@ -208,7 +208,7 @@ def _fast_two_arms(prepared: Prepared, time_limit: float | None, memory_limit_mb
         except InputError:  # parts waiting for each other's places cannot be batched: split takes them all
             batched = False
     if not batched:
-        return _split_or_none(prepared, time_limit, memory_limit_mb, via, on_plan=on_plan)
+        return _split_or_none(prepared, time_limit, on_plan=on_plan)
     solution = _fast_batches(prepared, time_limit, memory_limit_mb, via)
     if solution.plan is not None and on_plan is not None:
         on_plan(solution.plan)
@@ -241,16 +241,15 @@ def _fast_proves(prepared: Prepared, solution: Solution, via: str, time_limit: f
         prepared.divisions is not None and (time_limit is None or time.perf_counter() - started < time_limit)
 
 
-def _split_or_none(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None, via: str,
-                   divisions_tried: int | None = None, shorter_than: int | None = None,
-                   on_plan: Callable[[Plan], None] | None = None) -> Solution:
+def _split_or_none(prepared: Prepared, time_limit: float | None, divisions_tried: int | None = None,
+                   shorter_than: int | None = None, on_plan: Callable[[Plan], None] | None = None) -> Solution:
     """split's plan of all the parts (see pickplan.split.solve_split), or no plan where split
     refuses them (more parts for one arm than its tours take): fast then falls back to LAMA."""
     from .split import solve_split
 
     started = time.perf_counter()
     try:
-        return solve_split(prepared, time_limit, memory_limit_mb, via, divisions_tried, shorter_than, on_plan)
+        return solve_split(prepared, time_limit, divisions_tried, shorter_than, on_plan)
     except InputError as refused:
         return combined_failure(prepared, Outcome.NO_PLAN, "split", str(refused), started, {})
 
@@ -282,8 +281,7 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     if own and any_head:  # (its plans go to on_plan as they come)
         head = _fast_two_arms(prepared, half, memory_limit_mb, "sas", on_plan)
     elif own:
-        head = _split_or_none(prepared, half, memory_limit_mb, "sas", OPTIMAL_HEAD_DIVISIONS,
-                              prepared.lower_bound + 1, on_plan)
+        head = _split_or_none(prepared, half, OPTIMAL_HEAD_DIVISIONS, prepared.lower_bound + 1, on_plan)
     elif head.plan is not None and on_plan is not None:
         on_plan(head.plan)
     to_beat = head.plan.makespan if head.plan is not None else None

@@ -218,7 +218,6 @@ def run_planner(
     sas: dict[str, SasTask] | None = None,
     on_plan: PlanCallback | None = None,
     makespan: Callable[[list[str]], int] = len,
-    stop_above: Callable[[], float] | None = None,
 ) -> SearchResult:
     """Solve the rendered task. via="sas" needs `sas`: pickplan's own grounding of it (pickplan.sas.joint_sas)
     in the form each member reads (SearchConfig.sas_collisions -> task); `pddl` is then not read (may be None).
@@ -226,11 +225,7 @@ def run_planner(
     The planner's members run side by side (see PlannerConfig); `on_plan` is called in this
     process with every plan shorter than all before it, as soon as its file is complete.
     The memory limit is shared: each member gets an equal part of it. `makespan` ranks plans (the
-    number of actions unless the caller knows better: idle steps are actions but no steps).
-    `stop_above()`, if given, is a plan cost the caller does not need to reach: an optimal
-    member without a plan whose A* f layer (PlannerRun.f_layer) gets there is stopped as
-    UNSOLVABLE, as Fast Downward ends a search whose bound leaves no plan (it has shown there
-    is none cheaper)."""
+    number of actions unless the caller knows better: idle steps are actions but no steps)."""
     if via not in ROUTES:
         raise InputError(f"via: unknown route '{via}' (known: {', '.join(ROUTES)})")
     config = planner_config(planner)
@@ -259,8 +254,7 @@ def run_planner(
             for n, m in enumerate(members):
                 runs.append(PlannerRun.start(m, inputs[m.name], Path(tmp) / f"{n}-{m.name}", share,
                                              sas[m.sas_collisions] if via == "sas" else None))
-            return _race(runs, start, time_limit, on_plan, f"{'+'.join(m.name for m in members)} ({via})", makespan,
-                         stop_above)
+            return _race(runs, start, time_limit, on_plan, f"{'+'.join(m.name for m in members)} ({via})", makespan)
         finally:
             for run in runs:
                 run.kill()
@@ -485,8 +479,7 @@ _FAILURE_ORDER = (Outcome.UNSOLVABLE, Outcome.OUT_OF_MEMORY, Outcome.NO_PLAN, Ou
 
 
 def _race(runs: list[PlannerRun], start: float, time_limit: float | None, on_plan: PlanCallback | None,
-          engine_name: str, makespan: Callable[[list[str]], int],
-          stop_above: Callable[[], float] | None = None) -> SearchResult:
+          engine_name: str, makespan: Callable[[list[str]], int]) -> SearchResult:
     """Wait for the members: a proof (optimal plan or proven unsolvable) ends the race at once;
     otherwise every member runs to its end or the time limit, and the shortest plan wins."""
     best: list[str] | None = None
@@ -503,10 +496,6 @@ def _race(runs: list[PlannerRun], start: float, time_limit: float | None, on_pla
                         on_plan(actions, run.config.name)
             if ended and run.config.name not in outcomes:
                 outcomes[run.config.name] = run.outcome(run.plans_seen > 0)
-            elif not ended and stop_above is not None and run.config.proves_optimal and not run.plans_seen \
-                    and (run.f_layer() or 0) >= stop_above():
-                run.kill()
-                outcomes[run.config.name] = Outcome.UNSOLVABLE
         proof = next((r for r in runs if outcomes.get(r.config.name) in (Outcome.SOLVED_OPTIMALLY, Outcome.UNSOLVABLE)),
                      None)
         if proof is not None or len(outcomes) == len(runs):

@@ -9,13 +9,12 @@ optimal searches.
    comes from the tour bound's Held-Karp table (pickplan.bounds.tour_order), between its
    waypoints one of the ways of the least moves (pickplan.task.move_path): no search.
 3. The other arm's plan is made around that tour, the leader following it and waiting
-   wherever it may: first with the other arm's parts in the order it would take alone
-   (pickplan.around: a breadth-first sweep in numpy, milliseconds, no search), then, where
-   that plan is longer than the longer of the two tours (which no plan around the tour can
-   beat), solved optimally with its order free: the joint SAS task in which the leader
-   follows its tour (pickplan.sas.joint_sas, follow), by A*. Neither goes on once it has
-   shown that it cannot beat the shortest plan so far. A* needs the sas route and a scene
-   without swap guards; elsewhere the sweep's plan stands alone.
+   wherever it may (pickplan.around: breadth-first sweeps in numpy, no search): first with
+   the other arm's parts in the order it would take alone (tens of milliseconds), then,
+   where that plan is longer than the longer of the two tours (which no plan around the
+   tour can beat), with its order free: the least makespan around the tour (up to
+   ANY_ORDER_PARTS parts; a tenth of a second or so on ten parts). Neither goes on once it
+   has shown that it cannot beat the shortest plan so far.
 4. If the plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
    leader was in the way), or there is none, step 3 runs again with the other arm leading;
    the shorter plan wins. A tour that leaves the other arm no room for one of its picks or
@@ -38,12 +37,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .around import around_in_order, may_wait_after, one_blas_thread
+from .around import around_in_any_order, around_in_order, may_wait_after, one_blas_thread
 from .bounds import MAX_TOUR_PARTS, Candidate, candidate_divisions, tour_order
 from .errors import InputError
 from .plan import PDDL_KINDS, steps_from_actions
-from .planner import Outcome, SearchResult, cores, largest_peak, run_planner
-from .sas import COST_PER_STEP
+from .planner import Outcome, SearchResult, cores, run_planner
 from .task import Task, arms_reversed, move_path
 
 
@@ -51,22 +49,23 @@ Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.step
 # A plan longer than this times the larger of its leader's tour and the lower bound (the leader
 # was in the way): try the other arm as the leader too.
 LEADER_SLACK = 1.2
-# A* on per-arm pattern databases (planner config arm-pdbs) for the searches around a tour: the
-# leader's work is fixed there, and the databases made split about 4x (2-11x) faster than
-# SymK and blind A* side by side (--planner optimal-small), which pay set-up or expansions
-# (docs/benchmarks.md, session 5).
-PART_PLANNER = "arm-pdbs"
+# The sweep around a tour with the other arm's order free takes up to this many parts: its
+# states are every set of them delivered with one in hand (12 parts: 28,672 per step of the
+# leader's tour). Beyond, the sweep in the arm's own order alone.
+ANY_ORDER_PARTS = 12
+# reference_around's planner (A* on per-arm pattern databases), which split ran around each
+# tour before the sweep with the order free replaced it (docs/benchmarks.md, session 11).
+REFERENCE_PLANNER = "arm-pdbs"
 # Divisions planned, the best plan kept (pickplan.bounds.candidate_divisions): on the sweep's
 # 10-part instances (4 seeds x 4 modes) the worst plan went from 2.2x to 1.14x the optimum
 # (docs/benchmarks.md, session 7).
 DIVISIONS_TRIED = 4
 
 
-def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int | None = None, via: str = "auto",
-                divisions_tried: int | None = None, shorter_than: int | None = None,
-                on_plan: Callable | None = None):
+def solve_split(prepared, time_limit: float | None = None, divisions_tried: int | None = None,
+                shorter_than: int | None = None, on_plan: Callable | None = None):
     """split's plan (see the module text); with `shorter_than`, only a plan of fewer steps
-    counts: a division whose bound is no less is not planned, and a search around a tour
+    counts: a division whose bound is no less is not planned, and a sweep around a tour
     stops as soon as it has shown that it holds none (no plan then). on_plan(plan), if given,
     gets each division's plan that is shorter than all before it, checked, as soon as it is
     made (one call at a time, from the threads planning divisions)."""
@@ -75,7 +74,6 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     task = prepared.task
     if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
         raise InputError("--planner split plans two arms in the joint encoding (--encoding joint)")
-    via = "sas" if via == "auto" else via
     started = time.perf_counter()
     divisions = candidate_divisions(task, divisions_tried or DIVISIONS_TRIED, prepared.divisions)
     for division in divisions:
@@ -83,11 +81,11 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
             if (count := sum(a == n for a in division.arm_of.values())) > MAX_TOUR_PARTS:
                 raise InputError(f"--planner split: at most {MAX_TOUR_PARTS} parts per arm, and its division of "
                                  f"the parts gives {arm.name} {count}")
-    # One division per core at a time (each runs its searches one after another). The shortest
-    # plan so far is the one to beat: a division whose bound is no less is not planned, and a
-    # search around a tour stops once A* has shown that it holds nothing shorter.
+    # One division per core at a time (numpy's products release the GIL). The shortest plan
+    # so far is the one to beat: a division whose bound is no less is not planned, and a sweep
+    # around a tour stops once it has shown that it holds nothing shorter.
     workers = min(len(divisions), cores())
-    share = max(1, memory_limit_mb // workers) if memory_limit_mb else None
+    deadline = None if time_limit is None else started + time_limit
     counts = float("inf") if shorter_than is None else shorter_than  # a plan counts below this many steps
     shortest = _Shortest()
     shortest.offer(counts)
@@ -107,23 +105,22 @@ def solve_split(prepared, time_limit: float | None = None, memory_limit_mb: int 
     def attempt(division: Candidate) -> _Split | None:
         if division.bound is not None and shortest.steps < float("inf") and division.bound >= shortest.steps:
             return None
-        return _split(prepared, division, started, time_limit, share, via, shortest, report)
+        return _split(prepared, division, deadline, shortest, report)
 
     with one_blas_thread(), ThreadPoolExecutor(workers) as pool:  # (pickplan.around's small products)
         try:
             tries = [t for t in pool.map(attempt, divisions) if t is not None]
-        except BaseException:  # Ctrl-C: the other threads' searches around a tour stop at their next poll
+        except BaseException:  # Ctrl-C: the other threads' sweeps stop at their next frame
             shortest.offer(-float("inf"))
             raise
-    # (A* around a tour may end with a plan as long as the one to beat, found before it was stopped: no count)
-    planned = [t for t in tries if t.steps is not None and len(t.steps) < counts]
+    planned = [t for t in tries if t.steps is not None]
     which = {0: "none planned: every division's bound too high", 1: "one division"}.get(
         len(tries), f"the best of {len(tries)} divisions")
-    stats = {"divisions tried": len(tries)} | largest_peak([s for t in tries for s in t.searched])
+    stats = {"divisions tried": len(tries)}
     if not planned:
-        failed = next((t.failed for t in tries if t.failed is not None), None)  # a planner's failure says more
-        if failed is not None:
-            return combined_failure(prepared, failed.outcome, "split", failed.config, started, {}, failed.log)
+        if any(t.timed_out for t in tries):
+            return combined_failure(prepared, Outcome.TIMEOUT, "split", f"parts split between the arms ({which}): "
+                                    f"out of time", started, stats)
         shorter = "" if shorter_than is None else f" shorter than {shorter_than} steps"
         return combined_failure(prepared, Outcome.NO_PLAN, "split", f"parts split between the arms ({which}): "
                                 f"no plan{shorter}", started, stats)
@@ -155,23 +152,19 @@ class _Split:
     steps: list[dict] | None  # None: no plan
     how: str
     tours: list[int | None]  # each arm's tour (None: it cannot deliver its parts alone)
-    searched: list[dict]  # the searches around a tour: their stats
-    failed: SearchResult | None = None  # a search around a tour that ran out of time or memory, or failed
+    timed_out: bool = False  # a sweep around a tour stopped at the deadline
 
 
-def _split(prepared, division: Candidate, started: float, time_limit: float | None, memory_limit_mb: int | None,
-           via: str, shortest: _Shortest, report: Callable[[list[dict], str, list], None]) -> _Split:
-    """Steps 2-4 of the module text for one division (none of its searches around a tour
-    goes on once it has shown that it cannot beat `shortest`); report(steps, how, tours)
-    gets each plan it makes that is shorter than its plans before."""
-    from .pipeline import time_left
-
+def _split(prepared, division: Candidate, deadline: float | None, shortest: _Shortest,
+           report: Callable[[list[dict], str, list], None]) -> _Split:
+    """Steps 2-4 of the module text for one division (none of its sweeps around a tour goes
+    on once it has shown that it cannot beat `shortest`, or past the deadline);
+    report(steps, how, tours) gets each plan it makes that is shorter than its plans before."""
     task = prepared.task
     parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in range(len(task.arms))]
     tours = [_tour(task, n, parts[n]) for n in range(len(task.arms))]
     lengths = [None if t is None else len(t) for t in tours]
-    searched: list[dict] = []
-    failed: SearchResult | None = None
+    timed_out = False
     steps, how = None, ""
 
     def found(plan: list[dict] | None, made: str) -> None:
@@ -181,14 +174,12 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
             report(steps, how, lengths)
 
     # The busier arm leads, and the other arm's plan is made around its tour: first in the
-    # order it would take alone (pickplan.around, no search), then, where the SAS task can
-    # say so and unless that plan is as short as the longer tour (no plan around the tour is
-    # shorter), by A* with its order free. If that plan is much longer than it should be or
-    # none exists, the other arm leads as well, and the shorter plan wins.
+    # order it would take alone, then, unless that plan is as short as the longer tour (no
+    # plan around the tour is shorter), in the best order. If that plan is much longer than
+    # it should be or none exists, the other arm leads as well, and the shorter plan wins.
     if None in tours:
-        return _Split(None, "", lengths, searched)  # an arm cannot deliver its parts alone (no plan follows)
+        return _Split(None, "", lengths)  # an arm cannot deliver its parts alone (no plan follows)
     busier = int(division.work[1] > division.work[0])
-    searchable = via == "sas" and not task.swap_guards()
     for leader in (busier, 1 - busier):
         follower = 1 - leader
         if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], parts[follower]):
@@ -196,16 +187,14 @@ def _split(prepared, division: Candidate, started: float, time_limit: float | No
         around = f"{task.arms[follower].name}'s plan made around {task.arms[leader].name}'s tour"
         swept = around_in_order(task, leader, tours[leader], _order(task, tours[follower]), shortest.steps)
         found(swept, f"{around}, its parts in the order it would take alone")
-        if searchable and (swept is None or len(swept) > max(lengths)):
-            planned, result = _around(task, leader, tours[leader], time_left(time_limit, started), memory_limit_mb,
-                                      lambda: shortest.steps)
-            searched.append(result.stats)
-            if result.outcome in (Outcome.TIMEOUT, Outcome.OUT_OF_MEMORY, Outcome.ERROR):
-                failed = result
-            found(planned, f"{around} (solved optimally by {PART_PLANNER})")
+        if (swept is None or len(swept) > max(lengths)) and len(parts[follower]) <= ANY_ORDER_PARTS:
+            pieces = [p for p in task.pieces if p.name in parts[follower]]
+            best = around_in_any_order(task, leader, tours[leader], pieces, lambda: shortest.steps, deadline)
+            timed_out |= best is None and deadline is not None and time.perf_counter() > deadline
+            found(best, f"{around}, its parts in the best order")
         if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
             break
-    return _Split(steps, how, lengths, searched, failed)
+    return _Split(steps, how, lengths, timed_out)
 
 
 def _order(task: Task, tour: list[Step]) -> list:
@@ -255,18 +244,20 @@ def _leaves_room(task: Task, leader: int, tour: list[Step], parts: list[str]) ->
     return True
 
 
-def _around(task: Task, leader: int, tour: list[Step], time_limit, memory_limit_mb,
-            shorter_than: Callable[[], float]) -> tuple[list[dict] | None, SearchResult]:
-    """The other arm's optimal plan (its parts, around the leader's tour with waits), as plan
-    steps (None if the planner found none, or none shorter than shorter_than() steps), and
-    the planner's result."""
+def reference_around(task: Task, leader: int, tour: list[Step], time_limit: float | None,
+                     memory_limit_mb: int | None) -> tuple[list[dict] | None, SearchResult]:
+    """The reference for pickplan.around: the other arm's optimal plan around the leader's
+    tour (with waits), its order free, by A* on the joint SAS task in which the leader
+    follows the tour (pickplan.sas.joint_sas, follow=), as plan steps (None if the planner
+    found none), and the planner's result. split
+    ran it around each tour before around_in_any_order; the tests and benchmarks/around.py
+    check the sweeps against it."""
     from .pipeline import ground_forms
 
     ordered = task if leader == 1 else arms_reversed(task)  # the SAS task ties its second arm to a tour
     follow = [(PDDL_KINDS[(kind, phase)], part, task.grid.flat(cell)) for kind, phase, part, cell in tour]
-    result = run_planner(None, PART_PLANNER, time_limit, memory_limit_mb, "sas",
-                         ground_forms(ordered, PART_PLANNER, follow),
-                         stop_above=lambda: COST_PER_STEP * shorter_than())
+    result = run_planner(None, REFERENCE_PLANNER, time_limit, memory_limit_mb, "sas",
+                         ground_forms(ordered, REFERENCE_PLANNER, follow))
     if result.actions is None:
         return None, result
     return steps_from_actions(ordered, "joint", result.actions), result
