@@ -77,8 +77,10 @@ def test_in_any_order_the_sweep_gives_a_stars_makespan_around_every_tour(tmp_pat
     assert compared >= 4  # guard: tours with plans were compared
 
 
-def test_the_sweep_in_any_order_stops_at_a_bound_that_falls_meanwhile_and_at_its_deadline(tmp_path, seed_db):
+def test_the_searches_stop_at_a_bound_that_falls_meanwhile_and_at_their_deadline(tmp_path, seed_db):
     import time
+
+    import pytest
 
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
     task = prepared.task
@@ -90,9 +92,12 @@ def test_the_sweep_in_any_order_stops_at_a_bound_that_falls_meanwhile_and_at_its
         asked.append(1)
         return float("inf") if len(asked) <= 10 else 30
 
-    assert around_in_any_order(task, 0, tours[0], pieces, falling) is None
-    assert 10 < len(asked) < 41
-    assert around_in_any_order(task, 0, tours[0], pieces, deadline=time.perf_counter() - 1) is None
+    for search in (around_in_order, around_in_any_order):
+        asked.clear()
+        assert search(task, 0, tours[0], pieces, falling) is None
+        assert 10 < len(asked) < 41
+        with pytest.raises(TimeoutError):
+            search(task, 0, tours[0], pieces, deadline=time.perf_counter() - 1)
     assert len(around_in_any_order(task, 0, tours[0], pieces)) == 41
 
 

@@ -133,7 +133,7 @@ def solve(
     if planner == "split":  # one arm's tour alone, the other arm planned around it (pickplan.split)
         from .split import solve_split
 
-        return solve_split(prepared, time_limit)
+        return solve_split(prepared, time_limit=time_limit)
     timings = dict(prepared.timings)
     if via == "auto":
         via = "sas" if prepared.pddl.encoding == "joint" else "files"
@@ -249,7 +249,8 @@ def _split_or_none(prepared: Prepared, time_limit: float | None, divisions_tried
 
     started = time.perf_counter()
     try:
-        return solve_split(prepared, time_limit, divisions_tried, shorter_than, on_plan)
+        return solve_split(prepared, time_limit=time_limit, divisions_tried=divisions_tried, shorter_than=shorter_than,
+                           on_plan=on_plan)
     except InputError as refused:
         return combined_failure(prepared, Outcome.NO_PLAN, "split", str(refused), started, {})
 

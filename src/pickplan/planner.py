@@ -99,7 +99,8 @@ CONFIGS = {c.name: c for c in (
     SearchConfig("symk-fw", "symk", search="sym_fw(silent=true)", proves_optimal=True),
     SearchConfig("blind", "fast-downward", sas_collisions="areas", search="astar(blind())", proves_optimal=True),
     # Per arm, the steps its own parts still need (a pattern database over its variables): where
-    # one arm's work is fixed or separate (pickplan.split's tasks) it cuts blind A*'s expansions
+    # one arm's work is fixed or separate (a division's task, pickplan.divisions; the other arm around
+    # a tour, pickplan.split.reference_around) it cuts blind A*'s expansions
     # 5-15x for 0.05-0.7 s of set-up (the published grid; the fine grid with three layers).
     SearchConfig("arm-pdbs", "fast-downward", sas_collisions="flags", search=f"astar({ARM_PDBS})",
                  proves_optimal=True),
@@ -318,7 +319,7 @@ class Command:
             process = subprocess.Popen(self.argv, stdin=stdin, stdout=log, stderr=subprocess.STDOUT, cwd=folder,
                                        start_new_session=True)
         if limit:  # what the driver does for its search (RLIMIT_AS: FD reports running out, exit 22), set
-            # from outside: a preexec_fn may deadlock the child where other threads run (pickplan.split's do)
+            # from outside: a preexec_fn may deadlock the child where other threads run (an embedding program's may)
             try:
                 resource.prlimit(process.pid, resource.RLIMIT_AS, (limit, limit))
             except ProcessLookupError:  # it has already ended

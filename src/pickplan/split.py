@@ -1,5 +1,5 @@
 """One arm at a time (`--planner split`): a good plan for up to about ten parts from small
-optimal searches.
+optimal searches, in numpy (no planner process).
 
 1. Every part goes to one arm, in each of a few divisions (pickplan.bounds.candidate_divisions:
    the one in which the busiest arm has the least work, its approaches and carries, and
@@ -9,12 +9,13 @@ optimal searches.
    comes from the tour bound's Held-Karp table (pickplan.bounds.tour_order), between its
    waypoints one of the ways of the least moves (pickplan.task.move_path): no search.
 3. The other arm's plan is made around that tour, the leader following it and waiting
-   wherever it may (pickplan.around: breadth-first sweeps in numpy, no search): first with
-   the other arm's parts in the order it would take alone (tens of milliseconds), then,
-   where that plan is longer than the longer of the two tours (which no plan around the
-   tour can beat), with its order free: the least makespan around the tour (up to
-   ANY_ORDER_PARTS parts; a tenth of a second or so on ten parts). Neither goes on once it
-   has shown that it cannot beat the shortest plan so far.
+   wherever it may (pickplan.around: breadth-first searches in numpy): first with the other
+   arm's parts in the order it would take alone (tens of milliseconds), then, where that
+   plan is longer than the longer of the two tours (which no plan around the tour can
+   beat), with its order free: the least makespan around the tour (up to
+   pickplan.around.MAX_ANY_ORDER_PARTS parts; about a tenth of a second on ten parts).
+   Neither goes on once it has shown that it cannot beat the shortest plan so far, nor
+   past the time limit.
 4. If the plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
    leader was in the way), or there is none, step 3 runs again with the other arm leading;
    the shorter plan wins. A tour that leaves the other arm no room for one of its picks or
@@ -37,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .around import around_in_any_order, around_in_order, may_wait_after, one_blas_thread
+from .around import MAX_ANY_ORDER_PARTS, around_in_any_order, around_in_order, may_wait_after, one_blas_thread
 from .bounds import MAX_TOUR_PARTS, Candidate, candidate_divisions, tour_order
 from .errors import InputError
 from .plan import PDDL_KINDS, steps_from_actions
@@ -49,12 +50,9 @@ Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.step
 # A plan longer than this times the larger of its leader's tour and the lower bound (the leader
 # was in the way): try the other arm as the leader too.
 LEADER_SLACK = 1.2
-# The sweep around a tour with the other arm's order free takes up to this many parts: its
-# states are every set of them delivered with one in hand (12 parts: 28,672 per step of the
-# leader's tour). Beyond, the sweep in the arm's own order alone.
-ANY_ORDER_PARTS = 12
 # reference_around's planner (A* on per-arm pattern databases), which split ran around each
-# tour before the sweep with the order free replaced it (docs/benchmarks.md, session 11).
+# tour before pickplan.around's search with the order free replaced it (docs/benchmarks.md,
+# session 11).
 REFERENCE_PLANNER = "arm-pdbs"
 # Divisions planned, the best plan kept (pickplan.bounds.candidate_divisions): on the sweep's
 # 10-part instances (4 seeds x 4 modes) the worst plan went from 2.2x to 1.14x the optimum
@@ -62,7 +60,7 @@ REFERENCE_PLANNER = "arm-pdbs"
 DIVISIONS_TRIED = 4
 
 
-def solve_split(prepared, time_limit: float | None = None, divisions_tried: int | None = None,
+def solve_split(prepared, *, time_limit: float | None = None, divisions_tried: int | None = None,
                 shorter_than: int | None = None, on_plan: Callable | None = None):
     """split's plan (see the module text); with `shorter_than`, only a plan of fewer steps
     counts: a division whose bound is no less is not planned, and a sweep around a tour
@@ -152,19 +150,18 @@ class _Split:
     steps: list[dict] | None  # None: no plan
     how: str
     tours: list[int | None]  # each arm's tour (None: it cannot deliver its parts alone)
-    timed_out: bool = False  # a sweep around a tour stopped at the deadline
+    timed_out: bool = False  # a search around a tour stopped at the deadline
 
 
 def _split(prepared, division: Candidate, deadline: float | None, shortest: _Shortest,
            report: Callable[[list[dict], str, list], None]) -> _Split:
-    """Steps 2-4 of the module text for one division (none of its sweeps around a tour goes
+    """Steps 2-4 of the module text for one division (none of its searches around a tour goes
     on once it has shown that it cannot beat `shortest`, or past the deadline);
     report(steps, how, tours) gets each plan it makes that is shorter than its plans before."""
     task = prepared.task
     parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in range(len(task.arms))]
     tours = [_tour(task, n, parts[n]) for n in range(len(task.arms))]
     lengths = [None if t is None else len(t) for t in tours]
-    timed_out = False
     steps, how = None, ""
 
     def found(plan: list[dict] | None, made: str) -> None:
@@ -185,16 +182,18 @@ def _split(prepared, division: Candidate, deadline: float | None, shortest: _Sho
         if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], parts[follower]):
             continue  # (no plan around this tour is shorter, or none follows it at all)
         around = f"{task.arms[follower].name}'s plan made around {task.arms[leader].name}'s tour"
-        swept = around_in_order(task, leader, tours[leader], _order(task, tours[follower]), shortest.steps)
-        found(swept, f"{around}, its parts in the order it would take alone")
-        if (swept is None or len(swept) > max(lengths)) and len(parts[follower]) <= ANY_ORDER_PARTS:
-            pieces = [p for p in task.pieces if p.name in parts[follower]]
-            best = around_in_any_order(task, leader, tours[leader], pieces, lambda: shortest.steps, deadline)
-            timed_out |= best is None and deadline is not None and time.perf_counter() > deadline
-            found(best, f"{around}, its parts in the best order")
+        try:
+            found(around_in_order(task, leader, tours[leader], _order(task, tours[follower]),
+                                  lambda: shortest.steps, deadline), f"{around}, its parts in the order it would take alone")
+            if (steps is None or len(steps) > max(lengths)) and len(parts[follower]) <= MAX_ANY_ORDER_PARTS:
+                pieces = [p for p in task.pieces if p.name in parts[follower]]
+                found(around_in_any_order(task, leader, tours[leader], pieces, lambda: shortest.steps, deadline),
+                      f"{around}, its parts in the best order")
+        except TimeoutError:
+            return _Split(steps, how, lengths, timed_out=True)
         if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
             break
-    return _Split(steps, how, lengths, timed_out)
+    return _Split(steps, how, lengths)
 
 
 def _order(task: Task, tour: list[Step]) -> list:
@@ -249,9 +248,10 @@ def reference_around(task: Task, leader: int, tour: list[Step], time_limit: floa
     """The reference for pickplan.around: the other arm's optimal plan around the leader's
     tour (with waits), its order free, by A* on the joint SAS task in which the leader
     follows the tour (pickplan.sas.joint_sas, follow=), as plan steps (None if the planner
-    found none), and the planner's result. split
-    ran it around each tour before around_in_any_order; the tests and benchmarks/around.py
-    check the sweeps against it."""
+    found none), and the planner's result. split ran it around each tour before
+    around_in_any_order; the tests and benchmarks/around.py check the searches in numpy
+    against it. Raises ValueError where the scene needs swap guards (the SAS task cannot
+    tie an arm to a tour there)."""
     from .pipeline import ground_forms
 
     ordered = task if leader == 1 else arms_reversed(task)  # the SAS task ties its second arm to a tour
