@@ -333,12 +333,12 @@ class _Search:
         # the same states reached several ways merged (each moved row's key is one of a kind in
         # its block; an op's end is one waypoint), then the step-end collisions
         keys, row = np.unique(np.concatenate(blocks), return_inverse=True)
-        rows = np.split(row, np.cumsum([len(b) for b in blocks])[:-1])
+        ends = np.cumsum([len(b) for b in blocks]).tolist()
         bits = np.zeros((len(keys), len(self.cells)), bool)
-        bits[rows[0]] = moved[waits]
-        bits[rows[1]] |= mirrored[leads]
-        bits[rows[2], end_cell[e_waits]] = True
-        bits[rows[3], end_cell[e_leads]] = True
+        bits[row[:ends[0]]] = moved[waits]
+        bits[row[ends[0]:ends[1]]] |= mirrored[leads]
+        bits[row[ends[1]:ends[2]], end_cell[e_waits]] = True
+        bits[row[ends[2]:], end_cell[e_leads]] = True
         bits &= self.clear[keys // n_loads]
         stays = self.may_wait[in_op_next[:, 0]]
         goes = self.may_lead[in_op_next[:, 0], in_op_next[:, 1]]
