@@ -35,7 +35,7 @@ def checked(prepared, steps):
     return combined_solution(prepared, steps, "test", "test", 0.0, {}).plan
 
 
-def test_in_any_order_and_in_a_stars_the_sweep_gives_a_stars_optimum_and_in_another_no_less(tmp_path, seed_db):
+def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_another_no_less(tmp_path, seed_db):
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
     task = prepared.task
     tours = tours_of_the_first_division(prepared)
@@ -56,7 +56,7 @@ def test_in_any_order_and_in_a_stars_the_sweep_gives_a_stars_optimum_and_in_anot
     assert around_in_any_order(task, 0, tours[0], a_stars_order, lambda: 41) is None
 
 
-def test_in_any_order_the_sweep_gives_a_stars_makespan_around_every_tour(tmp_path, seed_db):
+def test_in_any_order_the_search_gives_a_stars_makespan_around_every_tour(tmp_path, seed_db):
     """Every candidate division's tours, both leaders, in mode 4 (the grid's three layers):
     the same least makespan as the real planner, or no plan where it has none."""
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=4, **SIX_PARTS))
@@ -112,14 +112,14 @@ def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(t
         task = prepared.task
         tours = [split._tour(task, 0, ["a"]), split._tour(task, 1, ["b"])]
         order = split._order(task, tours[1])
-        for sweep in (around_in_order, around_in_any_order):
-            steps = sweep(task, 0, tours[0], order)
+        for search in (around_in_order, around_in_any_order):
+            steps = search(task, 0, tours[0], order)
             checked(prepared, steps)  # (the check rejects a swap where the scene forbids them)
-            lengths[swaps, sweep] = len(steps)
+            lengths[swaps, search] = len(steps)
             swapped = steps[0]["right"][3] == (0, 1, 0) and steps[0]["left"][3] == (0, 0, 0)
             assert swapped == (swaps == "allow")
-    for sweep in (around_in_order, around_in_any_order):
-        assert lengths["forbid", sweep] > lengths["allow", sweep] == 8
+    for search in (around_in_order, around_in_any_order):
+        assert lengths["forbid", search] > lengths["allow", search] == 8
 
 
 def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
@@ -135,8 +135,8 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
     prepared = pickplan.prepare(path)
     task = prepared.task
     tours = [split._tour(task, 0, ["a", "c"]), split._tour(task, 1, ["b"])]
-    for leader, sweep in itertools.product((0, 1), (around_in_order, around_in_any_order)):
-        steps = sweep(task, leader, tours[leader], split._order(task, tours[1 - leader]))
+    for leader, search in itertools.product((0, 1), (around_in_order, around_in_any_order)):
+        steps = search(task, leader, tours[leader], split._order(task, tours[1 - leader]))
         plan = checked(prepared, steps)  # (the check rejects a drop onto a part that still lies there)
 
         def end_of(arm, kind, piece, phase):

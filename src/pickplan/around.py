@@ -58,9 +58,9 @@ class _BlasUsers:
 @contextmanager
 def one_blas_thread():
     """BLAS on one thread while inside (a setting of the whole process, restored when the
-    last of overlapping users leaves): the sweep's matrix products are small, and more
+    last of overlapping users leaves): the search's matrix products are small, and more
     threads only spin after each, taking the CPU of the planner processes beside it (twice
-    the sweep's CPU time, no faster)."""
+    the search's CPU time, no faster)."""
     with _BlasUsers.lock:
         if _BlasUsers.count == 0:
             _BlasUsers.limits = threadpool_limits(1, "blas")

@@ -271,12 +271,11 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     # The proof does not need fast's plan (a division search starts only once the f limit
     # reaches its bound, whatever the plan to beat), only one at the lower bound (then nothing
     # is searched): optimal asks split for that alone, whatever the number of parts (its
-    # searches around a tour stop at the bound's layer; searched through, they cost up to 3.9 s
-    # on the sweep for a longer plan, on 4/10/3 to show that no plan follows one tour).
-    # anytime's plans before the proof's are fast's, split's as each comes (its search-free
-    # sweeps first): on the sweep's 8-10 parts the first within 0.3 s everywhere, the last at
-    # most 1.135x the optimum; the proof then ends later by the rest of split's time
-    # (docs/benchmarks.md, sessions 9 and 10).
+    # searches around a tour stop at the bound).
+    # anytime's plans before the proof's are fast's, split's as each comes (its searches in each
+    # arm's own order first): on the sweep's 8-10 parts the first within about 0.3 s everywhere,
+    # the last at most 1.135x the optimum; the proof then ends later by the rest of split's time
+    # (docs/benchmarks.md, sessions 9-11).
     own = head is None  # the plan to beat is made here (else it is fast's own call)
     half = None if time_limit is None else time_limit / 2
     if own and any_head:  # (its plans go to on_plan as they come)
@@ -311,7 +310,7 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
         config = (f"{beat} to beat, then A* on per-arm pattern databases over {proof.stats['searched']} of "
                   f"{proof.stats['divisions']} divisions of the parts (pickplan.divisions){unfinished}")
         stats = proof.stats | {"plan to beat": to_beat}
-    stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # split's searches' and the divisions'
+    stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # the plan to beat's planners' and the divisions'
     elapsed = time.perf_counter() - started
     timings["planner_s"] = elapsed
     if proof is not None and proof.actions is not None:

@@ -134,7 +134,7 @@ def joint_sas(task: Task, collisions: str = "axioms", follow: list[FollowStep] |
     `follow`, if given, ties the second arm to those steps, in order, with waits where it
     may wait (not between the phases of a pick or drop): its position variable becomes the
     number of steps done, and the first arm plans around it (pickplan.split.reference_around:
-    the reference for pickplan.around's sweeps). Not with swap guards.
+    the reference for pickplan.around's searches). Not with swap guards.
     `pickers`, if given, names for every part the only arm (index) that may pick it: the
     task of one division of the parts between the arms (pickplan.divisions). Not with
     `follow`."""

@@ -24,7 +24,7 @@ optimal searches, in numpy (no planner process).
 
 The plan is checked against the full scene like every other plan. It is not optimal
 (the leader's tour is chosen blind to the other arm, the divisions are guesses), but
-close on most instances: the published 10-part instance in mode 4 gets 77 steps, the
+close on most instances: the published 10-part instance in mode 4 gets 76 steps, the
 optimum is 73 (docs/benchmarks.md). It comes with the full task's lower bound.
 """
 
@@ -63,7 +63,7 @@ DIVISIONS_TRIED = 4
 def solve_split(prepared, *, time_limit: float | None = None, divisions_tried: int | None = None,
                 shorter_than: int | None = None, on_plan: Callable | None = None):
     """split's plan (see the module text); with `shorter_than`, only a plan of fewer steps
-    counts: a division whose bound is no less is not planned, and a sweep around a tour
+    counts: a division whose bound is no less is not planned, and a search around a tour
     stops as soon as it has shown that it holds none (no plan then). on_plan(plan), if given,
     gets each division's plan that is shorter than all before it, checked, as soon as it is
     made (one call at a time, from the threads planning divisions)."""
@@ -79,8 +79,8 @@ def solve_split(prepared, *, time_limit: float | None = None, divisions_tried: i
             if (count := sum(a == n for a in division.arm_of.values())) > MAX_TOUR_PARTS:
                 raise InputError(f"--planner split: at most {MAX_TOUR_PARTS} parts per arm, and its division of "
                                  f"the parts gives {arm.name} {count}")
-    # One division per core at a time (numpy's products release the GIL). The shortest plan
-    # so far is the one to beat: a division whose bound is no less is not planned, and a sweep
+    # One division per core at a time (numpy works outside the interpreter's lock). The shortest plan
+    # so far is the one to beat: a division whose bound is no less is not planned, and a search
     # around a tour stops once it has shown that it holds nothing shorter.
     workers = min(len(divisions), cores())
     deadline = None if time_limit is None else started + time_limit
@@ -108,7 +108,7 @@ def solve_split(prepared, *, time_limit: float | None = None, divisions_tried: i
     with one_blas_thread(), ThreadPoolExecutor(workers) as pool:  # (pickplan.around's small products)
         try:
             tries = [t for t in pool.map(attempt, divisions) if t is not None]
-        except BaseException:  # Ctrl-C: the other threads' sweeps stop at their next frame
+        except BaseException:  # Ctrl-C: the other threads' searches stop at their next frame
             shortest.offer(-float("inf"))
             raise
     planned = [t for t in tries if t.steps is not None]
