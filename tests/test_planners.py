@@ -236,6 +236,17 @@ def test_split_stops_where_it_cannot_beat_a_given_length(tmp_path, seed_db):
     assert skipped.plan is None and skipped.search.stats["divisions tried"] == 0
 
 
+def test_split_says_it_ran_out_of_time_when_its_searches_stopped_at_the_limit(tmp_path, seed_db):
+    from pickplan.split import solve_split
+    from test_around import SIX_PARTS
+
+    prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
+    stopped = solve_split(prepared, time_limit=0)
+    assert stopped.plan is None and stopped.outcome == pickplan.Outcome.TIMEOUT
+    assert stopped.search.config.endswith("out of time"), stopped.search.config
+    assert solve_split(prepared, time_limit=60).plan.makespan == 41
+
+
 def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed_db, monkeypatch):
     """Up to FAST_PROOF_PARTS parts fast gives the division proof FAST_PROOF_S after split's
     plan: here it finds the optimum split missed; with no time for it, or too many parts,
