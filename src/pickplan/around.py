@@ -12,9 +12,10 @@ middle of a pick or drop, nor the leader after a step it may not wait after
 for that part's pick to end; the step must end collision-free; and where the scene forbids
 swaps, the follower may not move from b to a while the leader moves from a to b.
 
-Frame t of the search holds the states that t steps reach and no fewer, as rows of
-waypoint bits, one row per (the leader's steps done, the follower's load), the follower's
-moves one matrix product per frame. What may follow a state does not depend on when it is
+Frame t of the search holds the states that t steps reach and no fewer, as rows of bits,
+one row per (the leader's steps done, the follower's load), one column per waypoint of the
+follower and per phase done of a pick or drop; one matrix product per frame makes the
+follower's moves, stays and second phases. What may follow a state does not depend on when it is
 reached, so a state an earlier frame holds is dropped (a closed list: every step costs the
 same, so breadth first is exact), and so is one from which no plan can end before the
 bound (t plus the larger of the leader's steps left and the follower's least steps left
@@ -140,6 +141,16 @@ class _Search:
             a, b = number[along[:-1]], number[along[1:]]
             mirrored = np.flatnonzero((along[:-1] != along[1:]) & (a >= 0) & (b >= 0))
             self.mirror_a[mirrored], self.mirror_b[mirrored] = a[mirrored], b[mirrored]
+        # a state's column: the follower's waypoint, or a phase done of a pick (W + 2 k + phases - 1)
+        # or of a drop (W + 2 m + phases - 1), at the op's waypoint; one matrix product per frame
+        # makes the follower's moves, stays and the ops' second phases
+        W = len(cells)
+        self.n_columns = W + 2 * m + 2
+        self.steps = np.zeros((self.n_columns, self.n_columns), np.float32)
+        self.steps[:W, :W] = self.moves
+        first_phase = W + np.arange(0, 2 * m + 2, 2)
+        self.steps[first_phase, first_phase + 1] = 1
+        self.clear_at = np.concatenate([self.clear, np.repeat(self.clear[:, self.pick_w], 2, axis=1)], axis=1)
         self._steps_left_alone(task, spec, in_order)
 
     def _number_loads(self, m: int, in_order: bool) -> None:
@@ -238,84 +249,80 @@ class _Search:
         self.held_left = np.full(self.n_loads, np.inf)
         self.held_left[held] = 3 + onward(left[held] & ~(1 << self.carried[held]), self.carried[held])
         # at a waypoint: filled as loads are reached (most never are, with the order free)
-        self._left_at = np.empty((self.n_loads, len(cells)), np.float32)
+        self._left_at = np.empty((self.n_loads, self.n_columns), np.float32)
         self._left_known = np.zeros(self.n_loads, bool)
 
     def left_at(self, loads: np.ndarray) -> np.ndarray:
-        """float [row, w]: the follower's least steps left alone at waypoint w, its load loads[row]."""
+        """float [row, column]: the follower's least steps left alone in each state of the
+        rows' loads (at a waypoint, or in a phase of a pick or drop)."""
         new = np.unique(loads[~self._left_known[loads]])
         if len(new):
+            W, m = len(self.cells), len(self.pieces)
+            left = np.full((len(new), self.n_columns), np.inf, np.float32)
             held = self.carried[new] >= 0
-            self._left_at[new[held]] = self.to_place[self.carried[new[held]]] + self.held_left[new[held], None]
-            idle = new[~held]
-            self._left_at[idle] = (self.to_pick[None] + self.idle_left[idle][:, :, None]).min(axis=1, initial=np.inf)
-            self._left_at[idle[idle == self.done]] = 0
+            left[held, :W] = self.to_place[self.carried[new[held]]] + self.held_left[new[held], None]
+            left[held, W + 2 * m] = self.held_left[new[held]] - 1
+            left[held, W + 2 * m + 1] = self.held_left[new[held]] - 2
+            idle = ~held
+            left[idle, :W] = (self.to_pick[None] + self.idle_left[new[idle]][:, :, None]).min(axis=1, initial=np.inf)
+            left[idle, W:W + 2 * m:2] = self.idle_left[new[idle]] - 1
+            left[idle, W + 1:W + 2 * m:2] = self.idle_left[new[idle]] - 2
+            left[new == self.done, :W] = 0
+            self._left_at[new] = left
             self._left_known[new] = True
         return self._left_at[loads]
-
-    def left_in_op(self, in_op: np.ndarray) -> np.ndarray:
-        """float [row]: the same inside a pick or drop (rows: steps done, load, part, phases done)."""
-        loads, k, phases = in_op[:, 1], in_op[:, 2], in_op[:, 3]
-        return np.where(self.carried[loads] >= 0, self.held_left[loads], self.idle_left[loads, k]) - phases
 
     def run(self, shorter_than: Bound, deadline: float | None) -> list[dict] | None:
         if not self.possible:
             return None
         bound = shorter_than if callable(shorter_than) else lambda: shorter_than
         n_loads = self.n_loads
-        # a frame: the "at" states, keys (steps done * n_loads + load) and bits [row, waypoint]; the
-        # states inside a pick or drop, rows (steps done, load, part, phases done: 1 or 2), and their codes
+        # a frame: keys (steps done * n_loads + load), sorted, and bits [row, column]: the
+        # follower's waypoints, then the phases of a pick (two per part) and of a drop
         keys = np.array([self.load_of[0, 0]], dtype=np.int64)
-        bits = np.zeros((1, len(self.cells)), bool)
+        bits = np.zeros((1, self.n_columns), bool)
         bits[0, self.start] = True
-        in_op = np.zeros((0, 4), np.intp)
-        frames = [(keys, bits, in_op, self._codes(in_op))]
-        seen = _Seen(self.n_steps, n_loads, len(self.cells), len(self.pieces))
-        seen.first_reaches(keys, bits, in_op)
+        frames = [(keys, bits)]
+        seen = _Seen(self.n_steps * n_loads, self.n_columns)
+        seen.first_reaches(keys, bits)
         goal = (self.n_steps - 1) * n_loads + self.done
-        while (reached := _row(frames[-1], goal)) is None or not reached.any():
+        while (reached := _row(frames[-1], goal)) is None or not reached[:len(self.cells)].any():
             if deadline is not None and time.perf_counter() > deadline:
                 raise TimeoutError("around a tour: past the deadline")
             limit = bound()
             if len(frames) >= limit:
                 return None
-            keys, bits, in_op = self._next_frame(keys, bits, in_op)
+            keys, bits = self._next_frame(keys, bits)
             t = len(frames)  # steps to reach the new frame
             led, loads = np.divmod(keys, n_loads)
             bits &= t + np.maximum(self.n_steps - 1 - led[:, None], self.left_at(loads)) < limit
-            in_op = in_op[t + np.maximum(self.n_steps - 1 - in_op[:, 0], self.left_in_op(in_op)) < limit]
-            keys, bits, in_op = seen.first_reaches(keys, bits, in_op)
-            if not len(keys) and not len(in_op):
+            keys, bits = seen.first_reaches(keys, bits)
+            if not len(keys):
                 return None  # no state left that a plan shorter than the bound goes through
-            frames.append((keys, bits, in_op, self._codes(in_op)))
+            frames.append((keys, bits))
         # (the bound may have fallen while the last frame was made; or there was nothing to do at all)
         if len(frames) - 1 >= bound():
             return None
         return self._trace_back(frames, goal, deadline)
 
-    def _codes(self, in_op: np.ndarray) -> np.ndarray:
-        """One number per state inside a pick or drop, in the order of np.unique over them."""
-        return ((in_op[:, 0] * self.n_loads + in_op[:, 1]) * max(len(self.pieces), 1) + in_op[:, 2]) * 2 + \
-            in_op[:, 3] - 1
-
-    def _next_frame(self, keys, bits, in_op):
+    def _next_frame(self, keys, bits):
         """The states one step reaches from a frame's (collision-free; not yet pruned)."""
-        n_loads = self.n_loads
+        n_loads, W, m = self.n_loads, len(self.cells), len(self.pieces)
         led, loads = np.divmod(keys, n_loads)
-        # the follower's step: moves and stays, starts of picks and drops, the phases after
-        moved = bits.astype(np.float32) @ self.moves > 0
-        row, k = np.nonzero(bits[:, self.pick_w] & (self.after_pick[loads] >= 0))
-        dropping = np.flatnonzero(self.may_drop[led, loads])
-        dropping = dropping[bits[dropping, self.place_w[self.carried[loads[dropping]]]]]
-        next_phase = in_op[in_op[:, 3] == 1] + np.array([0, 0, 0, 1])
-        in_op_next = np.concatenate([np.column_stack([led[row], loads[row], k, np.ones_like(k)]),
-                                     np.column_stack([led[dropping], loads[dropping], self.carried[loads[dropping]],
-                                                      np.ones_like(dropping)]), next_phase]).astype(np.intp)
-        ending = in_op[in_op[:, 3] == 2]
-        e_led, e_loads, e_part = ending[:, 0], ending[:, 1], ending[:, 2]
-        dropped = self.carried[e_loads] >= 0
-        ended = np.where(dropped, self.after_drop[e_loads], self.after_pick[e_loads, e_part])
-        end_cell = np.where(dropped, self.place_w[e_part], self.pick_w[e_part])
+        carried = self.carried[loads]
+        # the follower's step: moves, stays and a pick's or drop's next phase in one product; the
+        # starts of picks and drops; the ends of picks and drops (into the next load's row)
+        moved = bits.astype(np.float32) @ self.steps > 0
+        moved[:, W:W + 2 * m:2] = bits[:, self.pick_w] & (self.after_pick[loads] >= 0)
+        if m:  # (with no parts, no drop either)
+            in_hand = np.maximum(carried, 0)
+            moved[:, W + 2 * m] = self.may_drop[led, loads] & bits[np.arange(len(keys)), self.place_w[in_hand]]
+        row, k = np.nonzero(bits[:, W + 1:W + 2 * m:2])  # a pick's last phase
+        dropped = np.flatnonzero(bits[:, W + 2 * m + 1])  # a drop's
+        e_led = np.concatenate([led[row], led[dropped]])
+        e_before = np.concatenate([loads[row], loads[dropped]])
+        e_after = np.concatenate([self.after_pick[loads[row], k], self.after_drop[loads[dropped]]])
+        e_cell = np.concatenate([self.pick_w[k], self.place_w[carried[dropped]]])
         # the leader's step: it waits where it may, or takes its next step as the follower's load
         # when the step began allows (and the follower did not mirror it)
         leads = self.may_lead[led, loads]
@@ -324,94 +331,91 @@ class _Search:
         if len(at_mirror):
             mirrored = moved.copy()
             a, b = self.mirror_a[led[at_mirror]], self.mirror_b[led[at_mirror]]
-            came = bits[at_mirror] & (self.moves[:, a].T > 0)
+            came = bits[at_mirror, :W] & (self.moves[:, a].T > 0)
             came[np.arange(len(at_mirror)), b] = False
             mirrored[at_mirror, a] = came.any(axis=1)
-        waits, e_waits, e_leads = self.may_wait[led], self.may_wait[e_led], self.may_lead[e_led, e_loads]
+        waits, e_waits, e_leads = self.may_wait[led], self.may_wait[e_led], self.may_lead[e_led, e_before]
         blocks = [led[waits] * n_loads + loads[waits], (led[leads] + 1) * n_loads + loads[leads],
-                  e_led[e_waits] * n_loads + ended[e_waits], (e_led[e_leads] + 1) * n_loads + ended[e_leads]]
+                  e_led[e_waits] * n_loads + e_after[e_waits], (e_led[e_leads] + 1) * n_loads + e_after[e_leads]]
         # the same states reached several ways merged (each moved row's key is one of a kind in
         # its block; an op's end is one waypoint), then the step-end collisions
         keys, row = np.unique(np.concatenate(blocks), return_inverse=True)
         ends = np.cumsum([len(b) for b in blocks]).tolist()
-        bits = np.zeros((len(keys), len(self.cells)), bool)
+        bits = np.zeros((len(keys), self.n_columns), bool)
         bits[row[:ends[0]]] = moved[waits]
         bits[row[ends[0]:ends[1]]] |= mirrored[leads]
-        bits[row[ends[1]:ends[2]], end_cell[e_waits]] = True
-        bits[row[ends[2]:], end_cell[e_leads]] = True
-        bits &= self.clear[keys // n_loads]
-        stays = self.may_wait[in_op_next[:, 0]]
-        goes = self.may_lead[in_op_next[:, 0], in_op_next[:, 1]]
-        in_op = np.concatenate([in_op_next[stays], in_op_next[goes] + np.array([1, 0, 0, 0])])
-        in_op = in_op[np.unique(self._codes(in_op), return_index=True)[1]]
-        op_cell = np.where(self.carried[in_op[:, 1]] >= 0, self.place_w[in_op[:, 2]], self.pick_w[in_op[:, 2]])
-        return keys, bits, in_op[self.clear[in_op[:, 0], op_cell]]
+        bits[row[ends[1]:ends[2]], e_cell[e_waits]] = True
+        bits[row[ends[2]:], e_cell[e_leads]] = True
+        led, carried = keys // n_loads, self.carried[keys % n_loads]
+        bits[:, :W + 2 * m] &= self.clear_at[led]
+        if m:
+            bits[:, W + 2 * m:] &= self.clear[led, self.place_w[np.maximum(carried, 0)]][:, None]
+        return keys, bits
 
     def _trace_back(self, frames, goal: int, deadline: float | None) -> list[dict]:
         """The steps from the start to the goal state, one frame back at a time: each state a
         frame holds, some state of the frame before leads to (the frames hold first reaches)."""
         grid = self.task.grid
-        state = ("at", *divmod(goal, self.n_loads), int(np.flatnonzero(_row(frames[-1], goal))[0]))
+        led, load = divmod(goal, self.n_loads)
+        state = (led, load, int(np.flatnonzero(_row(frames[-1], goal)[:len(self.cells)])[0]))
         steps = []
         for frame in reversed(frames[:-1]):
             if deadline is not None and time.perf_counter() > deadline:
                 raise TimeoutError("around a tour: past the deadline")
             before, follow_step = self._step_back(state, frame)
-            led, led_before = state[1], before[1]
+            led, led_before = state[0], before[0]
             led_step = self.tour[led_before] if led_before < led else ("stay", 0, None, grid.cell(int(self.along[led])))
             steps.append({self.names[0]: led_step, self.names[1]: follow_step})
             state = before
         return steps[::-1]
 
     def _step_back(self, state, frame):
-        """A state of `frame` from which one step leads to `state` (("at", steps done, load,
-        waypoint) or ("in op", steps done, load, part, phases done)), and the follower's step."""
-        grid, n_loads = self.task.grid, self.n_loads
-        kind, led, load = state[:3]
+        """A state of `frame` from which one step leads to `state` ((steps done, load, column)),
+        and the follower's step."""
+        grid, n_loads, W, m = self.task.grid, self.n_loads, len(self.cells), len(self.pieces)
+        led, load, column = state
         delivered, carried = int(self.delivered[load]), int(self.carried[load])
 
         def cell(w):
             return grid.cell(int(self.cells[w]))
 
-        def held(led_b, load_b, k, phases):  # the frame holds this state inside a pick or drop
-            codes = frame[3]
-            code = self._codes(np.array([[led_b, load_b, k, phases]]))[0]
-            n = np.searchsorted(codes, code)
-            return n < len(codes) and codes[n] == code
+        def holds(led_b, load_b, column_b):
+            row = _row(frame, led_b * n_loads + load_b)
+            return row is not None and row[column_b]
 
         for led_b in ([led] if self.may_wait[led] else []) + ([led - 1] if led > 0 else []):
             def leader_may(load_b):
                 return led_b == led or self.may_lead[led_b, load_b]
 
-            if kind == "at":
-                w = state[3]
+            if column < W:
+                w = column
                 # the last phase of a pick (of the part in hand) or of a drop (of a part delivered)
-                ends = [(self.load_of[delivered, 0], carried, "pick")] if carried >= 0 and w == self.pick_w[carried] \
-                    else []
-                ends += [(self.load_of[delivered & ~(1 << k), k + 1], k, "drop") for k in range(len(self.pieces))
+                ends = [(self.load_of[delivered, 0], W + 2 * carried + 1, carried, "pick")] \
+                    if carried >= 0 and w == self.pick_w[carried] else []
+                ends += [(self.load_of[delivered & ~(1 << k), k + 1], W + 2 * m + 1, k, "drop") for k in range(m)
                          if carried < 0 and delivered >> k & 1 and w == self.place_w[k]]
-                for load_b, k, op in ends:
-                    if load_b >= 0 and held(led_b, load_b, k, 2) and leader_may(load_b):
-                        return ("in op", led_b, load_b, k, 2), (op, 3, self.pieces[k].name, cell(w))
+                for load_b, column_b, k, op in ends:
+                    if load_b >= 0 and leader_may(load_b) and holds(led_b, load_b, column_b):
+                        return (led_b, load_b, column_b), (op, 3, self.pieces[k].name, cell(w))
                 row = _row(frame, led_b * n_loads + load)
                 if row is not None and leader_may(load):
-                    came = row & (self.moves[:, w] > 0)
+                    came = row[:W] & (self.moves[:, w] > 0)
                     if led_b < led and self.mirror_a[led_b] == w:
                         came[self.mirror_b[led_b]] = False
                     if came.any():
                         w_b = w if came[w] else int(np.flatnonzero(came)[0])
-                        return ("at", led_b, load, w_b), ("stay" if w_b == w else "move", 0, None, cell(w))
-            else:
-                k, phases = state[3:]
-                op = "drop" if carried >= 0 else "pick"
-                w = self.place_w[k] if op == "drop" else self.pick_w[k]
-                if not leader_may(load):
-                    continue
-                if phases == 2 and held(led_b, load, k, 1):
-                    return ("in op", led_b, load, k, 1), (op, 2, self.pieces[k].name, cell(w))
-                row = _row(frame, led_b * n_loads + load)
-                if phases == 1 and row is not None and row[w] and (op == "pick" or self.may_drop[led_b, load]):
-                    return ("at", led_b, load, int(w)), (op, 1, self.pieces[k].name, cell(w))
+                        return (led_b, load, w_b), ("stay" if w_b == w else "move", 0, None, cell(w))
+                continue
+            if not leader_may(load):
+                continue
+            dropping = column >= W + 2 * m
+            k = carried if dropping else (column - W) // 2
+            phases = (column - W) % 2 + 1  # phases done in this state
+            op, w = ("drop", self.place_w[k]) if dropping else ("pick", self.pick_w[k])
+            if phases == 2 and holds(led_b, load, column - 1):
+                return (led_b, load, column - 1), (op, 2, self.pieces[k].name, cell(w))
+            if phases == 1 and holds(led_b, load, w) and (not dropping or self.may_drop[led_b, load]):
+                return (led_b, load, int(w)), (op, 1, self.pieces[k].name, cell(w))
         raise AssertionError("the search's frames hold no way to this state")
 
 
@@ -423,37 +427,25 @@ def _row(frame, key: int) -> np.ndarray | None:
 
 
 class _Seen:
-    """The states earlier frames hold, by key (steps done * n_loads + load): at which of the
-    follower's waypoints, and which phases of which part's pick or drop."""
+    """The states earlier frames hold: by key (steps done * n_loads + load), their columns."""
 
-    def __init__(self, n_steps: int, n_loads: int, n_waypoints: int, n_pieces: int):
-        self.n_loads = n_loads
-        self.row_of = np.full(n_steps * n_loads, -1, np.int32)  # key -> its row here (-1: none yet)
-        self.at = np.zeros((64, n_waypoints), bool)
-        self.in_op = np.zeros((64, max(n_pieces, 1), 2), bool)
+    def __init__(self, n_keys: int, n_columns: int):
+        self.row_of = np.full(n_keys, -1, np.int32)  # key -> its row here (-1: none yet)
+        self.held = np.zeros((64, n_columns), bool)
         self.rows = 0
 
-    def first_reaches(self, keys, bits, in_op):
+    def first_reaches(self, keys, bits):
         """Of a frame's states, those no earlier frame holds (from now on held, too)."""
         live = bits.any(axis=1)
         keys, bits = keys[live], bits[live]
-        rows = self._rows(keys)
-        bits &= ~self.at[rows]
-        self.at[rows] |= bits
-        live = bits.any(axis=1)
-        rows = self._rows(in_op[:, 0] * self.n_loads + in_op[:, 1])
-        fresh = ~self.in_op[rows, in_op[:, 2], in_op[:, 3] - 1]
-        in_op = in_op[fresh]
-        self.in_op[rows[fresh], in_op[:, 2], in_op[:, 3] - 1] = True
-        return keys[live], bits[live], in_op
-
-    def _rows(self, keys: np.ndarray) -> np.ndarray:
-        """The rows of these keys, new ones numbered (and the arrays grown to hold them)."""
         new = np.unique(keys[self.row_of[keys] < 0])
         self.row_of[new] = self.rows + np.arange(len(new))
         self.rows += len(new)
-        if self.rows > len(self.at):
-            grow = max(self.rows, 2 * len(self.at)) - len(self.at)
-            self.at = np.concatenate([self.at, np.zeros((grow, self.at.shape[1]), bool)])
-            self.in_op = np.concatenate([self.in_op, np.zeros((grow, *self.in_op.shape[1:]), bool)])
-        return self.row_of[keys]
+        if self.rows > len(self.held):
+            grow = max(self.rows, 2 * len(self.held)) - len(self.held)
+            self.held = np.concatenate([self.held, np.zeros((grow, self.held.shape[1]), bool)])
+        rows = self.row_of[keys]
+        bits &= ~self.held[rows]
+        self.held[rows] |= bits
+        live = bits.any(axis=1)
+        return keys[live], bits[live]
