@@ -248,7 +248,7 @@ class _Search:
         held = np.flatnonzero(self.carried >= 0)
         self.held_left = np.full(self.n_loads, np.inf)
         self.held_left[held] = 3 + onward(left[held] & ~(1 << self.carried[held]), self.carried[held])
-        # at a waypoint: filled as loads are reached (most never are, with the order free)
+        # the same per column of a load's row: filled as loads are reached (most never are, with the order free)
         self._left_at = np.empty((self.n_loads, self.n_columns), np.float32)
         self._left_known = np.zeros(self.n_loads, bool)
 
