@@ -40,9 +40,10 @@ from contextlib import contextmanager
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from .arm_model import ArmModel
 from .plan import PDDL_KINDS
 from .sas import BUSY_KINDS
-from .task import Task, TaskPiece, arm_moves, move_distances
+from .task import Task, TaskPiece
 
 MAX_ANY_ORDER_PARTS = 12
 Bound = float | Callable[[], float]  # a plan counts if it has fewer steps (a callable is asked at every frame)
@@ -99,38 +100,24 @@ def around_in_any_order(task: Task, leader: int, tour: list[tuple], pieces: list
     return _Search(task, leader, tour, pieces, in_order=False).run(shorter_than, deadline)
 
 
-class _Search:
-    """One search's task, as arrays. The follower's loads (delivered: its parts delivered,
-    as bits of `pieces`; carried: the one in its hand, or -1) are numbered: all of them with
-    the order free, those along the order else."""
+class _Search(ArmModel):
+    """One search's task, as arrays: the follower's model (its loads numbered: all of them with
+    the order free, those along the order else) and the leader's tour."""
 
     def __init__(self, task: Task, leader: int, tour: list[tuple], pieces: list[TaskPiece], in_order: bool):
         follower, grid = 1 - leader, task.grid
-        spec = task.arms[follower]
+        super().__init__(task, follower, pieces, in_order)
         self.task, self.tour = task, tour
-        self.pieces = pieces = [p for p in pieces if not p.delivered_at_start]  # (nothing to do for those)
         self.names = (task.arms[leader].name, task.arms[follower].name)
-        self.cells = cells = np.flatnonzero(spec.usable)  # the follower's waypoints, numbered 0..W-1 here
-        number = np.full(grid.n_cells, -1)
-        number[cells] = np.arange(len(cells))
-        self.start = number[grid.flat(spec.start)]
         self.along = along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
         self.n_steps = len(along)  # the leader's steps done: 0..n_steps-1
-        self.possible = all(spec.grip[grid.flat(c)] for p in pieces for c in (p.pick, p.place))
         if not self.possible:
             return
-        m = len(pieces)
-        self.pick_w = np.array([number[grid.flat(p.pick)] for p in pieces], dtype=np.intp)
-        self.place_w = np.array([number[grid.flat(p.place)] for p in pieces], dtype=np.intp)
-        self._number_loads(m, in_order)
         self.possible = self._precedences()
         if not self.possible:
             return
         self.may_wait = may_wait_after(tour)
-        self.moves = np.zeros((len(cells), len(cells)), np.float32)  # [from, to]: a move or a stay
-        own = arm_moves(task.moves, spec)
-        self.moves[number[own[:, 0]], number[own[:, 1]]] = 1
-        np.fill_diagonal(self.moves, 1)
+        cells, number = self.cells, self.number
         free = task.free(0, 1) if leader == 0 else task.free(0, 1).T  # [leader's cell, follower's cell]
         self.clear = free[along][:, cells]  # [leader's steps done, follower's waypoint]
         # where swaps are forbidden, the leader's step from a to b after so many steps, which the
@@ -141,40 +128,9 @@ class _Search:
             a, b = number[along[:-1]], number[along[1:]]
             mirrored = np.flatnonzero((along[:-1] != along[1:]) & (a >= 0) & (b >= 0))
             self.mirror_a[mirrored], self.mirror_b[mirrored] = a[mirrored], b[mirrored]
-        # a state's column: the follower's waypoint, or a phase done of a pick (W + 2 k + phases - 1)
-        # or of a drop (W + 2 m + phases - 1), at the op's waypoint; one matrix product per frame
-        # makes the follower's moves, stays and the ops' second phases
-        W = len(cells)
-        self.n_columns = W + 2 * m + 2
-        self.steps = np.zeros((self.n_columns, self.n_columns), np.float32)
-        self.steps[:W, :W] = self.moves
-        first_phase = W + np.arange(0, 2 * m + 2, 2)
-        self.steps[first_phase, first_phase + 1] = 1
+        # a state's row: the follower's columns (pickplan.arm_model); one matrix product per
+        # frame with self.steps makes the follower's moves, stays and the ops' second phases
         self.clear_at = np.concatenate([self.clear, np.repeat(self.clear[:, self.pick_w], 2, axis=1)], axis=1)
-        self._steps_left_alone(task, spec, in_order)
-
-    def _number_loads(self, m: int, in_order: bool) -> None:
-        """delivered[load], carried[load]; load_of[delivered, carried + 1] -> load (-1: none);
-        after_pick[load, k], the load once part k is picked (-1: it may not be picked next);
-        after_drop[load], once the part in hand is dropped."""
-        if in_order:
-            prefix = (1 << np.arange(m + 1)) - 1  # pieces[:n] delivered
-            delivered = np.concatenate([prefix, prefix[:-1]])
-            carried = np.concatenate([np.full(m + 1, -1), np.arange(m)])
-        else:
-            sets = np.arange(1 << m)
-            free_of = [sets[(sets >> k & 1) == 0] for k in range(m)]
-            delivered = np.concatenate([sets, *free_of])
-            carried = np.concatenate([np.full(1 << m, -1), *(np.full(len(f), k) for k, f in enumerate(free_of))])
-        self.delivered, self.carried = delivered.astype(np.int64), carried.astype(np.intp)
-        self.n_loads = len(delivered)
-        self.load_of = np.full((1 << m, m + 1), -1, np.intp)
-        self.load_of[self.delivered, self.carried + 1] = np.arange(self.n_loads)
-        self.after_pick = np.where((self.carried < 0)[:, None], self.load_of[self.delivered, 1:], -1)
-        self.after_drop = np.full(self.n_loads, -1, np.intp)
-        held = self.carried >= 0
-        self.after_drop[held] = self.load_of[self.delivered[held] | 1 << self.carried[held], 0]
-        self.done = self.load_of[(1 << m) - 1, 0]
 
     def _precedences(self) -> bool:
         """The waits for a part to be picked before a drop onto its waypoint, as tables by
@@ -188,9 +144,6 @@ class _Search:
         risen = {part: i + 1 for i, (kind, phase, part, _) in enumerate(self.tour) if kind == "pick" and phase == 3}
         steps = np.arange(self.n_steps)[:, None]
 
-        def has(k: int) -> np.ndarray:  # [load]: part k delivered
-            return (self.delivered >> k & 1) > 0
-
         self.may_drop = np.broadcast_to(self.carried >= 0, (self.n_steps, self.n_loads)).copy()
         for k, piece in enumerate(self.pieces):
             part = lies_at.get(piece.place)
@@ -200,7 +153,7 @@ class _Search:
             if part in risen:
                 self.may_drop[:, holding] &= steps >= risen[part]
             elif part in own:
-                self.may_drop[:, holding] &= has(own[part])[holding]
+                self.may_drop[:, holding] &= self.has(own[part])[holding]
             else:
                 return False
         self.may_lead = np.ones((self.n_steps, self.n_loads), bool)
@@ -211,66 +164,8 @@ class _Search:
                 continue
             if part not in own:
                 return False
-            self.may_lead[i] = has(own[part]) | (self.carried == own[part])  # (picked: delivered or in hand)
+            self.may_lead[i] = self.has(own[part]) | (self.carried == own[part])  # (picked: delivered or in hand)
         return True
-
-    def _steps_left_alone(self, task: Task, spec, in_order: bool) -> None:
-        """The follower's least steps left alone, nothing in its way, for the bound:
-        to_pick[k, w] and to_place[k, w], the moves from waypoint w to part k's pick and
-        place; idle_left[load, k], the steps from k's pick (k not yet picked, nothing in hand)
-        to the end, inf where k may not be next; held_left[load], from the place of the part
-        in hand (not yet dropped) to the end. With the order given the rest follows it; with
-        the order free it comes from a Held-Karp table: onward[R, k], the least steps from
-        k's place to deliver the set R, one part after another."""
-        m, cells = len(self.pieces), self.cells
-        targets = np.concatenate([cells[self.pick_w], cells[self.place_w]])
-        to = move_distances(task.grid, task.moves[:, ::-1], spec, targets)[:, cells]  # (moves into the targets)
-        self.to_pick, self.to_place = to[:m], to[m:]
-        carry = 2 * 3 + self.to_place[np.arange(m), self.pick_w]  # the pick's three phases, the carry, the drop's
-        between = self.to_pick[:, self.place_w].T  # [k, j]: from k's place to j's pick
-        if in_order:  # after the drop of pieces[n], the rest in order
-            rest = np.append(np.cumsum((between[np.arange(m - 1), np.arange(1, m)] + carry[1:])[::-1])[::-1], 0)
-            onward = lambda left, k: rest[k]  # noqa: E731  (the set left is the order's tail)
-        else:
-            sets, bits = np.arange(1 << m), 1 << np.arange(m)
-            has = (sets[:, None] & bits) > 0  # [set, k]
-            table = np.zeros((1 << m, m))
-            size = has.sum(axis=1)
-            for r in range(1, m + 1):
-                done = sets[size == r]
-                then = np.where(has[done], carry + table[done[:, None] & ~bits, np.arange(m)], np.inf)  # [set, j]
-                table[done] = (then[:, None, :] + between[None]).min(axis=2)
-            onward = lambda left, k: table[left, k]  # noqa: E731
-        left = ((1 << m) - 1) & ~self.delivered  # [load]: the parts not delivered
-        self.idle_left = np.full((self.n_loads, m), np.inf)
-        loads, k = np.nonzero(self.after_pick >= 0)
-        self.idle_left[loads, k] = carry[k] + onward(left[loads] & ~(1 << k), k)
-        held = np.flatnonzero(self.carried >= 0)
-        self.held_left = np.full(self.n_loads, np.inf)
-        self.held_left[held] = 3 + onward(left[held] & ~(1 << self.carried[held]), self.carried[held])
-        # the same per column of a load's row: filled as loads are reached (most never are, with the order free)
-        self._left_at = np.empty((self.n_loads, self.n_columns), np.float32)
-        self._left_known = np.zeros(self.n_loads, bool)
-
-    def left_at(self, loads: np.ndarray) -> np.ndarray:
-        """float [row, column]: the follower's least steps left alone in each state of the
-        rows' loads (at a waypoint, or in a phase of a pick or drop)."""
-        new = np.unique(loads[~self._left_known[loads]])
-        if len(new):
-            W, m = len(self.cells), len(self.pieces)
-            left = np.full((len(new), self.n_columns), np.inf, np.float32)
-            held = self.carried[new] >= 0
-            left[held, :W] = self.to_place[self.carried[new[held]]] + self.held_left[new[held], None]
-            left[held, W + 2 * m] = self.held_left[new[held]] - 1
-            left[held, W + 2 * m + 1] = self.held_left[new[held]] - 2
-            idle = ~held
-            left[idle, :W] = (self.to_pick[None] + self.idle_left[new[idle]][:, :, None]).min(axis=1, initial=np.inf)
-            left[idle, W:W + 2 * m:2] = self.idle_left[new[idle]] - 1
-            left[idle, W + 1:W + 2 * m:2] = self.idle_left[new[idle]] - 2
-            left[new == self.done, :W] = 0
-            self._left_at[new] = left
-            self._left_known[new] = True
-        return self._left_at[loads]
 
     def run(self, shorter_than: Bound, deadline: float | None) -> list[dict] | None:
         if not self.possible:
