@@ -12,8 +12,9 @@ total s (pickplan.solve, scene file to validated plan, wall clock), cpu s (the C
 pickplan and of the planner processes that ran to their end: on a shared machine the
 steadier measure; a portfolio member that was killed is not counted, as its search process
 is no child of pickplan's), peak MB (the largest Fast Downward
-/ SymK process: each reports its own peak; pickplan's own process is not counted), and
-the winning member of a portfolio; for anytime its first plan's makespan and time (first
+/ SymK process: each reports its own peak; pickplan's own process is not counted), pickplan
+MB (the resident memory of the sweep's own process at its highest so far: no case's own
+peak is higher; pickplan's searches in numpy run there), and the winning member of a portfolio; for anytime its first plan's makespan and time (first
 plan, first s). Proven makespans of the same case must agree: the
 summary says so, or names the cases where they do not.
 """
@@ -36,8 +37,8 @@ from pickplan.pipeline import PlanRejected
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from core import DATABASE, machine_info, peak_mb, random_scene, write_results  # noqa: E402  (same instances)
 
-COLUMNS = ("case", "planner", "outcome", "makespan", "proven", "lower bound", "total s", "cpu s", "peak MB", "winner",
-           "first plan", "first s")
+COLUMNS = ("case", "planner", "outcome", "makespan", "proven", "lower bound", "total s", "cpu s", "peak MB",
+           "pickplan MB", "winner", "first plan", "first s")
 
 
 def cpu_s() -> float:
@@ -75,6 +76,7 @@ def run_case(case: str, path: Path, planner: str, args) -> dict:
         "total s": time.perf_counter() - start,
         "cpu s": cpu_s() - cpu_start,
         "peak MB": peak_mb(stats),
+        "pickplan MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "winner": stats.get("winner"),
         "members": stats.get("members"),
         "first plan": first[0][0] if first else None,
@@ -93,7 +95,7 @@ def disagreements(rows: list[dict]) -> list[str]:
 def summary(rows: list[dict], planners: list[str], time_limit: float) -> list[str]:
     """Per planner: cases proven within the limit, and the largest and total time over them."""
     lines = ["| planner | proven | proven within 10 s (wall) | slowest proven s (wall) | slowest proven cpu s | "
-             "peak MB max |", "|---|---|---|---|---|---|"]
+             "peak MB max | pickplan MB max |", "|---|---|---|---|---|---|---|"]
     for planner in planners:
         mine = [r for r in rows if r["planner"] == planner]
         proven = [r for r in mine if r.get("proven")]
@@ -101,7 +103,8 @@ def summary(rows: list[dict], planners: list[str], time_limit: float) -> list[st
         peaks = [r["peak MB"] for r in mine if r.get("peak MB")]
         lines.append(f"| {planner} | {len(proven)}/{len(mine)} | {len(fast)}/{len(mine)} | "
                      f"{fmt(max((r['total s'] for r in proven), default=None))} | "
-                     f"{fmt(max((r['cpu s'] for r in proven), default=None))} | {fmt(max(peaks, default=None))} |")
+                     f"{fmt(max((r['cpu s'] for r in proven), default=None))} | {fmt(max(peaks, default=None))} | "
+                     f"{fmt(max((r['pickplan MB'] for r in mine if 'pickplan MB' in r), default=None))} |")
     return lines
 
 

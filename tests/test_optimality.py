@@ -3,6 +3,8 @@ on small random synthetic cells (every mode, swaps forbidden and allowed)."""
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 import pytest
 
@@ -63,12 +65,13 @@ CASES = [  # (seed, mode, layers, pieces)
 # both by Fast Downward's translator (files) and by pickplan's own grounding (sas), in three of
 # its collision forms: SymK reads the one with axioms, blind A* the one with areas, A* on the
 # per-arm pattern databases (parts only one arm can carry) the one with flags. optimal on the sas route is
-# fast's plan, then A* over the divisions of the parts (pickplan.divisions); on the files
-# route, SymK.
+# split's plan if at the lower bound, then breadth first over the divisions of the parts
+# (pickplan.divisions; optimal-fd: Fast Downward's A* on each division, pickplan.divisions_fd);
+# on the files route, SymK.
 ROUTES = [("substep", "forbid", "files", "optimal"), ("substep", "allow", "files", "optimal"),
           ("joint", "allow", "files", "optimal"), ("joint", "forbid", "files", "optimal"),
           *((("joint", swaps, "sas", planner) for swaps in ("allow", "forbid")
-             for planner in ("optimal", "symk-bd", "blind", "arm-pdbs")))]
+             for planner in ("optimal", "optimal-fd", "symk-bd", "blind", "arm-pdbs")))]
 
 
 @pytest.mark.parametrize("encoding,swaps,via,planner", ROUTES)
@@ -173,31 +176,34 @@ def several_parts_case(tmp_path, seed):
         pytest.skip("a random scene pickplan rejects on its face")
 
 
+@pytest.mark.parametrize("prover", ["divisions", "divisions_fd"])
 @pytest.mark.parametrize("seed", range(6))
-def test_divisions_find_the_optimum_with_no_plan_to_beat(tmp_path, seed):
-    """The division searches alone (no plan from fast to beat) find and prove the optimum."""
+def test_divisions_find_the_optimum_with_no_plan_to_beat(tmp_path, seed, prover):
+    """The division searches alone (no plan from fast to beat) find and prove the optimum,
+    in numpy and with Fast Downward."""
     from pickplan.bounds import division_bounds
-    from pickplan.divisions import prove
-    from pickplan.plan import steps_from_actions
 
+    prove = importlib.import_module(f"pickplan.{prover}").prove
     scene, database, prepared = several_parts_case(tmp_path, seed)
     task = prepared.task
     proof = prove(task, division_bounds(task), None)
     assert proof.proven
     assert proof.makespan == optimal_makespan(scene, database)
     if proof.makespan is not None:
-        assert len(steps_from_actions(task, "joint", proof.actions)) == proof.makespan
+        assert len(proof.steps) == proof.makespan
 
 
-def test_divisions_left_unsettled_prove_nothing(tmp_path):
+@pytest.mark.parametrize("prover,no_memory", [("divisions", 0), ("divisions_fd", 1)])
+def test_divisions_left_unsettled_prove_nothing(tmp_path, prover, no_memory):
     """A search that cannot run (no memory) or is cut off (no time) leaves no proof."""
     from pickplan.bounds import division_bounds
-    from pickplan.divisions import prove
 
+    prove = importlib.import_module(f"pickplan.{prover}").prove
     task = several_parts_case(tmp_path, 0)[2].task
-    for limits in ({"memory_limit_mb": 1}, {"time_limit": 0}):
+    for limits in ({"memory_limit_mb": no_memory}, {"time_limit": 0}):
         proof = prove(task, division_bounds(task), None, **limits)
         assert not proof.proven and proof.stats["unsettled"] > 0, limits
+    assert prove(task, division_bounds(task), None).proven  # (with both)
 
 
 def lone_arm_corridor(tmp_path, length: int, pieces: dict[str, tuple[int, int]]):
@@ -233,6 +239,46 @@ def test_lower_bound_is_the_lone_arms_best_tour_in_the_order_the_parts_allow(tmp
     scene, database = lone_arm_corridor(tmp_path, 7, {"a": (1, 3), "b": (3, 5)})
     assert pickplan.prepare(scene, database).lower_bound == 23
     assert optimal_makespan(scene, database) == 23
+
+
+@pytest.mark.parametrize("prover", ["divisions", "divisions_fd"])
+def test_divisions_prove_that_no_plan_exists_where_the_other_arm_blocks_the_place(tmp_path, prover):
+    """Part a must go to the far end, where the left arm stands for ever (the only waypoint it
+    reaches): the lower bound (the right arm's tour alone) is no proof, the searches are. The
+    numpy searches end once a pass met no bound in its way."""
+    from pickplan.bounds import division_bounds
+
+    scene, database = lone_arm_corridor(tmp_path, 3, {"a": (0, 2)})
+    prepared = pickplan.prepare(scene, database)
+    assert prepared.lower_bound == 8 and optimal_makespan(scene, database) is None
+    proof = importlib.import_module(f"pickplan.{prover}").prove(prepared.task, division_bounds(prepared.task), None)
+    assert proof.proven and proof.makespan is None and proof.steps is None
+    assert pickplan.solve(prepared).outcome == pickplan.Outcome.UNSOLVABLE
+
+
+@pytest.mark.parametrize("prover", ["divisions", "divisions_fd"])
+def test_a_drop_onto_the_other_arms_part_waits_for_its_pick(tmp_path, prover):
+    """A 1 x 5 corridor: only the right arm reaches a (j = 0 -> 2), only the left arm b, which
+    lies at a's place (j = 2 -> 4): the right arm's drop starts once the left arm has risen
+    with b, in the least plan of both searches."""
+    from pickplan.bounds import division_bounds
+
+    db = open_db(nx=1, ny=5)
+    db.reach["right"][0, 3:, 0] = False
+    db.reach["left"][0, :2, 0] = False
+    folder = db.write(tmp_path / "db")
+    path = write_scene(tmp_path / "scene.yaml", folder, mode=1,
+                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
+                             {"name": "left", "start_mm": db.xyz(0, 4, 0)}],
+                       pieces=[{"name": "a", "pick_mm": db.xy(0, 0), "place_mm": db.xy(0, 2)},
+                               {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 4)}])
+    optimum = compare(path)
+    task = pickplan.prepare(path).task
+    proof = importlib.import_module(f"pickplan.{prover}").prove(task, division_bounds(task), None)
+    assert proof.proven and proof.makespan == optimum
+    risen = next(n for n, step in enumerate(proof.steps) if step["left"][:3] == ("pick", 3, "b"))
+    drop = next(n for n, step in enumerate(proof.steps) if step["right"][:3] == ("drop", 1, "a"))
+    assert risen < drop
 
 
 def test_splits_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):

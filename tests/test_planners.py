@@ -111,7 +111,7 @@ def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path,
     # split's plans as its divisions come (which comes first depends on timing), then the optimum
     makespans = [p.makespan for p in reported]
     assert makespans == sorted(set(makespans), reverse=True) and makespans[-2:] == [19, 18]
-    assert [p.planner.engine for p in reported] == ["split"] * (len(reported) - 1) + ["divisions (sas)"]
+    assert [p.planner.engine for p in reported] == ["split"] * (len(reported) - 1) + ["divisions"]
     optimal = pickplan.solve(scene, planner="optimal", time_limit=120)
     assert optimal.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and optimal.plan.makespan == 18
     # optimal wants split's plan only at the lower bound: asked for one that short, split lets the
@@ -130,8 +130,8 @@ TEN_PARTS = {
 }
 
 
-# A random instance of 11 parts (mode 3): optimal proves 65 steps in about 3 s; fast's batches
-# (beyond 10 parts) give 77.
+# A random instance of 11 parts (mode 3): optimal proves 65 steps in about 0.5 s (optimal-fd,
+# with Fast Downward, in about 3 s); fast's batches (beyond 10 parts) give 77.
 ELEVEN_PARTS = {
     "arms": [{"name": "right", "start_mm": [300, 250, 180]}, {"name": "left", "start_mm": [500, 350, 180]}],
     "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
@@ -147,7 +147,7 @@ def test_optimal_cut_short_ends_without_a_plan_and_names_what_keeps_one(tmp_path
     whatever the number of parts): stopped by its time limit long before the proof, it ends
     without a plan (exit 4) and says which planner keeps the best plan found within a limit."""
     path = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **parts)
-    assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--time-limit", "0.5"]) == 4
+    assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--time-limit", "0.1"]) == 4
     assert "--planner anytime keeps the best plan found within the limit" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
@@ -254,7 +254,7 @@ def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed
     scene = write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL)
     fast = pickplan.solve(scene, planner="fast", time_limit=120)
     assert fast.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and fast.plan.makespan == 18
-    assert fast.search.config.startswith("split's plan to beat, then A*"), fast.search.config
+    assert fast.search.config.startswith("split's plan to beat, then breadth first"), fast.search.config
     assert fast.search.stats["plan to beat"] == 19
     monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_S", 0)
     unproven = pickplan.solve(scene, planner="fast", time_limit=120)
@@ -307,12 +307,12 @@ SIX_PARTS = {
 def test_divisions_still_prove_the_optimum_with_few_searches_alive(tmp_path, seed_db, monkeypatch, knob, value):
     """One search alive per core (the others wait to start), or no memory for paused searches
     (each is killed, and its division starts again, deeper, once the others are settled)."""
-    import pickplan.divisions
+    import pickplan.divisions_fd
     from pickplan.bounds import division_bounds
 
-    monkeypatch.setattr(pickplan.divisions, knob, value)
+    monkeypatch.setattr(pickplan.divisions_fd, knob, value)
     task = pickplan.prepare(write_scene(tmp_path / "six.yaml", seed_db, mode=2, **SIX_PARTS)).task
-    proof = pickplan.divisions.prove(task, division_bounds(task), None, memory_limit_mb=2000)
+    proof = pickplan.divisions_fd.prove(task, division_bounds(task), None, memory_limit_mb=2000)
     assert proof.proven and proof.makespan == 41, proof.stats
     if knob == "PARKED_SHARE":
         assert proof.stats["sent back"] > 0, proof.stats
@@ -629,7 +629,7 @@ def test_fast_falls_back_to_lama_where_split_finds_no_plan(tmp_path, monkeypatch
     path = corridor_scene(tmp_path)  # no plan follows split's tours (the test above)
     proven = pickplan.solve(path, planner="fast", time_limit=120)  # a few parts: the division searches plan
     assert proven.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
-    assert proven.search.config.startswith("no plan to beat, then A*"), proven.search.config
+    assert proven.search.config.startswith("no plan to beat, then breadth first"), proven.search.config
     scene = pickplan.load_scene(path)
     assert proven.plan.makespan == optimal_makespan(scene, pickplan.load_database(scene.database))
     monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_PARTS", 0)  # as with many parts: LAMA

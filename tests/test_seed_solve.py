@@ -47,12 +47,15 @@ def test_richer_modes_are_never_slower(optimal_by_mode):
 
 @pytest.mark.parametrize("mode", [1, 2, 4])
 def test_own_grounding_matches_the_translator(optimal_by_mode, seed_db, tmp_path, mode):
-    """The default route (pickplan's SAS grounding) and Fast Downward's translator agree."""
-    assert optimal_by_mode[mode][1].plan.planner.engine.endswith("(sas)")  # the default route
+    """The default (pickplan's own searches in numpy), Fast Downward's A* on pickplan's SAS
+    grounding (optimal-fd) and SymK on Fast Downward's translation of the PDDL agree."""
+    assert optimal_by_mode[mode][1].plan.planner.engine in ("divisions", "split")  # (no planner process)
     scene = write_scene(tmp_path / f"m{mode}.yaml", seed_db, mode=mode, arms=ARMS, pieces=PIECES)
-    translated = pickplan.solve(scene, planner="optimal", via="files")
-    assert translated.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
-    assert translated.plan.makespan == optimal_by_mode[mode][1].plan.makespan
+    for planner, via, engine in (("optimal-fd", "sas", "divisions (fast-downward)"), ("optimal", "files", None)):
+        other = pickplan.solve(scene, planner=planner, via=via)
+        assert other.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
+        assert other.plan.makespan == optimal_by_mode[mode][1].plan.makespan
+        assert engine is None or other.plan.planner.engine in (engine, "split")
 
 
 def test_encodings_agree(optimal_by_mode, seed_db, tmp_path):

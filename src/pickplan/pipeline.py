@@ -108,8 +108,10 @@ def solve(
     planner_start = time.perf_counter()
     head_start = None  # anytime on two arms: fast's plan first (at most half the time), then the race
     two_arms = len(prepared.task.arms) == 2 and prepared.pddl.encoding == "joint"
-    if two_arms and planner in ("optimal", "anytime") and via in ("auto", "sas") and prepared.divisions is not None:
-        return _proven_by_divisions(prepared, time_limit, memory_limit_mb, on_plan, any_head=planner == "anytime")
+    if two_arms and planner in ("optimal", "optimal-fd", "anytime") and via in ("auto", "sas") and \
+            prepared.divisions is not None:
+        return _proven_by_divisions(prepared, time_limit, memory_limit_mb, on_plan, any_head=planner == "anytime",
+                                    fast_downward=planner == "optimal-fd")
     # (split runs no planner, so on the files route anytime's first plans come from it too, long
     # before the translator has finished for the race's)
     if two_arms and (planner == "fast" or planner == "anytime" and via in ("auto", "sas", "files")):
@@ -258,14 +260,18 @@ def _split_or_none(prepared: Prepared, time_limit: float | None, divisions_tried
 def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None,
                          on_plan: Callable[[Plan], None] | None = None, head: Solution | None = None,
                          proof_limit: float | None = None, started: float | None = None,
-                         any_head: bool = True) -> Solution:
+                         any_head: bool = True, fast_downward: bool = False) -> Solution:
     """--planner optimal and anytime on two arms: a plan to beat (at most half the time), then
-    the division searches of pickplan.divisions prove it optimal or find the optimum. The plan
-    to beat is fast's (any_head: anytime), or split's only if it is as short as the lower bound
-    (optimal); `head`: fast's plan, if at hand (--planner fast), and `started` when its
-    planning began. on_plan gets the plan to beat and every shorter one, checked.
-    proof_limit: at most so many seconds for the divisions."""
-    from .divisions import prove
+    the division searches of pickplan.divisions (fast_downward: pickplan.divisions_fd, for
+    optimal-fd) prove it optimal or find the optimum. The plan to beat is fast's (any_head:
+    anytime), or split's only if it is as short as the lower bound (optimal); `head`: fast's
+    plan, if at hand (--planner fast), and `started` when its planning began. on_plan gets the
+    plan to beat and every shorter one, checked. proof_limit: at most so many seconds for the
+    divisions."""
+    if fast_downward:
+        from .divisions_fd import prove
+    else:
+        from .divisions import prove
 
     started = time.perf_counter() if started is None else started
     # The proof does not need fast's plan (a division search starts only once the f limit
@@ -287,14 +293,14 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     to_beat = head.plan.makespan if head.plan is not None else None
     timings = dict(prepared.timings)
 
+    engine, module = ("divisions (fast-downward)", "pickplan.divisions_fd") if fast_downward else \
+        ("divisions", "pickplan.divisions")
+
     def info(config: str, stats: dict) -> PlannerInfo:
-        return PlannerInfo(engine="divisions (sas)", config=config, time_s=round(time.perf_counter() - started, 3),
-                           stats=stats)
+        return PlannerInfo(engine=engine, config=config, time_s=round(time.perf_counter() - started, 3), stats=stats)
 
-    def better(actions: list[str]) -> None:
-        on_plan(_checked_plan(prepared, actions, False, info("A* on a division of the parts (pickplan.divisions)",
-                                                             {}), {}))
-
+    def better(steps: list[dict]) -> None:
+        on_plan(_checked_steps(prepared, steps, info(f"a plan of the division searches ({module})", {}), {}))
     beat = "no plan" if head.plan is None else f"fast's plan ({head.search.engine})" if own and any_head else \
         f"{head.search.engine}'s plan"
     if head.plan is not None and head.plan.optimal:  # as short as the lower bound: nothing to search
@@ -307,14 +313,16 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
                       better if on_plan is not None else None)
         unfinished = f", unfinished after {limit:.3g} s" if proof.out_of_time else "" if proof.proven else \
             ", unfinished"
-        config = (f"{beat} to beat, then A* on per-arm pattern databases over {proof.stats['searched']} of "
-                  f"{proof.stats['divisions']} divisions of the parts (pickplan.divisions){unfinished}")
+        searched = f"{proof.stats['searched']} of {proof.stats['divisions']} divisions of the parts"
+        config = (f"{beat} to beat, then A* on per-arm pattern databases over {searched} ({module}){unfinished}"
+                  if fast_downward else f"{beat} to beat, then breadth first over both arms' states in "
+                  f"{proof.stats['passes']} pass{'es' * (proof.stats['passes'] != 1)} over {searched} ({module}){unfinished}")
         stats = proof.stats | {"plan to beat": to_beat}
     stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # the plan to beat's planners' and the divisions'
     elapsed = time.perf_counter() - started
     timings["planner_s"] = elapsed
-    if proof is not None and proof.actions is not None:
-        plan = _checked_plan(prepared, proof.actions, proof.proven, info(config, stats), timings)
+    if proof is not None and proof.steps is not None:
+        plan = _checked_steps(prepared, proof.steps, info(config, stats), timings, proof.proven)
     elif head.plan is not None:  # already checked: it only gains the proof
         plan = head.plan.model_copy(update={"optimal": head.plan.optimal or proof.proven,
                                             "planner": info(config, stats)})
@@ -323,8 +331,7 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
     timed_out = time_limit is not None and elapsed >= time_limit
     outcome = solved(plan) or (Outcome.UNSOLVABLE if proof.proven else Outcome.TIMEOUT if timed_out else
                                Outcome.NO_PLAN)
-    search = SearchResult(outcome, proof.actions if proof else None, "divisions (sas)", config, elapsed, stats,
-                          proof.log if proof else head.search.log)
+    search = SearchResult(outcome, None, engine, config, elapsed, stats, proof.log if proof else head.search.log)
     return Solution(outcome, plan, prepared, search, timings)
 
 

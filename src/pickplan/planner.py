@@ -139,14 +139,20 @@ class PlannerConfig:
 
 PLANNERS = {p.name: p for p in (
     # On two arms (joint encoding, sas route) with at most 12 parts pickplan.pipeline.solve proves
-    # the optimum division by division instead (pickplan.divisions): split's plan if it is at the
-    # lower bound, else A* on per-arm pattern databases over the divisions of the parts.
+    # the optimum over the divisions of the parts instead (pickplan.divisions): split's plan if it is
+    # at the lower bound, else breadth-first searches over both arms' states in numpy.
     # Elsewhere SymK, whose time on one task swings 3x with the variable order its BDD
     # ordering starts from (docs/benchmarks.md): the two cores run two orders.
     PlannerConfig("optimal", "proves the least makespan: on two arms (up to 12 parts) split's plan if it is as "
-                  "short as the lower bound, else A* over the divisions of the parts between the arms; otherwise "
+                  "short as the lower bound, else breadth-first searches over the divisions of the parts between "
+                  "the arms; otherwise "
                   "symbolic bidirectional search (SymK) from two variable orders side by side, the first proof "
                   "wins", ("symk-bd", "symk-bd-pre")),
+    # optimal with Fast Downward's A* on each division's task in place of pickplan's own search
+    # (pickplan.divisions_fd: the reference the tests hold pickplan.divisions to).
+    PlannerConfig("optimal-fd", "proves the least makespan as optimal does, on two arms (up to 12 parts) with "
+                  "Fast Downward's A* on per-arm pattern databases over the divisions of the parts (several "
+                  "times slower; the reference); otherwise as optimal", ("symk-bd", "symk-bd-pre")),
     # optimal's SymK pair on every route, for a side-by-side comparison with the division searches.
     PlannerConfig("optimal-symk", "proves the least makespan: symbolic bidirectional search (SymK) from two "
                   "variable orders side by side, the first proof wins", ("symk-bd", "symk-bd-pre")),
