@@ -169,6 +169,7 @@ class DivisionSearch:
         self.starts = np.array([(first.offset[n] + one.start_state) * self.width + second.offset[n] + other.start_state
                                 for n, (one, other) in enumerate(zip(first.models, second.models))], np.int64)
         self.states = 0  # searched by the last run
+        self.states_of = np.zeros(len(self.divisions), np.int64)  # the same per division searched
         self.cut = False  # whether the last run dropped a state for the bound (else it searched all there is)
         self.peak_bytes = 0  # the most the last run held: the arms' steps, the states searched, a step's ways
 
@@ -186,6 +187,7 @@ class DivisionSearch:
         seen.add(keys)
         frames = [keys]  # frame t: the states t steps reach and no fewer
         self.states, self.cut, self.peak_bytes = len(keys), False, 0
+        self.states_of[:] = 1
         fixed = first.n_bytes + second.n_bytes
         while len(keys):
             a, b = np.divmod(keys, self.width)
@@ -207,6 +209,7 @@ class DivisionSearch:
             seen.add(keys)
             frames.append(keys)
             self.states += len(keys)
+            self.states_of += np.bincount(first.division[keys // self.width], minlength=len(self.divisions))
         return None
 
     def _step(self, a: np.ndarray, b: np.ndarray, t: int, limit: float) -> tuple[np.ndarray, int]:

@@ -13,9 +13,9 @@ both arms' states, in numpy and scipy.sparse), each pass for a plan of fewer ste
 whose bound is below `shorter`, the searches stopping at the bound's frame. A pass that
 finds nothing shows that no plan has fewer than `shorter` steps; so the first plan found
 is the least (it has shorter - 1 steps), and a plan to beat (U steps) is the least once the
-pass for U has found none. The passes are split between the cores (threads; each pass's
-divisions dealt out in the order of their bounds), and when one finds a plan the others
-stop.
+pass for U has found none. Each pass is split between the cores (threads; its divisions
+dealt out by the states each searched in the pass before), and when one finds a plan the
+others stop.
 
 Each pass searches again what the last one did, and more: one more step of room for the
 arms' interference (on the sweep's hardest instance, 3/10/2, each pass about 1.7 times the
@@ -80,10 +80,11 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
         return models[(arm, parts)]
 
     steps, out_of_time = None, False
+    work: dict[int, int] = {}  # division -> the states its last pass searched
     shorter = int(bounds[order[0]]) + 1 if order else best
     while shorter <= best:
         in_pass = [d for d in order if bounds[d] < shorter]
-        groups = [in_pass[k::parallel] for k in range(min(parallel, len(in_pass)))]
+        groups = _groups(in_pass, work, parallel)
         found: list[tuple[int, list[dict]]] = []
 
         def search(group: list[int]) -> DivisionSearch:
@@ -103,6 +104,8 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
         stats["passes"] += 1
         stats["searched"] = len(in_pass)
         stats["states"] += sum(p.states for p in passes)
+        for group, pass_ in zip(groups, passes):
+            work.update(zip(group, pass_.states_of.tolist()))
         peak = sum(p.peak_bytes for p in passes) / 2 ** 20  # (the passes' searches run side by side)
         stats["search_arrays_mb"] = round(max(stats.get("search_arrays_mb", 0), peak), 1)
         if found:
@@ -117,3 +120,16 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
     makespan = None if best == float("inf") else int(best)
     return DivisionProof(steps, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats,
                          out_of_time=out_of_time)
+
+
+def _groups(divisions: list[int], work: dict[int, int], parallel: int) -> list[list[int]]:
+    """The divisions dealt out to `parallel` searches of about the same work: each pass
+    searches about the same multiple of what the last did (new divisions, little), so the
+    largest first, each to the search with the least so far."""
+    groups: list[list[int]] = [[] for _ in range(min(parallel, len(divisions)))]
+    load = [0] * len(groups)
+    for d in sorted(divisions, key=lambda d: -work.get(d, 1)):
+        least = load.index(min(load))
+        groups[least].append(d)
+        load[least] += work.get(d, 1)
+    return groups
