@@ -1,0 +1,62 @@
+"""Where optimal's time goes on one instance of the sweep: its phases, and each pass of the
+division searches (pickplan.divisions) with the divisions and states it searched.
+
+    python benchmarks/passes.py 3/10/2
+
+The case is mode/parts/seed of benchmarks/sweep.py's instances (--seed as there). Each pass
+runs one search per core side by side: a row per search, its bound (plans shorter than it),
+its divisions, its states and its wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import pickplan
+import pickplan.divisions
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from core import DATABASE, random_scene  # noqa: E402  (the sweep's instances)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("case", help="mode/parts/seed, as benchmarks/sweep.py names its cases")
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args()
+    mode, parts, seed = map(int, args.case.split("/"))
+    db = pickplan.load_database(DATABASE)
+    scene = random_scene(db, parts, np.random.default_rng([args.seed, parts, seed])).model_copy(update={"mode": mode})
+
+    searches = []
+    run = pickplan.divisions.DivisionSearch.run
+
+    def timed(search, shorter_than, deadline=None):  # each search of a pass, as it ends
+        start, bound = time.perf_counter(), shorter_than()
+        try:
+            return run(search, shorter_than, deadline)
+        finally:
+            searches.append((bound, len(search.divisions), search.states, time.perf_counter() - start))
+
+    pickplan.divisions.DivisionSearch.run = timed
+    start = time.perf_counter()
+    prepared = pickplan.prepare(scene, db)
+    prepare_s = time.perf_counter() - start
+    solution = pickplan.solve(prepared)
+    total_s = time.perf_counter() - start
+    print(f"{args.case}: {solution.outcome.value}, makespan {solution.plan.makespan if solution.plan else None}, "
+          f"lower bound {prepared.lower_bound}; prepare {prepare_s:.2f} s, solve {total_s - prepare_s:.2f} s "
+          f"(timings {', '.join(f'{k} {v:.2f}' for k, v in solution.timings.items())})")
+    print(f"stats: {solution.search.stats}")
+    print("| pass: shorter than | divisions | states | s |\n|---|---|---|---|")
+    for row in searches:
+        print("| " + " | ".join(str(round(x, 3)) for x in row) + " |")
+
+
+if __name__ == "__main__":
+    main()
