@@ -42,8 +42,8 @@ Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.step
 
 class ArmStates(ArmModel):
     """An arm's states (load * n_columns + column) with its parts in any order, and its steps
-    alone as sparse matrices [from, to]: `steps` all but the drops onto a part of the other
-    arm, `gated` those (each waits_for that part: its index in task.pending)."""
+    alone as sparse matrices [from, to]: `state_steps` all but the drops onto a part of the
+    other arm, `gated_steps` those (each waits_for that part: its index in task.pending)."""
 
     def __init__(self, task: Task, arm: int, pieces: list[TaskPiece]):
         super().__init__(task, arm, pieces, in_order=False)
@@ -87,8 +87,8 @@ class ArmStates(ArmModel):
             elif part is not None:
                 waits_for[dropping] = pending.index(part)
         free, gated = allowed & (waits_for < 0), allowed & (waits_for >= 0)
-        self.steps_all = _matrix(np.concatenate([*frm, drop_from[free]]), np.concatenate([*to, drop_to[free]]), n)
-        self.gated = _matrix(drop_from[gated], drop_to[gated], n)
+        self.state_steps = _matrix(np.concatenate([*frm, drop_from[free]]), np.concatenate([*to, drop_to[free]]), n)
+        self.gated_steps = _matrix(drop_from[gated], drop_to[gated], n)
         self.waits_for = np.full(n, -1)
         self.waits_for[drop_from[gated]] = waits_for[gated]
         # bits of task.pending: the parts of its own it has picked (delivered or in hand)
@@ -138,8 +138,8 @@ class _Stack:
         self.waypoint = np.where(self.column < np.repeat([len(m.cells) for m in models], sizes), self.column, -1)
         self.number = np.stack([m.number for m in models])  # [division, flat cell] -> its waypoint (-1: none)
         self.load = np.concatenate([np.arange(m.n_states) // m.n_columns for m in models])
-        self.steps = sp.block_diag([m.steps_all for m in models], format="csr")
-        self.gated = sp.block_diag([m.gated for m in models], format="csr")
+        self.steps = sp.block_diag([m.state_steps for m in models], format="csr")
+        self.gated = sp.block_diag([m.gated_steps for m in models], format="csr")
 
     @property
     def n_bytes(self) -> int:
