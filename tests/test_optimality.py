@@ -251,9 +251,48 @@ def test_divisions_prove_that_no_plan_exists_where_the_other_arm_blocks_the_plac
     scene, database = lone_arm_corridor(tmp_path, 3, {"a": (0, 2)})
     prepared = pickplan.prepare(scene, database)
     assert prepared.lower_bound == 8 and optimal_makespan(scene, database) is None
-    proof = importlib.import_module(f"pickplan.{prover}").prove(prepared.task, division_bounds(prepared.task), None)
+    prove = importlib.import_module(f"pickplan.{prover}").prove
+    proof = prove(prepared.task, division_bounds(prepared.task), None)
     assert proof.proven and proof.makespan is None and proof.steps is None
+    # with a plan to beat, the searches have a bound (Fast Downward's A* ends "unsolvable
+    # within the bound", exit 13): nothing shorter, proven
+    proof = prove(prepared.task, division_bounds(prepared.task), 12)
+    assert proof.proven and proof.makespan == 12 and proof.steps is None
     assert pickplan.solve(prepared).outcome == pickplan.Outcome.UNSOLVABLE
+
+
+@pytest.mark.parametrize("prover", ["divisions", "divisions_fd"])
+def test_divisions_with_no_division_the_arms_can_deliver_prove_that_no_plan_exists(tmp_path, prover):
+    from pickplan.bounds import division_bounds
+
+    path = trade_places_scene(tmp_path)
+    scene = pickplan.load_scene(path)
+    task = pickplan.build_task(scene, pickplan.load_database(scene.database))
+    assert not np.isfinite(division_bounds(task).bounds).any()
+    proof = importlib.import_module(f"pickplan.{prover}").prove(task, division_bounds(task), None)
+    assert proof.proven and proof.makespan is None and proof.steps is None
+
+
+def test_divisions_keep_the_plan_found_when_the_other_search_then_stops(tmp_path, monkeypatch):
+    """A search that finds nothing in the pass where the other finds the plan, and then runs
+    out of time (or memory): the plan found is still the least, and proven so."""
+    import pickplan.division_search
+    from pickplan.bounds import division_bounds
+    from pickplan.divisions import prove
+
+    task = several_parts_case(tmp_path, 0)[2].task
+    honest = prove(task, division_bounds(task), None)
+    run = pickplan.division_search.DivisionSearch.run
+
+    def stops_late(search, shorter_than, deadline=None):
+        result = run(search, shorter_than, deadline)
+        if result is None and shorter_than() == 0:  # (the other search has found the plan)
+            raise TimeoutError("division search: past the deadline")
+        return result
+
+    monkeypatch.setattr(pickplan.division_search.DivisionSearch, "run", stops_late)
+    proof = prove(task, division_bounds(task), None, parallel=2)
+    assert proof.proven and proof.makespan == honest.makespan and len(proof.steps) == honest.makespan
 
 
 @pytest.mark.parametrize("prover", ["divisions", "divisions_fd"])

@@ -12,9 +12,13 @@ waypoint again with the next load.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .task import Task, TaskPiece, arm_moves, move_distances
+
+Bound = float | Callable[[], float]  # a plan counts if it has fewer steps (a callable is asked at every frame)
 
 
 class ArmModel:

@@ -34,19 +34,17 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
 from contextlib import contextmanager
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from .arm_model import ArmModel
+from .arm_model import ArmModel, Bound
 from .plan import PDDL_KINDS
 from .sas import BUSY_KINDS
 from .task import Task, TaskPiece
 
 MAX_ANY_ORDER_PARTS = 12
-Bound = float | Callable[[], float]  # a plan counts if it has fewer steps (a callable is asked at every frame)
 
 
 class _BlasUsers:

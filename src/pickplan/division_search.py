@@ -27,16 +27,15 @@ divisions searched, and the steps are traced back through the frames.
 
 from __future__ import annotations
 
+import os
 import time
-from collections.abc import Callable
 
 import numpy as np
 import scipy.sparse as sp
 
-from .arm_model import ArmModel
+from .arm_model import ArmModel, Bound
 from .task import Task, TaskPiece
 
-Bound = float | Callable[[], float]  # a plan counts if it has fewer steps (a callable is asked at every frame)
 Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.steps_from_actions gives them
 
 
@@ -156,6 +155,10 @@ class DivisionSearch:
 
     def __init__(self, task: Task, divisions: list[tuple[ArmStates, ArmStates]], max_bytes: int | None = None):
         self.task, self.max_bytes = task, max_bytes
+        self.states = 0  # searched by the last run
+        self.states_of = np.zeros(len(divisions), np.int64)  # the same per division
+        self.cut = False  # whether the last run dropped a state for the bound (else it searched all there is)
+        self.peak_bytes = 0  # the most the last run held: the arms' steps, the states searched, a step's ways
         self.divisions = [d for d, (one, other) in enumerate(divisions) if one.possible and other.possible]
         if not self.divisions:
             return
@@ -168,16 +171,12 @@ class DivisionSearch:
         self.width = second.n_states  # key = first's state * width + second's state
         self.starts = np.array([(first.offset[n] + one.start_state) * self.width + second.offset[n] + other.start_state
                                 for n, (one, other) in enumerate(zip(first.models, second.models))], np.int64)
-        self.states = 0  # searched by the last run
-        self.states_of = np.zeros(len(self.divisions), np.int64)  # the same per division searched
-        self.cut = False  # whether the last run dropped a state for the bound (else it searched all there is)
-        self.peak_bytes = 0  # the most the last run held: the arms' steps, the states searched, a step's ways
 
     def run(self, shorter_than: Bound = float("inf"), deadline: float | None = None) -> tuple[int, list[dict]] | None:
         """(the division, its joint steps: arm name -> (kind, phase, piece, cell after the
         step)) of the least makespan if it is below `shorter_than` (a callable is asked at
         every frame), else None. Raises TimeoutError once time.perf_counter() has passed
-        `deadline`, MemoryError once the search would hold more than max_bytes."""
+        `deadline`, MemoryError once the process holds more than max_bytes (resident)."""
         if not self.divisions:
             return None
         bound = shorter_than if callable(shorter_than) else lambda: shorter_than
@@ -187,46 +186,51 @@ class DivisionSearch:
         seen.add(keys)
         frames = [keys]  # frame t: the states t steps reach and no fewer
         self.states, self.cut, self.peak_bytes = len(keys), False, 0
-        self.states_of[:] = 1
+        self.states_of[:] = 0
+        self.states_of[self.divisions] = 1
         fixed = first.n_bytes + second.n_bytes
         while len(keys):
             a, b = np.divmod(keys, self.width)
             if len(goal := np.flatnonzero(first.goal[a] & second.goal[b])):
                 key = int(keys[goal[0]])
                 return self.divisions[first.division[key // self.width]], self._trace_back(frames, key)
-            if deadline is not None and time.perf_counter() > deadline:
-                raise TimeoutError("division search: past the deadline")
             limit = bound()
             if len(frames) >= limit:
                 self.cut = True
                 return None
-            keys, ways = self._step(a, b, len(frames), limit)
+            if deadline is not None and time.perf_counter() > deadline:
+                raise TimeoutError("division search: past the deadline")
+            if self.max_bytes is not None and _resident_bytes() > self.max_bytes:
+                raise MemoryError("division search: over the memory limit")
+            keys, ways, cut = self._step(a, b, len(frames), limit)
+            self.cut |= cut
             # (the ways a step counts, as a matrix and as arrays: about three copies of 12 bytes each)
             self.peak_bytes = max(self.peak_bytes, fixed + seen.n_bytes + 8 * self.states + 36 * ways)
-            if self.max_bytes is not None and self.peak_bytes > self.max_bytes:
-                raise MemoryError("division search: over the memory limit")
             keys = keys[~seen.holds(keys)]
             seen.add(keys)
             frames.append(keys)
             self.states += len(keys)
-            self.states_of += np.bincount(first.division[keys // self.width], minlength=len(self.divisions))
+            self.states_of[self.divisions] += np.bincount(first.division[keys // self.width],
+                                                          minlength=len(self.divisions))
         return None
 
-    def _step(self, a: np.ndarray, b: np.ndarray, t: int, limit: float) -> tuple[np.ndarray, int]:
+    def _step(self, a: np.ndarray, b: np.ndarray, t: int, limit: float) -> tuple[np.ndarray, int, bool]:
         """The joint states one step reaches from states (a, b) (keys, sorted) in t steps,
-        from which a plan may still end before `limit`; and the number of ways counted."""
+        from which a plan may still end before `limit`; the number of ways counted; whether
+        the bound dropped any."""
         first, second = self.arms
         shape = (first.n_states, second.n_states)
         room = limit - t  # the least steps left alone must be fewer
+        cut = []
 
         def ways(rows, first_steps, second_steps):  # from the states (a, b)[rows]
             # (x^T first_steps)^T second_steps: each product's work goes with its left factor's
             # entries; between them the first arm's states without room go
             xt = sp.csr_matrix((np.ones(int(rows.sum()), np.float32), (b[rows], a[rows])), shape=shape[::-1])
             moved = xt @ first_steps
-            if (no_room := first.left[moved.indices] >= room).any():
-                self.cut = True
-                moved.data[no_room] = 0
+            if (without_room := first.left[moved.indices] >= room).any():
+                cut.append(True)
+                moved.data[without_room] = 0
                 moved.eliminate_zeros()
             return moved.T.tocsr() @ second_steps
 
@@ -252,9 +256,9 @@ class DivisionSearch:
             swapped = (a - first.waypoint[a] + to_q)[swap] * self.width + (b - second.waypoint[b] + to_p)[swap]
             at = np.minimum(np.searchsorted(keys, swapped), len(keys) - 1)
             count[at[keys[at] == swapped]] -= 1  # (one way at most into a state is a swap)
-        no_room = second.left[rb] >= room
-        self.cut |= bool(no_room.any())
-        return keys[(count > 0.5) & ~no_room & self.free[first.cell[ra], second.cell[rb]]], len(keys)
+        without_room = second.left[rb] >= room
+        keep = (count > 0.5) & ~without_room & self.free[first.cell[ra], second.cell[rb]]
+        return keys[keep], len(keys), bool(cut) or bool(without_room.any())
 
     def _trace_back(self, frames: list[np.ndarray], key: int) -> list[dict]:
         """The steps from the start to state `key` of the last frame: one frame back at a
@@ -293,6 +297,15 @@ class DivisionSearch:
         return int(i[hits[0]]) * self.width + int(j[hits[0]])
 
 
+def _resident_bytes() -> int:
+    """The memory this process holds now (Linux; 0 where /proc is not there)."""
+    try:
+        with open("/proc/self/statm") as statm:
+            return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
 class _Seen:
     """The joint states searched: per pair of loads (of one division) reached, a block of bits
     [the first arm's column, the second arm's]; a look-up is two gathers."""
@@ -321,9 +334,11 @@ class _Seen:
 
     def add(self, keys: np.ndarray) -> None:
         pair, ca, cb = self._where(keys)
-        self.block_of[pair[self.block_of[pair] < 0]] = -2  # (marks the pairs new here, each once)
-        new = np.flatnonzero(self.block_of == -2)
-        if len(new):
+        fresh = pair[self.block_of[pair] < 0]  # the keys' pairs without a block yet, with repeats
+        if len(fresh):  # each pair once: the repeat whose mark stays (whichever it is)
+            mark = -2 - np.arange(len(fresh))
+            self.block_of[fresh] = mark
+            new = fresh[self.block_of[fresh] == mark]
             self.block_of[new] = self.n_blocks + np.arange(len(new))
             self.n_blocks += len(new)
             if self.n_blocks > len(self.blocks):

@@ -18,18 +18,20 @@ dealt out by the states each searched in the pass before), and when one finds a 
 others stop.
 
 Each pass searches again what the last one did, and more: one more step of room for the
-arms' interference (on the sweep's hardest instance, 3/10/2, each pass about 1.7 times the
-states of the one before: docs/benchmarks.md, session 12). Fast Downward's A* on each
+arms' interference (on the sweep's hardest instance, 3/10/2, the last passes 2.5-2.7 times
+the states of the one before: docs/benchmarks.md, session 12). The memory limit is on
+pickplan's own process (resident), as the searches run in it. Fast Downward's A* on each
 division's task, in step through the f layers, is pickplan.divisions_fd (`--planner
-optimal-fd`): the same proofs, several times slower; the tests hold the two to the same
-optima.
+optimal-fd`): the same proofs, about twice as slow on the sweep; the tests hold the two to
+the same optima.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -61,15 +63,15 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
           parallel: int | None = None) -> DivisionProof:
     """Search the divisions for a plan shorter than `to_beat` (steps; None: any plan) as the
     module text says. on_plan(steps) is called with the plan found, if any. A pass that runs
-    past the time limit, or whose searches would take more than the memory limit, leaves
-    the proof unsettled."""
+    past the time limit, or during which pickplan's process holds more than the memory limit
+    (resident), leaves the proof unsettled."""
     started = time.perf_counter()
     deadline = None if time_limit is None else started + time_limit
     bounds = divisions.bounds
     order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], divisions.tours[:, d].sum()))
     best = float("inf") if to_beat is None else to_beat
     parallel = parallel or cores()
-    budget = None if memory_limit_mb is None else memory_limit_mb * 2 ** 20 // parallel
+    max_bytes = None if memory_limit_mb is None else memory_limit_mb * 2 ** 20
     stats = {"divisions": len(order), "searched": 0, "unsettled": 0, "passes": 0, "states": 0}
     models: dict[tuple, ArmStates] = {}
 
@@ -81,45 +83,70 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
 
     steps, out_of_time = None, False
     work: dict[int, int] = {}  # division -> the states its last pass searched
-    shorter = int(bounds[order[0]]) + 1 if order else best
-    while shorter <= best:
+    shorter = int(bounds[order[0]]) + 1 if order else None  # (None: no division lets the arms deliver)
+    while shorter is not None and shorter <= best:
         in_pass = [d for d in order if bounds[d] < shorter]
-        groups = _groups(in_pass, work, parallel)
-        found: list[tuple[int, list[dict]]] = []
-
-        def search(group: list[int]) -> DivisionSearch:
-            pass_ = DivisionSearch(task, [(model(0, d), model(1, d)) for d in group], budget)
-            result = pass_.run(lambda: 0 if found else shorter, deadline)
-            if result is not None:
-                found.append((group[result[0]], result[1]))
-            return pass_
-
+        groups = [[(d, model(0, d), model(1, d)) for d in group] for group in _groups(in_pass, work, parallel)]
+        stats["searched"] = len(in_pass)
         try:
-            with ThreadPoolExecutor(len(groups)) as pool:
-                passes = list(pool.map(search, groups))
+            steps, searches = _run_pass(task, groups, shorter, deadline, max_bytes)
         except (TimeoutError, MemoryError) as stopped:
             out_of_time = isinstance(stopped, TimeoutError)
-            stats["unsettled"] = len(in_pass)
+            stats["unsettled"] = int(sum(bounds[d] < best for d in order))
             break
         stats["passes"] += 1
-        stats["searched"] = len(in_pass)
-        stats["states"] += sum(p.states for p in passes)
-        for group, pass_ in zip(groups, passes):
-            work.update(zip(group, pass_.states_of.tolist()))
-        peak = sum(p.peak_bytes for p in passes) / 2 ** 20  # (the passes' searches run side by side)
+        for group, search in zip(groups, searches):
+            if search is not None:
+                stats["states"] += search.states
+                work.update(zip([d for d, *_ in group], search.states_of.tolist()))
+        searches = [search for search in searches if search is not None]
+        peak = sum(search.peak_bytes for search in searches) / 2 ** 20  # (the searches of a pass run side by side)
         stats["search_arrays_mb"] = round(max(stats.get("search_arrays_mb", 0), peak), 1)
-        if found:
-            steps = found[0][1]
+        if steps is not None:
             best = len(steps)
             if on_plan is not None:
                 on_plan(steps)
             break
-        if len(in_pass) == len(order) and not any(p.cut for p in passes):
+        if len(in_pass) == len(order) and not any(search.cut for search in searches):
             break  # every division searched to its end, the bound in the way of none: no plan at all
         shorter += 1
     makespan = None if best == float("inf") else int(best)
     return DivisionProof(steps, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats,
                          out_of_time=out_of_time)
+
+
+def _run_pass(task: Task, groups: list[list[tuple[int, ArmStates, ArmStates]]], shorter: int,
+              deadline: float | None, max_bytes: int | None) -> tuple[list[dict] | None, list[DivisionSearch | None]]:
+    """One pass: a search of each group's divisions for a plan of fewer than `shorter` steps,
+    side by side (threads). The first plan found stops the others, and so does an error in
+    one (raised once all have stopped, unless a plan was found) or an interrupt. The plan
+    (of the lowest-numbered division, if two searches found one at once) and each group's
+    search (None where it stopped with an error after the plan was found)."""
+    stop = threading.Event()
+    found: list[tuple[int, list[dict]]] = []
+
+    def search(group) -> DivisionSearch:
+        divisions = [d for d, *_ in group]
+        search = DivisionSearch(task, [(one, other) for _, one, other in group], max_bytes)
+        try:
+            result = search.run(lambda: 0 if stop.is_set() else shorter, deadline)
+        except BaseException:
+            stop.set()  # (the others stop too; the error is raised once all have)
+            raise
+        if result is not None:
+            found.append((divisions[result[0]], result[1]))
+            stop.set()
+        return search
+
+    with ThreadPoolExecutor(len(groups)) as pool:
+        futures = [pool.submit(search, group) for group in groups]
+        try:
+            wait(futures)
+        finally:  # (an interrupt: the searches stop at their next frame)
+            stop.set()
+    if found:
+        return min(found, key=lambda plan: plan[0])[1], [f.result() if f.exception() is None else None for f in futures]
+    return None, [f.result() for f in futures]
 
 
 def _groups(divisions: list[int], work: dict[int, int], parallel: int) -> list[list[int]]:

@@ -1,6 +1,6 @@
 """The least makespan of two arms over the divisions of the parts, with Fast Downward's A*
 on each division's task (`--planner optimal-fd`: pickplan.divisions does the same proofs in
-numpy, several times faster; this is their reference, on the rendered task's SAS form).
+numpy, about twice as fast on the sweep; this is their reference, on the task's SAS form).
 
 A division's task is the joint task in which each part may be picked only by its own arm
 (pickplan.sas.joint_sas, pickers=). On it A* with the maximum of per-arm pattern databases
@@ -173,7 +173,8 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
 
 
 # A search ends settled when it found its division's least plan (below the bound) or showed
-# that there is none below the bound (A* with a bound says "no solution" then, exit 12).
+# that there is none below the bound (A* with a bound says so with exit 13, which
+# PlannerRun.outcome reads as unsolvable for a search that proves optimality).
 _SETTLED = (Outcome.SOLVED_OPTIMALLY, Outcome.UNSOLVABLE)
 
 

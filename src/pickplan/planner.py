@@ -151,8 +151,8 @@ PLANNERS = {p.name: p for p in (
     # optimal with Fast Downward's A* on each division's task in place of pickplan's own search
     # (pickplan.divisions_fd: the reference the tests hold pickplan.divisions to).
     PlannerConfig("optimal-fd", "proves the least makespan as optimal does, on two arms (up to 12 parts) with "
-                  "Fast Downward's A* on per-arm pattern databases over the divisions of the parts (several "
-                  "times slower; the reference); otherwise as optimal", ("symk-bd", "symk-bd-pre")),
+                  "Fast Downward's A* on per-arm pattern databases over the divisions of the parts (about "
+                  "twice as slow; the reference); otherwise as optimal", ("symk-bd", "symk-bd-pre")),
     # optimal's SymK pair on every route, for a side-by-side comparison with the division searches.
     PlannerConfig("optimal-symk", "proves the least makespan: symbolic bidirectional search (SymK) from two "
                   "variable orders side by side, the first proof wins", ("symk-bd", "symk-bd-pre")),
@@ -194,6 +194,7 @@ def planner_config(name: str) -> PlannerConfig:
 _EXIT_CODES = {
     0: Outcome.SOLVED, 1: Outcome.SOLVED, 2: Outcome.SOLVED, 3: Outcome.SOLVED,
     10: Outcome.UNSOLVABLE, 11: Outcome.UNSOLVABLE, 12: Outcome.NO_PLAN,
+    13: Outcome.NO_PLAN,  # "provably unsolvable within the given bound" (A* with bound=, pickplan.divisions_fd)
     20: Outcome.OUT_OF_MEMORY, 22: Outcome.OUT_OF_MEMORY, 24: Outcome.OUT_OF_MEMORY,
     21: Outcome.TIMEOUT, 23: Outcome.TIMEOUT,
 }
@@ -426,7 +427,8 @@ class PlannerRun:
         outcome = _EXIT_CODES.get(self.retval, Outcome.ERROR)
         if outcome == Outcome.NO_PLAN and self.config.proves_optimal:
             # SymK ends an exhausted (complete, unlimited) search with "stopped without finding a
-            # solution", exit 12, where Fast Downward's A* says "provably unsolvable", exit 11
+            # solution", exit 12, where Fast Downward's A* says "provably unsolvable", exit 11; A*
+            # with a bound says exit 13: nothing below the bound
             outcome = Outcome.UNSOLVABLE
         if outcome == Outcome.SOLVED and not has_plan:
             return Outcome.ERROR
