@@ -193,6 +193,21 @@ def test_divisions_find_the_optimum_with_no_plan_to_beat(tmp_path, seed, prover)
         assert len(proof.steps) == proof.makespan
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_divisions_find_the_optimum_when_the_passes_jump(tmp_path, monkeypatch, seed):
+    """Passes that go twice as far beyond the last each time (as where the passes stop
+    growing) still give the least plan: a pass searches every division that could hold a
+    shorter one, and a plan one search finds only lowers the other's bound."""
+    import pickplan.divisions
+    from pickplan.bounds import division_bounds
+
+    monkeypatch.setattr(pickplan.divisions, "SLOW_GROWTH", float("inf"))  # (every pass "grew slowly")
+    scene, database, prepared = several_parts_case(tmp_path, seed)
+    proof = pickplan.divisions.prove(prepared.task, division_bounds(prepared.task), None, parallel=2)
+    assert proof.proven and proof.makespan == optimal_makespan(scene, database)
+    assert proof.makespan is None or len(proof.steps) == proof.makespan
+
+
 @pytest.mark.parametrize("prover,no_memory", [("divisions", 0), ("divisions_fd", 1)])
 def test_divisions_left_unsettled_prove_nothing(tmp_path, prover, no_memory):
     """A search that cannot run (no memory) or is cut off (no time) leaves no proof."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import threading
 
+import numpy as np
 import pytest
 
 import pickplan
@@ -301,6 +302,26 @@ SIX_PARTS = {
         ([400, -250], [600, 150]), ([500, 150], [400, 50]), ([400, 250], [600, -250]),
         ([500, -250], [400, 350]), ([500, -350], [600, -50]), ([500, 450], [600, 50])])],
 }
+
+
+def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):
+    """Two searches side by side in one pass for a plan shorter than 50: the division whose
+    bound is 49 holds a plan of 49 steps, found almost at once; the other (bound 36) holds
+    the optimum, 41, found later. The first plan only lowers the other search's bound."""
+    from pickplan.bounds import division_bounds
+    from pickplan.division_search import ArmStates
+    from pickplan.divisions import _run_pass
+
+    task = pickplan.prepare(write_scene(tmp_path / "six.yaml", seed_db, mode=2, **SIX_PARTS)).task
+    divisions = division_bounds(task)
+    quick, least = (int(np.flatnonzero(divisions.bounds == bound)[0]) for bound in (49, 36))
+
+    def group(d):
+        return [(d, *(ArmStates(task, arm, [p for p, a in zip(divisions.pieces, divisions.arm_of[d]) if a == arm])
+                      for arm in (0, 1)))]
+
+    plan, searches, stopped = _run_pass(task, [group(quick), group(least)], 50, 36, None, None)
+    assert stopped is None and len(plan) == 41
 
 
 @pytest.mark.parametrize("knob,value", [("ALIVE_PER_CORE", 1), ("PARKED_SHARE", 0.0001)])

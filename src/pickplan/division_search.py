@@ -217,7 +217,7 @@ class DivisionSearch:
     def _step(self, a: np.ndarray, b: np.ndarray, t: int, limit: float) -> tuple[np.ndarray, int, bool]:
         """The joint states one step reaches from states (a, b) (keys, sorted) in t steps,
         from which a plan may still end before `limit`; the number of ways counted; whether
-        the bound dropped any."""
+        the bound dropped any (from which a plan could end, given more steps)."""
         first, second = self.arms
         shape = (first.n_states, second.n_states)
         room = limit - t  # the least steps left alone must be fewer
@@ -228,8 +228,9 @@ class DivisionSearch:
             # entries; between them the first arm's states without room go
             xt = sp.csr_matrix((np.ones(int(rows.sum()), np.float32), (b[rows], a[rows])), shape=shape[::-1])
             moved = xt @ first_steps
-            if (without_room := first.left[moved.indices] >= room).any():
-                cut.append(True)
+            left = first.left[moved.indices]
+            if (without_room := left >= room).any():  # (a dead end, left inf, is no cut)
+                cut.append(bool(np.isfinite(left[without_room]).any()))
                 moved.data[without_room] = 0
                 moved.eliminate_zeros()
             return moved.T.tocsr() @ second_steps
@@ -256,9 +257,10 @@ class DivisionSearch:
             swapped = (a - first.waypoint[a] + to_q)[swap] * self.width + (b - second.waypoint[b] + to_p)[swap]
             at = np.minimum(np.searchsorted(keys, swapped), len(keys) - 1)
             count[at[keys[at] == swapped]] -= 1  # (one way at most into a state is a swap)
-        without_room = second.left[rb] >= room
+        left = second.left[rb]
+        without_room = left >= room
         keep = (count > 0.5) & ~without_room & self.free[first.cell[ra], second.cell[rb]]
-        return keys[keep], len(keys), bool(cut) or bool(without_room.any())
+        return keys[keep], len(keys), any(cut) or bool(np.isfinite(left[without_room]).any())
 
     def _trace_back(self, frames: list[np.ndarray], key: int) -> list[dict]:
         """The steps from the start to state `key` of the last frame: one frame back at a

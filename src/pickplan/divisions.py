@@ -9,11 +9,11 @@ picked only by its own arm; and no division's is below its tour bound
 
 The divisions are searched together in passes (pickplan.division_search: breadth first over
 both arms' states, in numpy and scipy.sparse), each pass for a plan of fewer steps than
-`shorter`, one more each pass, from the least bound + 1 on: a pass searches every division
-whose bound is below `shorter`, the searches stopping at the bound's frame. A pass that
-finds nothing shows that no plan has fewer than `shorter` steps; so the first plan found
-is the least (it has shorter - 1 steps), and a plan to beat (U steps) is the least once the
-pass for U has found none. Each pass is split between the cores (threads; its divisions
+`shorter`, from the least bound + 1 on, one step more each pass (more where the passes stop
+growing: SLOW_GROWTH): a pass searches every division whose bound is below `shorter`, all
+of them frame by frame in one search, so the first plan it finds is the least of them all,
+and none outside it is shorter. A pass that finds nothing shows that no plan has fewer than
+`shorter` steps; a plan to beat (U steps) is the least once the pass for U has found none. Each pass is split between the cores (threads; its divisions
 dealt out by the states each searched in the pass before), and when one finds a plan the
 others stop.
 
@@ -40,6 +40,15 @@ from .bounds import Divisions
 from .division_search import ArmStates, DivisionSearch
 from .planner import cores
 from .task import Task
+
+
+# A pass that searched less than this times the states of the one before (the bound barely
+# holds the searches back any more: their states are running out, as where no plan exists)
+# lets the next go twice as far beyond it as the last went (a plan found is the least all the
+# same: a pass searches every division that could hold a shorter one). On the review's
+# corridor where no plan exists (7 parts) the passes went 1.9x, 1.5x, 1.2x, ... 1.0x, 47 of
+# them; on the sweep's instances every pass but the last grew 2.5x or more.
+SLOW_GROWTH = 1.25
 
 
 @dataclass
@@ -83,17 +92,14 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
 
     steps, out_of_time = None, False
     work: dict[int, int] = {}  # division -> the states its last pass searched
-    shorter = int(bounds[order[0]]) + 1 if order else None  # (None: no division lets the arms deliver)
+    searched_last, step = None, 1  # the states of the pass before; how far the next one goes beyond
+    floor = int(bounds[order[0]]) if order else None  # no plan is shorter (None: no division lets the arms deliver)
+    shorter = floor + 1 if order else None
     while shorter is not None and shorter <= best:
         in_pass = [d for d in order if bounds[d] < shorter]
         groups = [[(d, model(0, d), model(1, d)) for d in group] for group in _groups(in_pass, work, parallel)]
         stats["searched"] = len(in_pass)
-        try:
-            steps, searches = _run_pass(task, groups, shorter, deadline, max_bytes)
-        except (TimeoutError, MemoryError) as stopped:
-            out_of_time = isinstance(stopped, TimeoutError)
-            stats["unsettled"] = int(sum(bounds[d] < best for d in order))
-            break
+        found, searches, stopped = _run_pass(task, groups, shorter, floor, deadline, max_bytes)
         stats["passes"] += 1
         for group, search in zip(groups, searches):
             if search is not None:
@@ -102,40 +108,56 @@ def prove(task: Task, divisions: Divisions, to_beat: int | None, time_limit: flo
         searches = [search for search in searches if search is not None]
         peak = sum(search.peak_bytes for search in searches) / 2 ** 20  # (the searches of a pass run side by side)
         stats["search_arrays_mb"] = round(max(stats.get("search_arrays_mb", 0), peak), 1)
-        if steps is not None:
-            best = len(steps)
+        if found is not None:
+            steps, best = found, len(found)
             if on_plan is not None:
                 on_plan(steps)
+        if stopped is not None and (found is None or len(found) > floor):  # (else found is the least anyway)
+            out_of_time = isinstance(stopped, TimeoutError)
+            stats["unsettled"] = int(sum(bounds[d] < best for d in order))
+            break
+        if found is not None:
             break
         if len(in_pass) == len(order) and not any(search.cut for search in searches):
             break  # every division searched to its end, the bound in the way of none: no plan at all
-        shorter += 1
+        if shorter >= best:
+            break  # (none shorter than the plan to beat)
+        searched = sum(search.states for search in searches)
+        step = 2 * step if searched_last and searched < SLOW_GROWTH * searched_last else 1
+        searched_last, floor, shorter = searched, shorter, min(shorter + step, best)
     makespan = None if best == float("inf") else int(best)
     return DivisionProof(steps, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats,
                          out_of_time=out_of_time)
 
 
-def _run_pass(task: Task, groups: list[list[tuple[int, ArmStates, ArmStates]]], shorter: int,
-              deadline: float | None, max_bytes: int | None) -> tuple[list[dict] | None, list[DivisionSearch | None]]:
+def _run_pass(task: Task, groups: list[list[tuple[int, ArmStates, ArmStates]]], shorter: int, floor: int,
+              deadline: float | None, max_bytes: int | None):
     """One pass: a search of each group's divisions for a plan of fewer than `shorter` steps,
-    side by side (threads). The first plan found stops the others, and so does an error in
-    one (raised once all have stopped, unless a plan was found) or an interrupt. The plan
-    (of the lowest-numbered division, if two searches found one at once) and each group's
-    search (None where it stopped with an error after the plan was found)."""
+    side by side (threads), where no plan has fewer than `floor`. A plan found lowers the
+    bound of the other searches to its length (a plan of `floor` steps stops them), and an
+    error in one or an interrupt stops them all. (The least plan found, of the
+    lowest-numbered division among equals; each group's search; the TimeoutError or
+    MemoryError that stopped one, if any, where its search is None.) An interrupt is raised
+    once all have stopped."""
     stop = threading.Event()
-    found: list[tuple[int, list[dict]]] = []
+    lock = threading.Lock()
+    shortest = [shorter]  # the bound: no plan found yet, or the shortest found
+    found: list[tuple[int, int, list[dict]]] = []
 
     def search(group) -> DivisionSearch:
         divisions = [d for d, *_ in group]
         search = DivisionSearch(task, [(one, other) for _, one, other in group], max_bytes)
         try:
-            result = search.run(lambda: 0 if stop.is_set() else shorter, deadline)
+            result = search.run(lambda: 0 if stop.is_set() else shortest[0], deadline)
         except BaseException:
-            stop.set()  # (the others stop too; the error is raised once all have)
+            stop.set()  # (the others stop too)
             raise
         if result is not None:
-            found.append((divisions[result[0]], result[1]))
-            stop.set()
+            with lock:
+                found.append((len(result[1]), divisions[result[0]], result[1]))
+                shortest[0] = min(shortest[0], len(result[1]))
+                if shortest[0] <= floor:
+                    stop.set()
         return search
 
     with ThreadPoolExecutor(len(groups)) as pool:
@@ -144,9 +166,11 @@ def _run_pass(task: Task, groups: list[list[tuple[int, ArmStates, ArmStates]]], 
             wait(futures)
         finally:  # (an interrupt: the searches stop at their next frame)
             stop.set()
-    if found:
-        return min(found, key=lambda plan: plan[0])[1], [f.result() if f.exception() is None else None for f in futures]
-    return None, [f.result() for f in futures]
+    errors = [f.exception() for f in futures if f.exception() is not None]
+    if any(not isinstance(e, (TimeoutError, MemoryError)) for e in errors):
+        raise next(e for e in errors if not isinstance(e, (TimeoutError, MemoryError)))
+    searches = [f.result() if f.exception() is None else None for f in futures]
+    return (min(found)[2] if found else None), searches, (errors[0] if errors else None)
 
 
 def _groups(divisions: list[int], work: dict[int, int], parallel: int) -> list[list[int]]:
