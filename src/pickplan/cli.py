@@ -169,7 +169,7 @@ def _solve(args) -> int:
         else:
             # optimal makes no plan its proof does not need (pickplan.pipeline._proven_by_divisions)
             hint = "; --planner anytime keeps the best plan found within the limit" \
-                if solution.outcome == Outcome.TIMEOUT and args.planner == "optimal" else ""
+                if solution.outcome == Outcome.TIMEOUT and args.planner in ("optimal", "optimal-fd") else ""
             print(f"pickplan: {OUTCOME_TEXT[solution.outcome]} ({solution.search.time_s:.1f} s){hint}", file=sys.stderr)
         return EXIT_BY_OUTCOME[solution.outcome]
     written = write_files(args.out, {"plan.json": plan.to_json(), **pddl_files})

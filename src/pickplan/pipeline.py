@@ -301,6 +301,7 @@ def _proven_by_divisions(prepared: Prepared, time_limit: float | None, memory_li
 
     def better(steps: list[dict]) -> None:
         on_plan(_checked_steps(prepared, steps, info(f"a plan of the division searches ({module})", {}), {}))
+
     beat = "no plan" if head.plan is None else f"fast's plan ({head.search.engine})" if own and any_head else \
         f"{head.search.engine}'s plan"
     if head.plan is not None and head.plan.optimal:  # as short as the lower bound: nothing to search
