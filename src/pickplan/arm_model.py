@@ -80,6 +80,26 @@ class ArmModel:
         """bool [load]: part k delivered."""
         return (self.delivered >> k & 1) > 0
 
+    def picked(self, k: int) -> np.ndarray:
+        """bool [load]: part k picked (delivered or in hand)."""
+        return self.has(k) | (self.carried == k)
+
+    def drops_alone(self, task: Task) -> tuple[np.ndarray, list[str | None]]:
+        """The arm's own precedences of its drops: may_drop[load], a part in hand whose drop
+        may start as far as the arm's own parts go (a part of its own lying at the place is
+        delivered); and for each of its parts, the part of another arm lying at its place
+        (None: none), whose pick the drop waits for."""
+        lies_at = {p.pick: p.name for p in task.pending}
+        own = {p.name: k for k, p in enumerate(self.pieces)}
+        may_drop = self.carried >= 0
+        others: list[str | None] = []
+        for k, piece in enumerate(self.pieces):
+            part = lies_at.get(piece.place)
+            if part in own:
+                may_drop = may_drop & ((self.carried != k) | self.has(own[part]))
+            others.append(None if part in own else part)
+        return may_drop, others
+
     def _steps_left_alone(self, task: Task, spec, in_order: bool) -> None:
         """The arm's least steps left alone, nothing in its way, for the searches' bound:
         to_pick[k, w] and to_place[k, w], the moves from waypoint w to part k's pick and

@@ -142,18 +142,14 @@ class _Search(ArmModel):
         risen = {part: i + 1 for i, (kind, phase, part, _) in enumerate(self.tour) if kind == "pick" and phase == 3}
         steps = np.arange(self.n_steps)[:, None]
 
-        self.may_drop = np.broadcast_to(self.carried >= 0, (self.n_steps, self.n_loads)).copy()
-        for k, piece in enumerate(self.pieces):
-            part = lies_at.get(piece.place)
-            if part is None or part == piece.name:
+        may_drop, others = self.drops_alone(self.task)
+        self.may_drop = np.broadcast_to(may_drop, (self.n_steps, self.n_loads)).copy()
+        for k, part in enumerate(others):
+            if part is None:
                 continue
-            holding = self.carried == k
-            if part in risen:
-                self.may_drop[:, holding] &= steps >= risen[part]
-            elif part in own:
-                self.may_drop[:, holding] &= self.has(own[part])[holding]
-            else:
+            if part not in risen:
                 return False
+            self.may_drop[:, self.carried == k] &= steps >= risen[part]
         self.may_lead = np.ones((self.n_steps, self.n_loads), bool)
         self.may_lead[-1] = False  # (the tour's end)
         for i, (kind, phase, piece, cell) in enumerate(self.tour):
@@ -162,7 +158,7 @@ class _Search(ArmModel):
                 continue
             if part not in own:
                 return False
-            self.may_lead[i] = self.has(own[part]) | (self.carried == own[part])  # (picked: delivered or in hand)
+            self.may_lead[i] = self.picked(own[part])
         return True
 
     def run(self, shorter_than: Bound, deadline: float | None) -> list[dict] | None:

@@ -42,7 +42,8 @@ Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.step
 class ArmStates(ArmModel):
     """An arm's states (load * n_columns + column) with its parts in any order, and its steps
     alone as sparse matrices [from, to]: `state_steps` all but the drops onto a part of the
-    other arm, `gated_steps` those (each waits_for that part: its index in task.pending)."""
+    other arm, `gated_steps` those (each waits_for that part: its index in task.pending);
+    picked_bits, the bits (of task.pending) of its parts it has picked."""
 
     def __init__(self, task: Task, arm: int, pieces: list[TaskPiece]):
         super().__init__(task, arm, pieces, in_order=False)
@@ -74,27 +75,19 @@ class ArmStates(ArmModel):
         # the starts of drops: onto a part of its own once that is delivered, onto one of the
         # other arm's gated on its pick, else free
         pending = [p.name for p in task.pending]
-        lies_at = {p.pick: p.name for p in task.pending}
-        own = {p.name: k for k, p in enumerate(self.pieces)}
+        may_drop, others = self.drops_alone(task)
         drop_from, drop_to = held * C + self.place_w[in_hand], held * C + W + 2 * m
-        allowed = np.ones(len(held), bool)
-        waits_for = np.full(len(held), -1)  # the other arm's part lying at the place
-        for k, piece in enumerate(self.pieces):
-            part, dropping = lies_at.get(piece.place), in_hand == k
-            if part in own:
-                allowed[dropping] &= self.has(own[part])[held[dropping]]
-            elif part is not None:
-                waits_for[dropping] = pending.index(part)
+        allowed = may_drop[held]
+        waits_for = np.array([-1 if part is None else pending.index(part) for part in others], int)[in_hand] \
+            if m else np.zeros(0, int)  # the other arm's part lying at the place
         free, gated = allowed & (waits_for < 0), allowed & (waits_for >= 0)
         self.state_steps = _matrix(np.concatenate([*frm, drop_from[free]]), np.concatenate([*to, drop_to[free]]), n)
         self.gated_steps = _matrix(drop_from[gated], drop_to[gated], n)
         self.waits_for = np.full(n, -1)
         self.waits_for[drop_from[gated]] = waits_for[gated]
-        # bits of task.pending: the parts of its own it has picked (delivered or in hand)
-        bits = np.array([1 << pending.index(p.name) for p in self.pieces], np.int64)
-        picked = (self.delivered[:, None] >> np.arange(m) & 1) > 0
-        picked[held, in_hand] = True
-        self.picked = np.repeat(picked @ bits if m else np.zeros(self.n_loads, np.int64), C)
+        # bits of task.pending: the parts of its own it has picked
+        bits = [self.picked(k).astype(np.int64) << pending.index(p.name) for k, p in enumerate(self.pieces)]
+        self.picked_bits = np.repeat(np.sum(bits, axis=0, dtype=np.int64) if m else np.zeros(self.n_loads, np.int64), C)
 
     def step(self, frm: int, to: int) -> Step:
         """The arm's step from state `frm` to state `to`."""
@@ -133,7 +126,7 @@ class _Stack:
             return np.concatenate([getattr(m, name) for m in models])
 
         self.cell, self.column, self.left, self.goal = (stacked(k) for k in ("cell", "column", "left", "goal"))
-        self.waits_for, self.picked = stacked("waits_for"), stacked("picked")
+        self.waits_for, self.picked_bits = stacked("waits_for"), stacked("picked_bits")
         self.waypoint = np.where(self.column < np.repeat([len(m.cells) for m in models], sizes), self.column, -1)
         self.number = np.stack([m.number for m in models])  # [division, flat cell] -> its waypoint (-1: none)
         self.load = np.concatenate([np.arange(m.n_states) // m.n_columns for m in models])
@@ -236,8 +229,8 @@ class DivisionSearch:
             return moved.T.tocsr() @ second_steps
 
         # the drops that wait for the other arm's pick may start where it has picked
-        may_first = (first.waits_for[a] >= 0) & (second.picked[b] >> np.maximum(first.waits_for[a], 0) & 1 > 0)
-        may_second = (second.waits_for[b] >= 0) & (first.picked[a] >> np.maximum(second.waits_for[b], 0) & 1 > 0)
+        may_first = (first.waits_for[a] >= 0) & (second.picked_bits[b] >> np.maximum(first.waits_for[a], 0) & 1 > 0)
+        may_second = (second.waits_for[b] >= 0) & (first.picked_bits[a] >> np.maximum(second.waits_for[b], 0) & 1 > 0)
         total = ways(np.ones(len(a), bool), first.steps, second.steps)
         if may_first.any():
             total = total + ways(may_first, first.gated, second.steps)
@@ -288,8 +281,8 @@ class DivisionSearch:
         i, j = np.repeat(i, len(j)), np.tile(j, len(i))
         gated_i, gated_j = np.repeat(gated_i, len(gated_j)), np.tile(gated_j, len(gated_i))
         ok = np.isin(i.astype(np.int64) * self.width + j, frame)
-        ok &= ~gated_i | (second.picked[j] >> np.maximum(first.waits_for[i], 0) & 1 > 0)
-        ok &= ~gated_j | (first.picked[i] >> np.maximum(second.waits_for[j], 0) & 1 > 0)
+        ok &= ~gated_i | (second.picked_bits[j] >> np.maximum(first.waits_for[i], 0) & 1 > 0)
+        ok &= ~gated_j | (first.picked_bits[i] >> np.maximum(second.waits_for[j], 0) & 1 > 0)
         if self.swaps_forbidden:
             ok &= ~((first.waypoint[i] >= 0) & (second.waypoint[j] >= 0) & (first.cell[i] == second.cell[b]) &
                     (second.cell[j] == first.cell[a]) & (first.cell[i] != first.cell[a]))
