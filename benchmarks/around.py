@@ -1,12 +1,13 @@
-"""split's plans around a tour: the sweeps of pickplan.around, in the other arm's own order
-and in any order, against A* with the order free (split.reference_around, the search
-split ran before), on the same tours, side by side.
+"""Prioritized planning's plans around a tour: the sweeps of
+pickplan.planners.prioritized.around, in the other arm's own order and in any order, against
+Fast Downward's A* with the order free (tests/reference/around_astar.py, the reference the
+tests hold the sweeps to), on the same tours, side by side.
 
 For every instance of the sweep's sizes (benchmarks/core.py's instances), every one of
-split's candidate divisions and both leaders, where a plan can follow the tour
-(split._leaves_room): the leader's least tour alone, the other arm planned around it by
-the sweep in the order of its own least tour, by the sweep in any order, and by A*, all
-three unbounded:
+prioritized planning's candidate allocations of the parts and both leaders, where a plan can
+follow the tour (prioritized.planner._leaves_room): the leader's least tour alone, the other
+arm planned around it by the sweep in the order of its own least tour, by the sweep in any
+order, and by A*, all three unbounded:
 
     python benchmarks/around.py --parts 8 9 10 --seeds 4
 
@@ -21,32 +22,41 @@ import argparse
 import statistics
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 import pickplan
-from pickplan import split
-from pickplan.around import around_in_any_order, around_in_order, one_blas_thread
-from pickplan.bounds import candidate_divisions
+from pickplan.planners.bounds import candidate_divisions
+from pickplan.planners.fast_downward.configs import CONFIGS
+from pickplan.planners.prioritized import planner as prioritized
+from pickplan.planners.prioritized.around import around_in_any_order, around_in_order, one_blas_thread
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from core import DATABASE, machine_info, random_scene, write_results  # noqa: E402  (same instances)
+from reference.around_astar import reference_around  # noqa: E402  (the tests' reference)
 
-COLUMNS = ("case", "division", "leader", "tour", "in order", "in order s", "any order", "any order s", "A*", "A* s")
+COLUMNS = ("case", "allocation", "leader", "tour", "in order", "in order s", "any order", "any order s", "A*", "A* s")
 
 
 def tours_of(prepared, divisions: int):
-    """(division number, leader, the leader's tour, the other arm's tour) where a plan can follow."""
+    """(allocation number, leader, the leader's tour, the other arm's tour) where a plan can follow."""
     task = prepared.task
     for n, division in enumerate(candidate_divisions(task, divisions, prepared.divisions)):
         parts = [[name for name, arm in division.arm_of.items() if arm == a] for a in (0, 1)]
-        tours = [split._tour(task, a, parts[a]) for a in (0, 1)]
+        tours = [prioritized._tour(task, a, parts[a]) for a in (0, 1)]
         if None in tours:
             continue
         for leader in (0, 1):
-            if split._leaves_room(task, leader, tours[leader], parts[1 - leader]):
+            if prioritized._leaves_room(task, leader, tours[leader], parts[1 - leader]):
                 yield n, leader, tours[leader], tours[1 - leader]
+
+
+def a_star(task, leader: int, tour, time_limit: float):
+    """The reference's plan steps around the tour (None: no plan), its order free."""
+    return reference_around(task, leader, tour, time_limit, None)[0]
 
 
 def main() -> None:
@@ -59,17 +69,22 @@ def main() -> None:
     parser.add_argument("--markdown", type=Path)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    machine = machine_info(divisions=split.DIVISIONS_TRIED, reference_planner=split.REFERENCE_PLANNER)
+    machine = machine_info(allocations=prioritized.DIVISIONS_TRIED, reference=CONFIGS["fd:arm-pdbs"].label)
     db = pickplan.load_database(DATABASE)
 
     rows = []
     print(" | ".join(COLUMNS), flush=True)
-    with one_blas_thread():  # (as split runs the sweep)
+    with one_blas_thread():  # (as prioritized planning runs the sweeps)
         measure(args, db, rows)
     lines = summary(rows)
     print("\n" + "\n".join(lines))
     table = [f"- {k}: `{v}`" for k, v in machine.items()] + ["", *lines, ""]
-    write_results(args, "# split's plans around a tour: the sweeps against A*\n\n" + "\n".join(table), machine, rows)
+    write_results(
+        args,
+        "# prioritized planning's plans around a tour: the sweeps against A*\n\n" + "\n".join(table),
+        machine,
+        rows,
+    )
 
 
 def measure(args, db, rows: list[dict]) -> None:
@@ -79,13 +94,19 @@ def measure(args, db, rows: list[dict]) -> None:
             for mode in args.modes:
                 prepared = pickplan.prepare(scene.model_copy(update={"mode": mode}), database=db)
                 task = prepared.task
-                for division, leader, tour, own in tours_of(prepared, split.DIVISIONS_TRIED):
-                    row = {"case": f"{mode}/{parts}/{seed}", "division": division, "leader": leader, "tour": len(tour)}
-                    order = split._order(task, own)
-                    for name, plan in (("in order", lambda: around_in_order(task, leader, tour, order)),
-                                       ("any order", lambda: around_in_any_order(task, leader, tour, order)),
-                                       ("A*", lambda: split.reference_around(task, leader, tour, args.time_limit,
-                                                                             None)[0])):
+                for division, leader, tour, own in tours_of(prepared, prioritized.DIVISIONS_TRIED):
+                    row = {
+                        "case": f"{mode}/{parts}/{seed}",
+                        "allocation": division,
+                        "leader": leader,
+                        "tour": len(tour),
+                    }
+                    order = prioritized._order(task, own)
+                    for name, plan in (
+                        ("in order", partial(around_in_order, task, leader, tour, order)),
+                        ("any order", partial(around_in_any_order, task, leader, tour, order)),
+                        ("A*", partial(a_star, task, leader, tour, args.time_limit)),
+                    ):
                         start = time.perf_counter()
                         steps = plan()
                         row |= {name: None if steps is None else len(steps), f"{name} s": time.perf_counter() - start}
@@ -97,8 +118,10 @@ def summary(rows: list[dict]) -> list[str]:
     both = [r for r in rows if r["A*"] is not None]
     swept = [r for r in both if r["in order"] is not None]
     ratios = [r["in order"] / r["A*"] for r in swept]
-    times = ", ".join(f"{name} {statistics.median(r[name + ' s'] for r in rows):.3f} / "
-                      f"{max(r[name + ' s'] for r in rows):.3f}" for name in ("in order", "any order", "A*"))
+    times = ", ".join(
+        f"{name} {statistics.median(r[name + ' s'] for r in rows):.3f} / {max(r[name + ' s'] for r in rows):.3f}"
+        for name in ("in order", "any order", "A*")
+    )
     return [
         f"- tours: {len(rows)}; with a plan around them (A*): {len(both)}",
         f"- the sweep in any order gives A*'s makespan (or, as A*, none) on "

@@ -1,12 +1,23 @@
-"""Encodings and planner configurations side by side, in one run, as ratios to the published encoding.
+"""Encodings, routes, planners and engines side by side, in one run, as ratios to the published encoding.
 
 For the same scenes (seeded random instances of the given modes x part counts on the
 published YuMi database, as in core.py, and optionally the published instance), run every
-configuration ENCODING:ROUTE:PLANNER with the same per-run time and memory limits, on the
+configuration ENCODING:ROUTE:RUN with the same per-run time and memory limits, on the
 same machine and planner build, and print one table:
 
     python benchmarks/compare.py --modes 1 2 3 4 --parts 2 4 --published-instance \\
-        --configs published:files:optimal joint:files:optimal joint:sas:optimal --json out.json
+        --configs published:files:optimal joint:auto:optimal joint:sas:allocation-fd --json out.json
+    python benchmarks/compare.py --modes 1 2 --parts 2 \\
+        --configs published:files:fd:blind joint:files:fd:blind joint:sas:fd:blind
+
+ENCODING is one of pickplan.encodings.pddl.ENCODINGS; ROUTE how Fast Downward / SymK read
+the task (sas, files, up; auto: sas for the joint encoding, else files); RUN a planner (what
+a user chooses: optimal, fast, anytime) or an engine (a strategy of
+pickplan.planners.registry.STRATEGIES, or Fast Downward / SymK configurations, comma-separated
+to run side by side: fd:blind, symk:bd,symk:bd-pre). A route other than auto applies only
+to engines that read the task by it: the strategies that run no planner process (allocation,
+prioritized, ...) take auto, and a planner that picks one of them on the case is an error
+row there.
 
 "time x" and "memory x" are how many times less total time and peak memory a row needs than
 the published encoding on the same case (published rows: 1.00). Where the published run hit
@@ -25,13 +36,34 @@ import numpy as np
 import yaml
 
 import pickplan
-from core import DATABASE, machine_info, peak_mb, random_scene, write_results
-from pickplan.pipeline import PlanRejected
+from pickplan.encodings.pddl import ENCODINGS
+from pickplan.planners.base import PlanRejected
+from pickplan.planners.fast_downward.portfolio import ROUTES
+from pickplan.planners.registry import PLANNERS
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from core import DATABASE, Run, engine_name, machine_info, peak_mb, random_scene, write_results  # noqa: E402
 
 BASELINE = "published"
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-COLUMNS = ("case", "encoding", "route", "planner", "outcome", "makespan", "proven optimal", "ground actions",
-           "translate s", "translate CPU s", "search s", "total s", "peak MB", "time x", "memory x")
+COLUMNS = (
+    "case",
+    "encoding",
+    "route",
+    "run",
+    "engine",
+    "outcome",
+    "makespan",
+    "proven optimal",
+    "ground actions",
+    "translate s",
+    "translate CPU s",
+    "search s",
+    "total s",
+    "peak MB",
+    "time x",
+    "memory x",
+)
 LIMITED = {pickplan.Outcome.TIMEOUT.value, pickplan.Outcome.OUT_OF_MEMORY.value}
 
 
@@ -39,20 +71,23 @@ LIMITED = {pickplan.Outcome.TIMEOUT.value, pickplan.Outcome.OUT_OF_MEMORY.value}
 class Config:
     encoding: str
     route: str
-    planner: str
+    run: Run
 
     @classmethod
     def parse(cls, text: str) -> Config:
-        parts = text.split(":")
+        parts = text.split(":", 2)  # an engine may hold colons itself: fd:blind, symk:bd,symk:bd-pre
         if len(parts) != 3:
-            raise argparse.ArgumentTypeError(f"'{text}': expected ENCODING:ROUTE:PLANNER, e.g. joint:sas:optimal")
-        config = cls(*parts)
-        for value, known, what in ((config.encoding, pickplan.pddl.ENCODINGS, "encoding"),
-                                   (config.route, pickplan.planner.ROUTES, "route"),
-                                   (config.planner, pickplan.PLANNERS, "planner")):
+            raise argparse.ArgumentTypeError(f"'{text}': expected ENCODING:ROUTE:RUN, e.g. joint:auto:optimal")
+        encoding, route, name = parts
+        for value, known, what in ((encoding, ENCODINGS, "encoding"), (route, ("auto", *ROUTES), "route")):
             if value not in known:
                 raise argparse.ArgumentTypeError(f"'{text}': unknown {what} '{value}' (known: {', '.join(known)})")
-        return config
+        if name in PLANNERS:
+            return cls(encoding, route, Run("planner", name))
+        try:
+            return cls(encoding, route, Run("engine", engine_name(name)))
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(f"'{text}': {exc}; or a planner: {', '.join(PLANNERS)}") from None
 
 
 def published_instance(parts: int, mode: int) -> pickplan.Scene:
@@ -63,15 +98,24 @@ def published_instance(parts: int, mode: int) -> pickplan.Scene:
 
 
 def run(case: str, scene: pickplan.Scene, db: pickplan.Database, config: Config, args) -> dict:
-    row = {"case": case, "encoding": config.encoding, "route": config.route, "planner": config.planner}
+    row = {"case": case, "encoding": config.encoding, "route": config.route, "run": config.run.name}
     start = time.perf_counter()
     try:
-        sol = pickplan.solve(scene, database=db, planner=config.planner, time_limit=args.time_limit,
-                             memory_limit_mb=args.memory_limit, encoding=config.encoding, via=config.route)
+        sol = pickplan.solve(
+            scene,
+            database=db,
+            time_limit=args.time_limit,
+            memory_limit_mb=args.memory_limit,
+            encoding=config.encoding,
+            via=config.route,
+            **config.run.solve_args,
+        )
     except (PlanRejected, pickplan.InputError) as exc:
+        print(f"{case} {config.encoding}:{config.route}:{config.run.name}: {exc}", file=sys.stderr)
         return row | {"outcome": "error", "error": str(exc), "total s": time.perf_counter() - start}
     stats = sol.search.stats
     return row | {
+        "engine": sol.search.engine,
         "outcome": sol.outcome.value,
         "makespan": sol.plan.makespan if sol.plan else None,
         "proven optimal": "yes" if sol.plan and sol.plan.optimal else ("no" if sol.plan else None),
@@ -90,14 +134,16 @@ def add_ratios(rows: list[dict], memory_limit: int) -> None:
     """time x / memory x of every row against the published row of its case."""
     for row in rows:
         base = next((r for r in rows if r["case"] == row["case"] and r["encoding"] == BASELINE), None)
-        if base is None:
+        if base is None or "error" in (row["outcome"], base["outcome"]):
             continue
         limited = base["outcome"] in LIMITED
         base_time = base["total s"]
         # A killed run's peak is not reported: out of memory means at least the limit.
         base_peak = memory_limit if base["outcome"] == pickplan.Outcome.OUT_OF_MEMORY.value else base.get("peak MB")
-        for key, base_value, value in (("time x", base_time, row.get("total s")),
-                                       ("memory x", base_peak, row.get("peak MB"))):
+        for key, base_value, value in (
+            ("time x", base_time, row.get("total s")),
+            ("memory x", base_peak, row.get("peak MB")),
+        ):
             if base_value is None or not value:
                 row[key] = None
             elif row is base and not limited:
@@ -117,8 +163,10 @@ def fmt(value) -> str:
 def table(rows: list[dict]) -> str:
     cells = [list(COLUMNS)] + [[fmt(r.get(c)) for c in COLUMNS] for r in rows]
     widths = [max(len(line[n]) for line in cells) for n in range(len(COLUMNS))]
-    return "\n".join("  ".join(v.rjust(w) if n > 4 else v.ljust(w) for n, (v, w) in enumerate(zip(line, widths)))
-                     for line in cells)
+    return "\n".join(
+        "  ".join(v.rjust(w) if n > 5 else v.ljust(w) for n, (v, w) in enumerate(zip(line, widths, strict=True)))
+        for line in cells
+    )
 
 
 def markdown(rows: list[dict]) -> str:
@@ -133,23 +181,32 @@ def main() -> None:
     parser.add_argument("--parts", type=int, nargs="+", default=[2, 4])
     parser.add_argument("--instances", type=int, default=1, help="random instances per part count")
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--published-instance", action="store_true",
-                        help="also the authors' instance (examples/published_10parts.yaml, first N parts)")
-    parser.add_argument("--configs", type=Config.parse, nargs="+",
-                        default=[Config.parse(c) for c in ("published:files:optimal", "joint:files:optimal",
-                                                           "joint:sas:optimal")],
-                        help="ENCODING:ROUTE:PLANNER runs per case")
-    parser.add_argument("--time-limit", type=float, default=300, help="seconds per Fast Downward run")
-    parser.add_argument("--memory-limit", type=int, default=4000, help="MB per Fast Downward run")
+    parser.add_argument(
+        "--published-instance",
+        action="store_true",
+        help="also the authors' instance (examples/published_10parts.yaml, first N parts)",
+    )
+    parser.add_argument(
+        "--configs",
+        type=Config.parse,
+        nargs="+",
+        default=[Config.parse(c) for c in ("published:files:optimal", "joint:auto:optimal", "joint:sas:allocation-fd")],
+        help="ENCODING:ROUTE:RUN runs per case (RUN: a planner or an engine)",
+    )
+    parser.add_argument("--time-limit", type=float, default=300, help="seconds of planning per run")
+    parser.add_argument(
+        "--memory-limit", type=int, default=4000, help="MB per run (planner processes and pickplan's own searches)"
+    )
     parser.add_argument("--json", type=Path, help="write the machine description and all rows here")
     parser.add_argument("--markdown", type=Path, help="write the table as Markdown here")
     args = parser.parse_args()
     if not any(c.encoding == BASELINE for c in args.configs):
-        parser.error(f"--configs: include a {BASELINE}:files:PLANNER run, the baseline of the ratios")
+        parser.error(f"--configs: include a {BASELINE}:files:RUN run, the baseline of the ratios")
 
     machine = machine_info(
-        planners={c.planner: pickplan.planner.planner_config(c.planner).label for c in args.configs},
-        limits=f"{args.time_limit:g} s, {args.memory_limit} MB per Fast Downward run")
+        runs={c.run.name: c.run.description for c in args.configs},
+        limits=f"{args.time_limit:g} s, {args.memory_limit} MB per run",
+    )
     db = pickplan.load_database(DATABASE)
     cases = []
     for parts in args.parts:

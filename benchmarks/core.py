@@ -1,13 +1,22 @@
 """Benchmark the core pipeline on random instances of the published YuMi database.
 
 For each navigation mode and part count, solve seeded random instances and record the
-time of every phase, the ground actions, the peak memory and the outcome:
+time of every phase, the ground actions, the peak memory and the outcome, by every route
+to Fast Downward / SymK given (--via), side by side:
 
     python benchmarks/core.py --modes 1 2 --parts 2 --time-limit 60 --markdown out.md
+    python benchmarks/core.py --modes 1 4 --parts 2 4 --via sas files --engine fd:blind
+
+--planner names what a user chooses (optimal, fast, anytime), --engine a strategy or Fast
+Downward / SymK configurations instead (pickplan.planners.registry); the routes apply to the
+engines that read the task by them (Fast Downward / SymK configurations and the strategies
+that run them), so route comparisons name such an engine.
 
 A random instance puts both arms at reachable, collision-free bottom-layer (Z = 180)
 waypoints and gives each part distinct pick and place cells that one arm can serve.
 Instance (parts, n) is the same for every mode, so the modes compare like with like.
+This module also holds what the other benchmarks share: the instances, the machine
+description, and the --planners / --engines arguments of the scripts that compare them.
 """
 
 from __future__ import annotations
@@ -20,20 +29,40 @@ import platform
 import shlex
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 import pickplan
-from pickplan.pipeline import PlanRejected
-from pickplan.scene import ComputedDatabase, SeedCsvDatabase
+from pickplan.errors import InputError
+from pickplan.planners.base import PlanRejected
+from pickplan.planners.fast_downward.configs import portfolio_configs
+from pickplan.planners.fast_downward.portfolio import ROUTES
+from pickplan.planners.registry import CHOICES, PLANNERS, STRATEGIES
+from pickplan.scene.scene import ComputedDatabase, PublishedDatabase
 
-SEED_DB = Path(os.environ.get("PICKPLAN_SEED_DB", Path(__file__).resolve().parents[2] / "shared/reference/seed-db"))
-DATABASE = SeedCsvDatabase(kind="seed-csv", joints=SEED_DB / "db_joint_cfg.csv", collision=SEED_DB / "db_collision.csv")
+DATABASE = PublishedDatabase(kind="published")  # shipped with pickplan; PICKPLAN_SEED_DB names another folder
 ARMS = ("right", "left")
 MIN_DISTANCE_MM = 50.0
-COLUMNS = ("case", "encoding", "route", "planner", "outcome", "makespan", "ground actions", "render s", "UP parse s", "ground s", "translate s",
-           "search s", "decode s", "validate s", "total s", "peak MB")
+COLUMNS = (
+    "case",
+    "encoding",
+    "route",
+    "run",
+    "outcome",
+    "makespan",
+    "ground actions",
+    "render s",
+    "UP parse s",
+    "ground s",
+    "translate s",
+    "search s",
+    "decode s",
+    "validate s",
+    "total s",
+    "peak MB",
+)
 
 
 def random_scene(db: pickplan.Database, parts: int, rng: np.random.Generator) -> pickplan.Scene:
@@ -58,10 +87,14 @@ def random_scene(db: pickplan.Database, parts: int, rng: np.random.Generator) ->
             "database": DATABASE.model_dump(),
             "min_distance_mm": MIN_DISTANCE_MM,
             "mode": 1,
-            "arms": [{"name": a, "start_mm": xy(c) + [float(grid.zs_mm[0])]}
-                     for a, c in zip(ARMS, starts[rng.integers(len(starts))])],
-            "pieces": [{"name": f"p{n}", "pick_mm": xy(p), "place_mm": xy(q)}
-                       for n, (p, q) in enumerate(zip(picks, places))],
+            "arms": [
+                {"name": a, "start_mm": xy(c) + [float(grid.zs_mm[0])]}
+                for a, c in zip(ARMS, starts[rng.integers(len(starts))], strict=True)
+            ],
+            "pieces": [
+                {"name": f"p{n}", "pick_mm": xy(p), "place_mm": xy(q)}
+                for n, (p, q) in enumerate(zip(picks, places, strict=True))
+            ],
         }
         try:
             for mode in (1, 2, 3, 4):
@@ -82,6 +115,91 @@ def database_spec(name: str):
     return DATABASE if name == "published" else ComputedDatabase(kind="computed", cell=name)
 
 
+@dataclass(frozen=True)
+class Run:
+    """One column of a comparison: what a user chooses (kind "planner": optimal, fast, anytime)
+    or an engine (kind "engine": a registry strategy, or Fast Downward / SymK configurations
+    side by side), named by that name."""
+
+    kind: str
+    name: str
+
+    @property
+    def solve_args(self) -> dict:
+        """pickplan.solve's keyword for it: planner=NAME or engine=NAME."""
+        return {self.kind: self.name}
+
+    @property
+    def description(self) -> str:
+        if self.kind == "planner":
+            engines = " or ".join(dict.fromkeys(c.engine for c in CHOICES if c.planner == self.name))
+            return f"--planner {self.name}: the registry's engine for the task ({engines})"
+        if self.name in STRATEGIES:
+            return f"--engine {self.name}: {STRATEGIES[self.name].description}"
+        return f"--engine {self.name}: " + " | ".join(c.label for c in portfolio_configs(self.name))
+
+    @property
+    def reports_plans(self) -> bool:
+        """Whether it reports ever better plans as it finds them (anytime)."""
+        if self.kind == "planner":
+            return self.name == "anytime"
+        if self.name in STRATEGIES:
+            return self.name.startswith("anytime-")
+        return any(c.iterated for c in portfolio_configs(self.name))
+
+
+def engine_name(text: str) -> str:
+    """argparse type of an engine: a registry strategy or comma-separated Fast Downward / SymK configurations."""
+    if text in PLANNERS:
+        raise argparse.ArgumentTypeError(f"'{text}' is a planner (what a user chooses), not an engine")
+    if text not in STRATEGIES:
+        try:
+            portfolio_configs(text)
+        except InputError as exc:
+            message = str(exc).removeprefix("--engine: ")
+            raise argparse.ArgumentTypeError(f"{message}; or a strategy: {', '.join(STRATEGIES)}") from None
+    return text
+
+
+def add_run_arguments(parser: argparse.ArgumentParser, planners=("optimal",), engines=()) -> None:
+    """--planners and --engines, gathered in the order given into args.runs (a list of Run; by
+    default the planners and engines given here). Each name is its own column."""
+
+    def action(kind: str):
+        class AddRuns(argparse.Action):
+            def __call__(self, parser, namespace, values, option_string=None):
+                if not getattr(namespace, "_runs_given", False):  # the first on the command line replaces the default
+                    namespace._runs_given, namespace.runs = True, []
+                for name in values:
+                    if any(r.name == name for r in namespace.runs):
+                        parser.error(f"{option_string}: '{name}' is named twice")
+                    namespace.runs.append(Run(kind, name))
+
+        return AddRuns
+
+    default = [Run("planner", p) for p in planners] + [Run("engine", e) for e in engines]
+    parser.set_defaults(runs=default)
+    parser.add_argument(
+        "--planners",
+        nargs="+",
+        choices=PLANNERS,
+        action=action("planner"),
+        metavar="PLANNER",
+        help=f"what a user chooses, each its own column: {', '.join(PLANNERS)} (default runs: "
+        f"{' '.join(r.name for r in default)})",
+    )
+    parser.add_argument(
+        "--engines",
+        nargs="+",
+        type=engine_name,
+        action=action("engine"),
+        metavar="ENGINE",
+        help=f"engines, each its own column: a strategy ({', '.join(STRATEGIES)}) or Fast Downward / SymK "
+        "configurations, comma-separated to run side by side (fd:blind, symk:bd,symk:bd-pre, ...; "
+        "pickplan.planners.fast_downward.configs.CONFIGS). --planners and --engines run in the order given",
+    )
+
+
 def write_results(args, markdown_text: str, machine: dict, rows: list[dict]) -> None:
     """--markdown and --json outputs of a benchmark run."""
     if args.markdown:
@@ -92,19 +210,35 @@ def write_results(args, markdown_text: str, machine: dict, rows: list[dict]) -> 
 
 def machine_info(**extra) -> dict:
     """What a benchmark table needs to be reproduced: the command, the machine, the versions."""
-    return {"command": shlex.join(["python", *sys.argv]), "nproc": len(os.sched_getaffinity(0)),
-            "python": platform.python_version(), "pickplan": pickplan.__version__,
-            "up-fast-downward": importlib.metadata.version("up-fast-downward"), **extra}
+    return {
+        "command": shlex.join(["python", *sys.argv]),
+        "nproc": len(os.sched_getaffinity(0)),
+        "python": platform.python_version(),
+        "pickplan": pickplan.__version__,
+        "up-fast-downward": importlib.metadata.version("up-fast-downward"),
+        **extra,
+    }
 
 
-def run_case(case: str, scene: pickplan.Scene, db: pickplan.Database, args, via: str, time_up_parse: bool) -> dict:
-    row = {"case": case, "planner": args.planner, "route": via}
+def run_case(
+    case: str, scene: pickplan.Scene, db: pickplan.Database, run: Run, args, via: str, time_up_parse: bool
+) -> dict:
+    row = {"case": case, "run": run.name, "route": via}
     start = time.perf_counter()
     try:
-        sol = pickplan.solve(scene, database=db, planner=args.planner, time_limit=args.time_limit,
-                             memory_limit_mb=args.memory_limit, via=via)
+        sol = pickplan.solve(
+            scene,
+            database=db,
+            time_limit=args.time_limit,
+            memory_limit_mb=args.memory_limit,
+            via=via,
+            **run.solve_args,
+        )
     except PlanRejected as exc:
         return row | {"outcome": "plan-rejected", "error": str(exc), "total s": time.perf_counter() - start}
+    except InputError as exc:  # e.g. a route the engine reads no input by
+        print(f"{case} {run.name} via {via}: {exc}", file=sys.stderr)
+        return row | {"outcome": "error", "error": str(exc), "total s": time.perf_counter() - start}
     total = time.perf_counter() - start
     stats, t = sol.search.stats, sol.timings
     row |= {
@@ -125,7 +259,7 @@ def run_case(case: str, scene: pickplan.Scene, db: pickplan.Database, args, via:
     }
     if time_up_parse and row["problem KB"] <= args.up_cap_kb:
         start = time.perf_counter()
-        sol.pddl.up_problem
+        _ = sol.pddl.up_problem  # parsed on first access
         row["UP parse s"] = time.perf_counter() - start
     return row
 
@@ -138,9 +272,12 @@ def fmt(value) -> str:
 
 def markdown(rows: list[dict], machine: dict) -> str:
     lines = [f"- {k}: `{v}`" for k, v in machine.items()]
-    lines += ["- render s = load + task build + PDDL render; ground s = pickplan's own grounding (route sas); "
-              "translate s = Fast Downward's translator (route files); total s = wall time of pickplan.solve "
-              "(UP parse excluded: no route but up needs it)", ""]
+    lines += [
+        "- render s = load + task build + PDDL render; ground s = pickplan's own grounding (route sas); "
+        "translate s = Fast Downward's translator (route files); total s = wall time of pickplan.solve "
+        "(UP parse excluded: no route but up needs it)",
+        "",
+    ]
     lines += ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     lines += ["| " + " | ".join(fmt(r.get(c)) for c in COLUMNS) + " |" for r in rows]
     return "\n".join(lines) + "\n"
@@ -153,18 +290,34 @@ def main() -> None:
     parser.add_argument("--instances", type=int, default=1)
     parser.add_argument("--time-limit", type=float, default=120, help="seconds per planner run")
     parser.add_argument("--memory-limit", type=int, default=4000, help="MB per planner run")
-    parser.add_argument("--planner", default="optimal", choices=sorted(pickplan.PLANNERS))
+    parser.add_argument("--planner", default="optimal", choices=PLANNERS, help="what a user chooses")
+    parser.add_argument(
+        "--engine",
+        type=engine_name,
+        help="an engine instead of --planner's choice: a strategy or Fast Downward / SymK configurations "
+        "(fd:blind, symk:bd,symk:bd-pre, ...)",
+    )
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--via", nargs="+", default=["auto"], choices=["auto", *pickplan.planner.ROUTES],
-                        help="routes to run side by side on every case (sas: pickplan's own grounding; "
-                             "files: Fast Downward's translator)")
+    parser.add_argument(
+        "--via",
+        nargs="+",
+        default=["auto"],
+        choices=["auto", *ROUTES],
+        help="routes to run side by side on every case (sas: pickplan's own grounding; "
+        "files: Fast Downward's translator)",
+    )
     parser.add_argument("--up-cap-kb", type=float, default=400, help="time the UP parse only below this problem size")
     parser.add_argument("--markdown", type=Path)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
 
-    machine = machine_info(**{"search config": pickplan.PLANNERS[args.planner].label,
-                              "limits": f"{args.time_limit:g} s, {args.memory_limit} MB per planner run"})
+    run = Run("engine", args.engine) if args.engine else Run("planner", args.planner)
+    machine = machine_info(
+        **{
+            "run": run.description,
+            "limits": f"{args.time_limit:g} s, {args.memory_limit} MB per planner run",
+        }
+    )
     db = pickplan.load_database(DATABASE)
     rows = []
     print(" | ".join(COLUMNS), flush=True)
@@ -173,8 +326,15 @@ def main() -> None:
             scene = random_scene(db, parts, np.random.default_rng([args.seed, parts, instance]))
             for mode in args.modes:
                 for via in args.via:
-                    row = run_case(f"{mode}/{parts}/{instance}", scene.model_copy(update={"mode": mode}), db, args, via,
-                                   time_up_parse=via == args.via[0])  # the same PDDL for every route: once
+                    row = run_case(
+                        f"{mode}/{parts}/{instance}",
+                        scene.model_copy(update={"mode": mode}),
+                        db,
+                        run,
+                        args,
+                        via,
+                        time_up_parse=via == args.via[0],
+                    )  # the same PDDL for every route: once
                     rows.append(row)
                     print(" | ".join(fmt(row.get(c)) for c in COLUMNS), flush=True)
 

@@ -3,8 +3,8 @@
     python benchmarks/database.py --repeat 3 --scenes 20 --markdown out.md
 
 1. Build time per stage (models, inverse kinematics, distances) of every shipped cell, median of
-   --repeat builds in this process, wall and CPU time (the process's import of pickplan, Pinocchio
-   and coal is reported separately).
+   --repeat builds in this process, wall and CPU time (the process's import of pickplan's database
+   builder, Pinocchio and coal, is reported separately).
 2. Agreement of the computed YuMi database with the published one at 50 mm (pickplan.database.compare).
 3. Cross-validation: random 2-part scenes of the published database (benchmarks/core.py), solved in
    mode 2 on both databases; each plan is checked against the other database with the step-model
@@ -24,14 +24,14 @@ import numpy as np
 
 import_started = time.perf_counter()
 import pickplan  # noqa: E402
-from pickplan.cell import SHIPPED_CELLS, load_cell  # noqa: E402
-from pickplan.database import compare, load_seed_csv  # noqa: E402
-from pickplan.dbbuild import build_database  # noqa: E402
-from pickplan.scene import ComputedDatabase  # noqa: E402
+from pickplan.database.build import build_database  # noqa: E402
+from pickplan.database.compare import compare  # noqa: E402
+from pickplan.scene.cell import SHIPPED_CELLS, load_cell  # noqa: E402
+from pickplan.scene.scene import ComputedDatabase  # noqa: E402
 
 IMPORT_S = time.perf_counter() - import_started
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from core import DATABASE, SEED_DB, random_scene  # noqa: E402
+from core import DATABASE, random_scene  # noqa: E402
 
 
 def build_times(cell: str, repeat: int) -> dict:
@@ -45,7 +45,7 @@ def build_times(cell: str, repeat: int) -> dict:
 
 
 def cross_validate(n_scenes: int, seed: int) -> list[dict]:
-    seed_db = load_seed_csv(SEED_DB / "db_joint_cfg.csv", SEED_DB / "db_collision.csv")
+    seed_db = pickplan.load_database(DATABASE)
     computed_spec = ComputedDatabase(kind="computed", cell="yumi")
     computed_db = pickplan.load_database(computed_spec)
     rng = np.random.default_rng(seed)
@@ -83,18 +83,29 @@ def main() -> None:
     parser.add_argument("--markdown", type=Path)
     args = parser.parse_args()
 
-    out = [f"command: `python benchmarks/database.py --repeat {args.repeat} --scenes {args.scenes} "
-           f"--seed {args.seed}`", f"import pickplan (Pinocchio, coal, unified-planning): {IMPORT_S:.2f} s", "",
-           "| cell | models s | inverse kinematics s | distances s | total s | total CPU s |", "|---|---|---|---|---|---|"]
+    out = [
+        f"command: `python benchmarks/database.py --repeat {args.repeat} --scenes {args.scenes} --seed {args.seed}`",
+        f"import pickplan and its database builder (Pinocchio, coal): {IMPORT_S:.2f} s",
+        "",
+        "| cell | models s | inverse kinematics s | distances s | total s | total CPU s |",
+        "|---|---|---|---|---|---|",
+    ]
     for cell in SHIPPED_CELLS:
         t = build_times(cell, args.repeat)
-        out.append(f"| {cell} | {t['models']:.2f} | {t['inverse kinematics']:.2f} | {t['distances']:.2f} | "
-                   f"{t['total']:.2f} | {t['cpu']:.2f} |")
+        out.append(
+            f"| {cell} | {t['models']:.2f} | {t['inverse kinematics']:.2f} | {t['distances']:.2f} | "
+            f"{t['total']:.2f} | {t['cpu']:.2f} |"
+        )
 
-    seed_db = load_seed_csv(SEED_DB / "db_joint_cfg.csv", SEED_DB / "db_collision.csv")
+    seed_db = pickplan.load_database(DATABASE)
     agreement = compare(seed_db, pickplan.load_database(ComputedDatabase(kind="computed", cell="yumi")), 50)
-    out += ["", "agreement, published (A) vs computed (B), counts both / only A / only B / neither:", "",
-            "| what | agree | counts |", "|---|---|---|"]
+    out += [
+        "",
+        "agreement, published (A) vs computed (B), counts both / only A / only B / neither:",
+        "",
+        "| what | agree | counts |",
+        "|---|---|---|",
+    ]
     for arm, planes in agreement.reach.items():
         for n, counts in enumerate(planes):
             plane = "table plane" if n == 0 else f"layer {n}"
@@ -103,14 +114,20 @@ def main() -> None:
     out.append(f"| collision at 50 mm | {agreement.rate(c):.1%} | {' / '.join(map(str, c))} |")
 
     rows = cross_validate(args.scenes, args.seed)
-    columns = ["case", "published makespan", "computed makespan", "computed plan on published",
-               "published plan on computed"]
+    columns = [
+        "case",
+        "published makespan",
+        "computed makespan",
+        "computed plan on published",
+        "published plan on computed",
+    ]
     out += ["", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     out += ["| " + " | ".join(str(r.get(c, "-")) for c in columns) + " |" for r in rows]
     for made, other in (("computed", "published"), ("published", "computed")):
         verdicts = Counter(r.get(f"{made} plan on {other}", "-").split(":")[-1].split()[0] for r in rows)
-        out.append(f"\n{made} plans on the {other} database: " +
-                   ", ".join(f"{k} {v}" for k, v in verdicts.most_common()))
+        out.append(
+            f"\n{made} plans on the {other} database: " + ", ".join(f"{k} {v}" for k, v in verdicts.most_common())
+        )
     text = "\n".join(out) + "\n"
     print(text)
     if args.markdown:

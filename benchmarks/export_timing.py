@@ -1,9 +1,9 @@
 """Cycle time of the published instances with --timing limits, beside makespan x step duration.
 
-    python benchmarks/export_timing.py            # 2 and 4 parts, modes 1 and 4 (about a minute)
+    python benchmarks/export_timing.py            # 2 and 4 parts, modes 1 and 4 (a few seconds)
 
 Solves the first N parts of examples/published_10parts.yaml optimally and exports each plan
-with --timing limits (pickplan.export.render_export, nothing written). Which of several
+with --timing limits (pickplan.programs.export.render_export, nothing written). Which of several
 optimal plans the planner returns decides the cycle time, so the numbers describe these
 plans, not a bound.
 """
@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import pickplan
-from pickplan.export import render_export
+from pickplan.programs.export import render_export
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples/published_10parts.yaml"
 
@@ -35,9 +35,12 @@ def main() -> None:
             start = time.perf_counter()
             _, motion = render_export(plan, "rapid", timing="limits")
             export_s = time.perf_counter() - start
-            print(f"| {parts} parts, mode {mode} | {plan.makespan} x {plan.step_duration_s:g} s = "
-                  f"{motion.nominal_s:g} s | {motion.cycle_time_s:.3f} s | {motion.cycle_time_s / motion.nominal_s:.2f} "
-                  f"| {export_s * 1000:.0f} ms |", flush=True)
+            print(
+                f"| {parts} parts, mode {mode} | {plan.makespan} x {plan.step_duration_s:g} s = "
+                f"{motion.nominal_s:g} s | {motion.cycle_time_s:.3f} s | {motion.cycle_time_s / motion.nominal_s:.2f} "
+                f"| {export_s * 1000:.0f} ms |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

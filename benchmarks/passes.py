@@ -1,11 +1,13 @@
-"""Where optimal's time goes on one instance of the sweep: its phases, and each pass of the
-division searches (pickplan.divisions) with the divisions and states it searched.
+"""Where the allocation proof's time goes (--engine allocation, what optimal runs on two arms)
+on one instance of the sweep: its phases, and each pass of the searches over the allocations
+of the parts to the arms (pickplan.planners.allocation.prove) with the allocations and
+states it searched.
 
     python benchmarks/passes.py 3/10/2
 
 The case is mode/parts/seed of benchmarks/sweep.py's instances (--seed as there). Each pass
 runs one search per core side by side: a row per search, its bound (plans shorter than it),
-its divisions, its states and its wall time.
+its allocations, its states and its wall time.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import pickplan
-import pickplan.divisions
+from pickplan.planners.allocation.joint_search import DivisionSearch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from core import DATABASE, random_scene  # noqa: E402  (the sweep's instances)
@@ -34,7 +36,7 @@ def main() -> None:
     scene = random_scene(db, parts, np.random.default_rng([args.seed, parts, seed])).model_copy(update={"mode": mode})
 
     searches = []
-    run = pickplan.divisions.DivisionSearch.run
+    run = DivisionSearch.run
 
     def timed(search, shorter_than, deadline=None):  # each search of a pass, as it ends
         start, bound = time.perf_counter(), shorter_than()
@@ -43,17 +45,19 @@ def main() -> None:
         finally:
             searches.append((bound, len(search.divisions), search.states, time.perf_counter() - start))
 
-    pickplan.divisions.DivisionSearch.run = timed
+    DivisionSearch.run = timed
     start = time.perf_counter()
     prepared = pickplan.prepare(scene, db)
     prepare_s = time.perf_counter() - start
-    solution = pickplan.solve(prepared)
+    solution = pickplan.solve(prepared, engine="allocation")
     total_s = time.perf_counter() - start
-    print(f"{args.case}: {solution.outcome.value}, makespan {solution.plan.makespan if solution.plan else None}, "
-          f"lower bound {prepared.lower_bound}; prepare {prepare_s:.2f} s, solve {total_s - prepare_s:.2f} s "
-          f"(timings {', '.join(f'{k} {v:.2f}' for k, v in solution.timings.items())})")
+    print(
+        f"{args.case}: {solution.outcome.value}, makespan {solution.plan.makespan if solution.plan else None}, "
+        f"lower bound {prepared.lower_bound}; prepare {prepare_s:.2f} s, solve {total_s - prepare_s:.2f} s "
+        f"(timings {', '.join(f'{k} {v:.2f}' for k, v in solution.timings.items())})"
+    )
     print(f"stats: {solution.search.stats}")
-    print("| pass: shorter than | divisions | states | s |\n|---|---|---|---|")
+    print("| pass: shorter than | allocations | states | s |\n|---|---|---|---|")
     for row in searches:
         print("| " + " | ".join(str(round(x, 3)) for x in row) + " |")
 

@@ -1,11 +1,10 @@
 # The published 10-part instance (the authors' PDDL task files; the first N parts
-# give their N-part instances). Navigation mode 1: --planner optimal proves 88 steps in
-# about 2 s here (docs/benchmarks.md, session 6); --planner fast gives 90 steps sooner.
+# give their N-part instances) on the published RobotStudio database, which ships
+# with pickplan (docs/database.md). Navigation mode 1: --planner optimal proves
+# 88 steps in about 2 s (docs/benchmarks.md); --planner fast gives 90 steps sooner.
 schema: pickplan.scene/1
 database:
-  kind: seed-csv
-  joints: ../../shared/reference/seed-db/db_joint_cfg.csv
-  collision: ../../shared/reference/seed-db/db_collision.csv
+  kind: published
 mode: 1
 arms:
   - {name: right, start_mm: [200, -350, 180]}

@@ -1,12 +1,10 @@
 # The published 2-part instance on the published RobotStudio database, navigation mode 2 (planar
 # moves with diagonals); optimal makespan 25 steps (mode 1: 28, mode 4: 24, as published).
-# The database is the published RobotStudio study, expected at ../shared/reference/seed-db
-# next to this repository (see README, "Install and run").
+# The database is the published RobotStudio study, which ships with pickplan
+# (docs/database.md); yumi_2parts.yaml is the same scene on the computed database.
 schema: pickplan.scene/1
 database:
-  kind: seed-csv
-  joints: ../../shared/reference/seed-db/db_joint_cfg.csv
-  collision: ../../shared/reference/seed-db/db_collision.csv
+  kind: published
 min_distance_mm: 50
 mode: 2
 swaps: forbid

@@ -1,25 +1,22 @@
-"""Shared fixtures: the published database (never copied into the repository) and
-small synthetic databases written in the published CSV layout."""
+"""Shared fixtures: the published database (shipped with pickplan, src/pickplan/database/published/)
+and small synthetic databases written in the published CSV layout."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
+from pickplan.database.seed_csv import published_dir
+
 REPO = Path(__file__).resolve().parents[1]
 
 
 def seed_db_dir() -> Path:
-    candidates = [os.environ.get("PICKPLAN_SEED_DB"), REPO.parent / "shared/reference/seed-db",
-                  Path("/work/shared/reference/seed-db")]
-    for c in candidates:
-        if c and (Path(c) / "db_joint_cfg.csv").exists():
-            return Path(c)
-    raise RuntimeError("published database not found: set PICKPLAN_SEED_DB to the seed-db folder")
+    """The folder of the published database: the one shipped with pickplan, or $PICKPLAN_SEED_DB if set."""
+    return published_dir()
 
 
 @pytest.fixture(scope="session")
@@ -30,8 +27,11 @@ def seed_db() -> Path:
 def write_scene(path: Path, db_dir: Path, **fields) -> Path:
     scene = {
         "schema": "pickplan.scene/1",
-        "database": {"kind": "seed-csv", "joints": str(db_dir / "db_joint_cfg.csv"),
-                     "collision": str(db_dir / "db_collision.csv")},
+        "database": {
+            "kind": "seed-csv",
+            "joints": str(db_dir / "db_joint_cfg.csv"),
+            "collision": str(db_dir / "db_collision.csv"),
+        },
         "min_distance_mm": 50,
         "mode": 2,
         "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [600, -150, 180]}],
@@ -80,8 +80,10 @@ class SyntheticDb:
         for fl, (il, jl, kl) in enumerate(cells):
             for fr, (ir, jr, kr) in enumerate(cells):
                 d = int(self.dist[fr, fl])
-                clines.append(f"{200 + 100 * il},{-100 + 100 * jl},{180 + 130 * kl},"
-                              f"{200 + 100 * ir},{-100 + 100 * jr},{180 + 130 * kr},{d}")
+                clines.append(
+                    f"{200 + 100 * il},{-100 + 100 * jl},{180 + 130 * kl},"
+                    f"{200 + 100 * ir},{-100 + 100 * jr},{180 + 130 * kr},{d}"
+                )
         (folder / "db_collision.csv").write_text("\n".join(clines) + "\n")
         return folder
 
@@ -108,10 +110,14 @@ def open_scene(folder: Path, pieces, arms=((0, 0), (1, 3)), mode=2, name="scene.
     db = open_db(nx=2, ny=4)
     db_dir = db.write(folder / "db")
     return write_scene(
-        folder / name, db_dir, mode=mode,
-        arms=[{"name": n, "start_mm": db.xyz(*cell, 0)} for n, cell in zip(("right", "left"), arms)],
-        pieces=[{"name": chr(ord("a") + n), "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)}
-                for n, (pick, place) in enumerate(pieces)],
+        folder / name,
+        db_dir,
+        mode=mode,
+        arms=[{"name": n, "start_mm": db.xyz(*cell, 0)} for n, cell in zip(("right", "left"), arms, strict=False)],
+        pieces=[
+            {"name": chr(ord("a") + n), "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)}
+            for n, (pick, place) in enumerate(pieces)
+        ],
         **fields,
     )
 
@@ -124,8 +130,12 @@ def trade_places_scene(folder: Path) -> Path:
     db.reach["left"][0, 3, 0] = True
     db_dir = db.write(folder / "db")
     return write_scene(
-        folder / "scene.yaml", db_dir, mode=1,
+        folder / "scene.yaml",
+        db_dir,
+        mode=1,
         arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(0, 3, 0)}],
-        pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(0, 2)},
-                {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 1)}],
+        pieces=[
+            {"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(0, 2)},
+            {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 1)},
+        ],
     )

@@ -6,20 +6,32 @@ from __future__ import annotations
 
 import itertools
 
-import pickplan
 from conftest import open_db, open_scene, write_scene
-from pickplan import split
-from pickplan.around import around_in_any_order, around_in_order, one_blas_thread
-from pickplan.bounds import candidate_divisions
-from pickplan.pipeline import combined_solution
+from reference.around_astar import reference_around
+
+import pickplan
+from pickplan.planners.base import combined_solution
+from pickplan.planners.bounds import candidate_divisions
+from pickplan.planners.prioritized import planner as prioritized
+from pickplan.planners.prioritized.around import around_in_any_order, around_in_order, one_blas_thread
 
 # The sweep's instance 2/6/1 (mode 2): in its first division, the left arm's plan around the
 # right arm's tour takes 41 steps (A*), 58 in the order it would take its parts alone.
 SIX_PARTS = {
     "arms": [{"name": "right", "start_mm": [200, -450, 180]}, {"name": "left", "start_mm": [200, 450, 180]}],
-    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
-        ([400, -250], [600, 150]), ([500, 150], [400, 50]), ([400, 250], [600, -250]),
-        ([500, -250], [400, 350]), ([500, -350], [600, -50]), ([500, 450], [600, 50])])],
+    "pieces": [
+        {"name": f"p{n}", "pick_mm": pick, "place_mm": place}
+        for n, (pick, place) in enumerate(
+            [
+                ([400, -250], [600, 150]),
+                ([500, 150], [400, 50]),
+                ([400, 250], [600, -250]),
+                ([500, -250], [400, 350]),
+                ([500, -350], [600, -50]),
+                ([500, 450], [600, 50]),
+            ]
+        )
+    ],
 }
 
 
@@ -27,7 +39,7 @@ def tours_of_the_first_division(prepared):
     task = prepared.task
     division = candidate_divisions(task, 1, prepared.divisions)[0]
     parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in (0, 1)]
-    return [split._tour(task, n, parts[n]) for n in (0, 1)]
+    return [prioritized._tour(task, n, parts[n]) for n in (0, 1)]
 
 
 def checked(prepared, steps):
@@ -39,19 +51,20 @@ def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_ano
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
     task = prepared.task
     tours = tours_of_the_first_division(prepared)
-    planned, result = split.reference_around(task, 0, tours[0], 120, None)
+    planned, result = reference_around(task, 0, tours[0], 120, None)
     assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY  # the real planner, order free
     by_name = {p.name: p for p in task.pieces}
     a_stars_order = [by_name[s["left"][2]] for s in planned if s["left"][:2] == ("pick", 1)]
     swept = around_in_order(task, 0, tours[0], a_stars_order)
-    alone = around_in_order(task, 0, tours[0], split._order(task, tours[1]))
+    alone = around_in_order(task, 0, tours[0], prioritized._order(task, tours[1]))
     best = around_in_any_order(task, 0, tours[0], a_stars_order[::-1])  # (the order given does not matter)
     assert len(swept) == len(best) == len(planned) == 41 and len(alone) == 58
     for steps in (swept, alone, best):
         plan = checked(prepared, steps)
         right = [frame.arms["right"] for frame in plan.frames[1:]]
-        assert [(f.action, f.piece) for f in right if f.action != "stay"] == \
-            [(k, p) for k, _, p, _ in tours[0]]  # the leader follows its tour, with waits
+        assert [(f.action, f.piece) for f in right if f.action != "stay"] == [
+            (k, p) for k, _, p, _ in tours[0]
+        ]  # the leader follows its tour, with waits
     assert around_in_order(task, 0, tours[0], a_stars_order, shorter_than=41) is None  # none shorter
     assert around_in_any_order(task, 0, tours[0], a_stars_order, lambda: 41) is None
 
@@ -64,9 +77,9 @@ def test_in_any_order_the_search_gives_a_stars_makespan_around_every_tour(tmp_pa
     compared = 0
     for division in candidate_divisions(task, 3, prepared.divisions):
         parts = [[p for p in task.pieces if division.arm_of[p.name] == n] for n in (0, 1)]
-        tours = [split._tour(task, n, [p.name for p in parts[n]]) for n in (0, 1)]
+        tours = [prioritized._tour(task, n, [p.name for p in parts[n]]) for n in (0, 1)]
         for leader in (0, 1):
-            planned, result = split.reference_around(task, leader, tours[leader], 120, None)
+            planned, result = reference_around(task, leader, tours[leader], 120, None)
             assert result.outcome in (pickplan.Outcome.SOLVED_OPTIMALLY, pickplan.Outcome.UNSOLVABLE)
             best = around_in_any_order(task, leader, tours[leader], parts[1 - leader])
             assert (best is None) == (planned is None), (division.arm_of, leader)
@@ -106,12 +119,13 @@ def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(t
     # move onto the left arm's waypoint and the left arm onto the right arm's
     lengths = {}
     for swaps in ("allow", "forbid"):
-        path = open_scene(tmp_path / swaps, [((0, 1), (1, 1)), ((0, 0), (1, 0))], arms=((0, 0), (0, 1)), mode=1,
-                          swaps=swaps)
+        path = open_scene(
+            tmp_path / swaps, [((0, 1), (1, 1)), ((0, 0), (1, 0))], arms=((0, 0), (0, 1)), mode=1, swaps=swaps
+        )
         prepared = pickplan.prepare(path)
         task = prepared.task
-        tours = [split._tour(task, 0, ["a"]), split._tour(task, 1, ["b"])]
-        order = split._order(task, tours[1])
+        tours = [prioritized._tour(task, 0, ["a"]), prioritized._tour(task, 1, ["b"])]
+        order = prioritized._order(task, tours[1])
         for search in (around_in_order, around_in_any_order):
             steps = search(task, 0, tours[0], order)
             checked(prepared, steps)  # (the check rejects a swap where the scene forbids them)
@@ -126,27 +140,35 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
     # the right arm takes a (at its start) onto b, which the left arm, four moves away, picks
     # later; the left arm takes b onto c, which the right arm picks after its drop of a
     db = open_db(nx=2, ny=6)
-    path = write_scene(tmp_path / "scene.yaml", db.write(tmp_path / "db"), mode=2,
-                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
-                             {"name": "left", "start_mm": db.xyz(1, 5, 0)}],
-                       pieces=[{"name": n, "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)}
-                               for n, (pick, place) in zip("abc", [((0, 0), (1, 1)), ((1, 1), (0, 4)),
-                                                                   ((0, 4), (1, 0))])])
+    path = write_scene(
+        tmp_path / "scene.yaml",
+        db.write(tmp_path / "db"),
+        mode=2,
+        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(1, 5, 0)}],
+        pieces=[
+            {"name": n, "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)}
+            for n, (pick, place) in zip("abc", [((0, 0), (1, 1)), ((1, 1), (0, 4)), ((0, 4), (1, 0))])
+        ],
+    )
     prepared = pickplan.prepare(path)
     task = prepared.task
-    tours = [split._tour(task, 0, ["a", "c"]), split._tour(task, 1, ["b"])]
+    tours = [prioritized._tour(task, 0, ["a", "c"]), prioritized._tour(task, 1, ["b"])]
     for leader, search in itertools.product((0, 1), (around_in_order, around_in_any_order)):
-        steps = search(task, leader, tours[leader], split._order(task, tours[1 - leader]))
+        steps = search(task, leader, tours[leader], prioritized._order(task, tours[1 - leader]))
         plan = checked(prepared, steps)  # (the check rejects a drop onto a part that still lies there)
 
         def end_of(arm, kind, piece, phase):
-            return next(f.t for f in plan.frames if (f.arms[arm].action, f.arms[arm].piece, f.arms[arm].phase) ==
-                        (kind, piece, phase))
+            return next(
+                f.t
+                for f in plan.frames
+                if (f.arms[arm].action, f.arms[arm].piece, f.arms[arm].phase) == (kind, piece, phase)
+            )
+
         assert end_of("right", "drop", "a", 1) > end_of("left", "pick", "b", 3)
         assert end_of("left", "drop", "b", 1) > end_of("right", "pick", "c", 3)
     # the left arm with b and c: b's drop onto c, which it picks only later, is no plan
     by_name = {p.name: p for p in task.pieces}
-    a_alone = split._tour(task, 0, ["a"])
+    a_alone = prioritized._tour(task, 0, ["a"])
     assert around_in_order(task, 0, a_alone, [by_name["b"], by_name["c"]]) is None
     c_first = around_in_order(task, 0, a_alone, [by_name["c"], by_name["b"]])
     assert len(around_in_any_order(task, 0, a_alone, [by_name["b"], by_name["c"]])) == len(c_first)

@@ -8,8 +8,8 @@ import shutil
 
 import pytest
 import yaml
-
 from conftest import open_scene, trade_places_scene, write_scene
+
 from pickplan.cli import main
 
 
@@ -41,8 +41,9 @@ def test_malformed_json(tmp_path, capsys):
 
 
 def test_json_scene_is_accepted(tmp_path, seed_db, capsys):
-    yaml_scene = write_scene(tmp_path / "s.yaml", seed_db, mode=1,
-                             pieces=[{"name": "p1", "pick_mm": [300, -250], "place_mm": [400, -250]}])
+    yaml_scene = write_scene(
+        tmp_path / "s.yaml", seed_db, mode=1, pieces=[{"name": "p1", "pick_mm": [300, -250], "place_mm": [400, -250]}]
+    )
     json_scene = tmp_path / "s.json"
     json_scene.write_text(json.dumps(yaml.safe_load(yaml_scene.read_text())))
     assert main(["pddl", str(json_scene), "-o", str(tmp_path / "out")]) == 0
@@ -81,10 +82,20 @@ def test_missing_field(tmp_path, seed_db, capsys):
         ([{"name": "p1", "pick_mm": [600, 450], "place_mm": [400, 450]}], ["pieces[0].pick_mm", "no arm can pick"]),
         # (200, -450) only the right arm, (200, 450) only the left: a handover would be needed
         ([{"name": "p1", "pick_mm": [200, -450], "place_mm": [200, 450]}], ["pieces[0]", "no single arm", "handing"]),
-        ([{"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
-          {"name": "p2", "pick_mm": [300, -250], "place_mm": [400, 350]}], ["pieces[1].pick_mm", "same pick", "p1"]),
-        ([{"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
-          {"name": "p2", "pick_mm": [300, -150], "place_mm": [400, 450]}], ["pieces[1].place_mm", "same place", "p1"]),
+        (
+            [
+                {"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
+                {"name": "p2", "pick_mm": [300, -250], "place_mm": [400, 350]},
+            ],
+            ["pieces[1].pick_mm", "same pick", "p1"],
+        ),
+        (
+            [
+                {"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
+                {"name": "p2", "pick_mm": [300, -150], "place_mm": [400, 450]},
+            ],
+            ["pieces[1].place_mm", "same place", "p1"],
+        ),
     ],
 )
 def test_parts(tmp_path, seed_db, capsys, pieces, fragments):
@@ -95,14 +106,22 @@ def test_parts(tmp_path, seed_db, capsys, pieces, fragments):
 @pytest.mark.parametrize(
     "arms,fragments",
     [
-        ([{"name": "right", "start_mm": [200, 450, 180]}, {"name": "left", "start_mm": [600, -150, 180]}],
-         ["arms[0].start_mm", "cannot reach"]),
-        ([{"name": "right", "start_mm": [400, -50, 180]}, {"name": "left", "start_mm": [400, 50, 180]}],
-         ["arms:", "start in collision"]),
-        ([{"name": "right", "start_mm": [200, -350, 310]}, {"name": "left", "start_mm": [600, -150, 180]}],
-         ["arms[0].start_mm", "layer 2"]),
-        ([{"name": "right", "start_mm": [200, -350, 180]}, {"name": "middle", "start_mm": [600, -150, 180]}],
-         ["arms[1].name", "not in the database"]),
+        (
+            [{"name": "right", "start_mm": [200, 450, 180]}, {"name": "left", "start_mm": [600, -150, 180]}],
+            ["arms[0].start_mm", "cannot reach"],
+        ),
+        (
+            [{"name": "right", "start_mm": [400, -50, 180]}, {"name": "left", "start_mm": [400, 50, 180]}],
+            ["arms:", "start in collision"],
+        ),
+        (
+            [{"name": "right", "start_mm": [200, -350, 310]}, {"name": "left", "start_mm": [600, -150, 180]}],
+            ["arms[0].start_mm", "layer 2"],
+        ),
+        (
+            [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "middle", "start_mm": [600, -150, 180]}],
+            ["arms[1].name", "not in the database"],
+        ),
     ],
 )
 def test_arms(tmp_path, seed_db, capsys, arms, fragments):
@@ -129,8 +148,13 @@ def test_truncated_last_line(tmp_path, seed_db, capsys):
     text = (db / "db_joint_cfg.csv").read_text().rstrip("\n")
     (db / "db_joint_cfg.csv").write_text(text[:-30])
     lines = text.count("\n") + 1
-    assert_rejected(capsys, write_scene(tmp_path / "s.yaml", db), tmp_path / "out",
-                    f"db_joint_cfg.csv:{lines}:", "comma-separated values")
+    assert_rejected(
+        capsys,
+        write_scene(tmp_path / "s.yaml", db),
+        tmp_path / "out",
+        f"db_joint_cfg.csv:{lines}:",
+        "comma-separated values",
+    )
 
 
 def test_non_numeric_csv(tmp_path, seed_db, capsys):
@@ -139,8 +163,9 @@ def test_non_numeric_csv(tmp_path, seed_db, capsys):
     lines = (db / "db_joint_cfg.csv").read_text().splitlines()
     lines[9] = lines[9].replace("200,", "abc,", 1)
     (db / "db_joint_cfg.csv").write_text("\n".join(lines) + "\n")
-    assert_rejected(capsys, write_scene(tmp_path / "s.yaml", db), tmp_path / "out",
-                    "db_joint_cfg.csv:10:", "not a number: 'abc'")
+    assert_rejected(
+        capsys, write_scene(tmp_path / "s.yaml", db), tmp_path / "out", "db_joint_cfg.csv:10:", "not a number: 'abc'"
+    )
 
 
 def test_strict_table_reach(tmp_path, seed_db, capsys):
@@ -174,11 +199,20 @@ def test_unsolvable_exit_code(tmp_path, capsys):
 @pytest.mark.parametrize(
     "change,fragments",
     [
-        ({"arms": [{"name": "right", "start_mm": [float("nan"), -350, 180]},
-                   {"name": "left", "start_mm": [600, -150, 180]}]}, ["arms.0.start_mm"]),
+        (
+            {
+                "arms": [
+                    {"name": "right", "start_mm": [float("nan"), -350, 180]},
+                    {"name": "left", "start_mm": [600, -150, 180]},
+                ]
+            },
+            ["arms.0.start_mm"],
+        ),
         ({"step_duration_s": float("inf")}, ["step_duration_s"]),
-        ({"pieces": [{"name": "left", "pick_mm": [300, -250], "place_mm": [400, 450]}]},
-         ["pieces[0].name", "'left' is already used"]),
+        (
+            {"pieces": [{"name": "left", "pick_mm": [300, -250], "place_mm": [400, 450]}]},
+            ["pieces[0].name", "'left' is already used"],
+        ),
     ],
 )
 def test_values_that_would_corrupt_a_plan(tmp_path, seed_db, capsys, change, fragments):

@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 from conftest import REPO, open_scene
+
 from pickplan.cli import main
 
 
@@ -24,8 +25,16 @@ def test_solve_writes_three_files_and_a_summary(tmp_path, capsys):
     plan = json.loads((out / "plan.json").read_text())
     assert plan["schema"] == "pickplan.plan/1" and plan["optimal"] is True
     assert len(plan["frames"]) == plan["makespan"] + 1
-    assert set(plan["frames"][0]["arms"]["right"]) >= {"cell", "cell_mm", "tcp_mm", "action", "phase", "gripper",
-                                                       "holding", "q"}
+    assert set(plan["frames"][0]["arms"]["right"]) >= {
+        "cell",
+        "cell_mm",
+        "tcp_mm",
+        "action",
+        "phase",
+        "gripper",
+        "holding",
+        "q",
+    }
     assert main(["validate", str(out / "plan.json"), "--scene", str(scene)]) == 0
 
 
@@ -58,7 +67,11 @@ def test_schema_commands(capsys):
 
 def test_installed_entry_point(tmp_path):
     scene = small_scene(tmp_path)
-    proc = subprocess.run([sys.executable, "-m", "pickplan.cli", "solve", str(scene), "-o", str(tmp_path / "o")],
-                          capture_output=True, text=True, cwd=REPO)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pickplan.cli", "solve", str(scene), "-o", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "makespan" in proc.stdout

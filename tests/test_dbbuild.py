@@ -10,13 +10,16 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from pickplan.cell import load_cell
+from pickplan.api import solve
 from pickplan.cli import main
-from pickplan.database import compare, export_seed_csv, load_npz, load_seed_csv, npz_meta
-from pickplan.dbbuild import build_database, database_for, inputs_hash, shipped_database
-from pickplan.kinematics import IK_POSITION_TOL_M, IK_ROTATION_TOL_RAD, load_arms
-from pickplan.pipeline import solve
-from pickplan.validate import check
+from pickplan.database.build import build_database
+from pickplan.database.compare import compare
+from pickplan.database.computed import database_for, inputs_hash, shipped_database
+from pickplan.database.kinematics import IK_POSITION_TOL_M, IK_ROTATION_TOL_RAD, load_arms
+from pickplan.database.npz import load_npz, npz_meta
+from pickplan.database.seed_csv import export_seed_csv, load_seed_csv
+from pickplan.plan.validate import check
+from pickplan.scene.cell import load_cell
 
 ROBOTS = Path(__file__).resolve().parents[1] / "src/pickplan/robots"
 
@@ -41,8 +44,9 @@ def test_every_configuration_puts_the_tool_on_its_waypoint_down_inside_limits_wi
     checked = 0
     for name, data in db.arms.items():
         arm = arms[name]
-        for plane, (reach, q) in enumerate([(data.table_reach[..., None], data.table_q[:, :, None]),
-                                            (data.reach, data.q)]):
+        for plane, (reach, q) in enumerate(
+            [(data.table_reach[..., None], data.table_q[:, :, None]), (data.reach, data.q)]
+        ):
             for i, j, k in zip(*np.nonzero(reach)):
                 z = db.grid.table_z_mm if plane == 0 else db.grid.zs_mm[k]
                 pose = arm.tool_pose(q[i, j, k])
@@ -73,9 +77,12 @@ def test_neighbouring_waypoints_get_close_joint_values_in_the_bottom_layer(yumi)
     _, db, report = yumi
     for name, data in db.arms.items():
         q, reach = data.q[:, :, 0], data.reach[:, :, 0]
-        steps = [np.abs(q[i, j] - q[i + di, j + dj]).max()
-                 for i, j in zip(*np.nonzero(reach)) for di, dj in ((1, 0), (0, 1))
-                 if i + di < reach.shape[0] and j + dj < reach.shape[1] and reach[i + di, j + dj]]
+        steps = [
+            np.abs(q[i, j] - q[i + di, j + dj]).max()
+            for i, j in zip(*np.nonzero(reach))
+            for di, dj in ((1, 0), (0, 1))
+            if i + di < reach.shape[0] and j + dj < reach.shape[1] and reach[i + di, j + dj]
+        ]
         assert np.degrees(max(steps)) < 60, name
         assert report.arms[name].largest_jump_deg >= np.degrees(max(steps)) - 1e-6
 
@@ -146,14 +153,20 @@ def test_computed_yumi_agrees_with_the_published_study(yumi, seed_db):
 
 def test_second_cell_two_ur_arms_solves_and_validates(tmp_path):
     scene = tmp_path / "scene.yaml"
-    scene.write_text(yaml.safe_dump({
-        "schema": "pickplan.scene/1",
-        "database": {"kind": "computed", "cell": "ur5e_pair"},
-        "mode": 2,
-        "arms": [{"name": "west", "start_mm": [300, -300, 150]}, {"name": "east", "start_mm": [700, 300, 150]}],
-        "pieces": [{"name": "p1", "pick_mm": [400, -200], "place_mm": [600, 200]},
-                   {"name": "p2", "pick_mm": [600, -200], "place_mm": [400, 200]}],
-    }))
+    scene.write_text(
+        yaml.safe_dump(
+            {
+                "schema": "pickplan.scene/1",
+                "database": {"kind": "computed", "cell": "ur5e_pair"},
+                "mode": 2,
+                "arms": [{"name": "west", "start_mm": [300, -300, 150]}, {"name": "east", "start_mm": [700, 300, 150]}],
+                "pieces": [
+                    {"name": "p1", "pick_mm": [400, -200], "place_mm": [600, 200]},
+                    {"name": "p2", "pick_mm": [600, -200], "place_mm": [400, 200]},
+                ],
+            }
+        )
+    )
     solution = solve(scene)
     plan = solution.plan
     assert plan is not None and plan.optimal
@@ -208,13 +221,16 @@ def _same_base(data, folder):
     data["robots"][1]["base_mm"] = [50, 0, 0]
 
 
-@pytest.mark.parametrize("edit,fragments", [
-    (_not_xml, ["ur5e.urdf:1", "not well-formed XML"]),
-    (_bad_joint, ["ur5e.urdf", "Pinocchio cannot build"]),
-    (_no_tool, ["tool_frame 'w_gripper_tip'"]),
-    (_far_grid, ["no arm reaches any waypoint"]),
-    (_same_base, ["placed inside each other", "base_mm"]),
-])
+@pytest.mark.parametrize(
+    "edit,fragments",
+    [
+        (_not_xml, ["ur5e.urdf:1", "not well-formed XML"]),
+        (_bad_joint, ["ur5e.urdf", "Pinocchio cannot build"]),
+        (_no_tool, ["tool_frame 'w_gripper_tip'"]),
+        (_far_grid, ["no arm reaches any waypoint"]),
+        (_same_base, ["placed inside each other", "base_mm"]),
+    ],
+)
 def test_bad_cells_are_rejected(tmp_path, capsys, edit, fragments):
     cell = _cell_with(tmp_path, edit)
     out = tmp_path / "db.npz"
@@ -239,8 +255,12 @@ def _one_line_exit_2(capsys, argv, *fragments):
 def test_damaged_database_files_and_bad_outputs_are_rejected(tmp_path, capsys):
     truncated = tmp_path / "cut.npz"
     truncated.write_bytes(shipped_database("yumi").read_bytes()[:20000])
-    _one_line_exit_2(capsys, ["db", "export", str(truncated), "--format", "seed-csv", "-o", str(tmp_path / "o")],
-                     "cut.npz", "not a pickplan database file")
+    _one_line_exit_2(
+        capsys,
+        ["db", "export", str(truncated), "--format", "seed-csv", "-o", str(tmp_path / "o")],
+        "cut.npz",
+        "not a pickplan database file",
+    )
     _one_line_exit_2(capsys, ["db", "compare", str(tmp_path / "missing.npz"), "yumi"], "no such database file")
     _one_line_exit_2(capsys, ["db", "build", "yumi", "-o", str(tmp_path / "db.bin")], "must end in .npz")
     blocker = tmp_path / "afile"
@@ -254,8 +274,15 @@ def test_inline_cell_errors_name_the_cells_own_field(tmp_path, capsys):
     data = yaml.safe_load((ROBOTS / "ur5e_pair.cell.yaml").read_text())
     data["robots"][0]["colour"] = "red"
     scene = tmp_path / "scene.yaml"
-    scene.write_text(yaml.safe_dump({
-        "schema": "pickplan.scene/1", "database": {"kind": "computed", "cell": data}, "mode": 1,
-        "arms": [{"name": "west", "start_mm": [300, -300, 150]}, {"name": "east", "start_mm": [700, 300, 150]}],
-        "pieces": [{"name": "p1", "pick_mm": [400, -200], "place_mm": [600, 200]}]}))
+    scene.write_text(
+        yaml.safe_dump(
+            {
+                "schema": "pickplan.scene/1",
+                "database": {"kind": "computed", "cell": data},
+                "mode": 1,
+                "arms": [{"name": "west", "start_mm": [300, -300, 150]}, {"name": "east", "start_mm": [700, 300, 150]}],
+                "pieces": [{"name": "p1", "pick_mm": [400, -200], "place_mm": [600, 200]}],
+            }
+        )
+    )
     _one_line_exit_2(capsys, ["pddl", str(scene), "-o", str(tmp_path / "out")], "robots.0.colour: unknown field")

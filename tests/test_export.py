@@ -17,7 +17,7 @@ import pytest
 
 from pickplan import Plan, export, load_plan
 from pickplan.cli import main
-from pickplan.export import render_export
+from pickplan.programs.export import render_export
 
 GOLDEN_DIR = Path(__file__).resolve().parent / "golden"
 sys.path.insert(0, str(GOLDEN_DIR))
@@ -102,8 +102,15 @@ def rapid_structure(text: str) -> dict:
             m = MOVE.fullmatch(line)
             assert m, line
             assert declared.get(m.group(1)) == "jointtarget", f"{m.group(1)} used before its declaration"
-            moves.append({"target": m.group(1), "id": m.group(2) and int(m.group(2)), "time": m.group(4),
-                          "zone": m.group(5), "after_gripper": bool(grippers and grippers[-1][0] == len(moves))})
+            moves.append(
+                {
+                    "target": m.group(1),
+                    "id": m.group(2) and int(m.group(2)),
+                    "time": m.group(4),
+                    "zone": m.group(5),
+                    "after_gripper": bool(grippers and grippers[-1][0] == len(moves)),
+                }
+            )
         elif line in ("g_GripIn;", "g_GripOut;"):
             grippers.append((len(moves), line[:-1]))
     return {"targets": targets, "moves": moves, "grippers": grippers}
@@ -141,8 +148,11 @@ def test_rapid_grippers_close_at_picks_and_open_at_drops_after_a_stop(plan):
     modules = rapid_modules(plan)
     for arm in plan.arms:
         s = rapid_structure(modules[f"T_ROB_{arm.name[0].upper()}.mod"])
-        expected = [(t, "g_GripIn" if f.arms[arm.name].action == "pick" else "g_GripOut")
-                    for t, f in enumerate(plan.frames) if f.arms[arm.name].phase == 2]
+        expected = [
+            (t, "g_GripIn" if f.arms[arm.name].action == "pick" else "g_GripOut")
+            for t, f in enumerate(plan.frames)
+            if f.arms[arm.name].phase == 2
+        ]
         # the gripper acts in step t, before that step's move (moves[0] is the approach, moves[t] step t)
         assert [(n, g) for n, g in s["grippers"] if n > 0] == expected
         assert expected, "the golden plan picks and drops with both arms"
@@ -186,7 +196,9 @@ def test_limit_timing_keeps_every_joint_within_its_velocity_and_is_shortest(plan
     ratio = np.zeros(plan.makespan)  # per step: the largest |dq| / (v d) over all joints of all arms
     for arm in plan.arms:
         q = np.array([f.arms[arm.name].q for f in plan.frames])
-        ratio = np.maximum(ratio, np.max(np.abs(np.diff(q, axis=0)) / np.array(arm.limits.velocity), axis=1) / durations)
+        ratio = np.maximum(
+            ratio, np.max(np.abs(np.diff(q, axis=0)) / np.array(arm.limits.velocity), axis=1) / durations
+        )
     assert np.all(ratio <= 1 + 1e-9), "a joint would exceed its velocity limit"
     gripping = np.array([any(f.arms[a.name].phase == 2 for a in plan.arms) for f in plan.frames[1:]])
     assert np.all(durations[gripping] == plan.step_duration_s)
@@ -201,8 +213,9 @@ def test_gripper_time_sets_the_gripper_steps(plan):
 
 
 def test_gripper_time_without_limit_timing_is_refused(tmp_path, capsys):
-    assert_export_rejected(capsys, tmp_path, PLAN, "json", "gripper time: only timing 'limits' uses it",
-                           extra=("--gripper-s", "0.2"))
+    assert_export_rejected(
+        capsys, tmp_path, PLAN, "json", "gripper time: only timing 'limits' uses it", extra=("--gripper-s", "0.2")
+    )
 
 
 def test_scene_timing_stamps_every_frame_at_t_times_the_step_duration(plan):
@@ -243,9 +256,12 @@ def test_urscript_moves_every_step_in_its_time(ur_plan):
     assert sorted(files) == ["east.script", "west.script"]
     for arm in ur_plan.arms:
         text = files[f"{arm.name}.script"]
-        body = text[text.index("# step 1 "):]
-        steps = re.findall(r"# step (\d+) .*\n(?:  pickplan_gripper_(close|open)\(\)\n)?"
-                           r"  (?:movej\((\[[^\]]*\]), t=([\d.]+), r=([\d.]+)\)|sleep\(([\d.]+)\))", body)
+        body = text[text.index("# step 1 ") :]
+        steps = re.findall(
+            r"# step (\d+) .*\n(?:  pickplan_gripper_(close|open)\(\)\n)?"
+            r"  (?:movej\((\[[^\]]*\]), t=([\d.]+), r=([\d.]+)\)|sleep\(([\d.]+)\))",
+            body,
+        )
         assert [int(s[0]) for s in steps] == list(range(1, ur_plan.makespan + 1))
         tcp = np.array([f.arms[arm.name].tcp_mm for f in ur_plan.frames])
         path_mm = np.linalg.norm(np.diff(tcp, axis=0), axis=1)
@@ -269,8 +285,11 @@ def test_cli_prints_cycle_time_beside_makespan_times_step_duration(tmp_path, cap
     out = tmp_path / "out"
     assert main(["export", str(PLAN), "--format", "rapid", "-o", str(out), "--timing", "limits"]) == 0
     line = capsys.readouterr().out.strip()
-    assert re.fullmatch(r"cycle time [\d.]+ s \(timing limits\); makespan 28 x 0.5 s = 14 s; "
-                        r"wrote T_ROB_R.mod, T_ROB_L.mod to .*", line), line
+    assert re.fullmatch(
+        r"cycle time [\d.]+ s \(timing limits\); makespan 28 x 0.5 s = 14 s; "
+        r"wrote T_ROB_R.mod, T_ROB_L.mod to .*",
+        line,
+    ), line
     assert sorted(p.name for p in out.iterdir()) == ["T_ROB_L.mod", "T_ROB_R.mod"]
 
 
@@ -304,22 +323,43 @@ def test_a_plan_that_fails_validation_against_its_scene(tmp_path, capsys, plan):
     data = plan.model_dump(by_alias=True)
     data["frames"][3]["arms"]["left"].update(cell=data["frames"][10]["arms"]["left"]["cell"])  # a jump
     bad = write_plan(tmp_path, data)
-    assert_export_rejected(capsys, tmp_path, bad, "rapid", "bad.json: invalid plan: step 3, arm left",
-                           extra=("--scene", str(scene_file(tmp_path, YUMI))))
+    assert_export_rejected(
+        capsys,
+        tmp_path,
+        bad,
+        "rapid",
+        "bad.json: invalid plan: step 3, arm left",
+        extra=("--scene", str(scene_file(tmp_path, YUMI))),
+    )
 
 
 def test_a_plan_that_fails_the_structural_checks_without_a_scene(tmp_path, capsys, plan):
     data = plan.model_dump(by_alias=True)
     data["frames"].pop()
-    assert_export_rejected(capsys, tmp_path, write_plan(tmp_path, data), "json",
-                           "bad.json: frames: 28 frames for makespan 28")
+    assert_export_rejected(
+        capsys, tmp_path, write_plan(tmp_path, data), "json", "bad.json: frames: 28 frames for makespan 28"
+    )
 
 
 def test_a_plan_whose_robot_has_no_exporter_for_the_format(tmp_path, capsys):
-    assert_export_rejected(capsys, tmp_path, PLAN, "urscript", "no urscript exporter",
-                           "controller 'abb'", "formats for this plan: rapid, robotstudio, csv, json")
-    assert_export_rejected(capsys, tmp_path, UR_PLAN, "rapid", "no rapid exporter", "controller 'ur'",
-                           "formats for this plan: urscript, csv, json")
+    assert_export_rejected(
+        capsys,
+        tmp_path,
+        PLAN,
+        "urscript",
+        "no urscript exporter",
+        "controller 'abb'",
+        "formats for this plan: rapid, robotstudio, csv, json",
+    )
+    assert_export_rejected(
+        capsys,
+        tmp_path,
+        UR_PLAN,
+        "rapid",
+        "no rapid exporter",
+        "controller 'ur'",
+        "formats for this plan: urscript, csv, json",
+    )
     assert_export_rejected(capsys, tmp_path, UR_PLAN, "robotstudio", "no robotstudio exporter")
 
 
@@ -327,8 +367,14 @@ def test_a_joint_outside_its_limits(tmp_path, capsys, plan):
     elbow = plan.arms[1].joint_names.index("yumi_joint_3_l")  # upper limit 80 deg
     bad = write_plan(tmp_path, with_joint(plan, "left", elbow, {12: 95}))
     for fmt in ("rapid", "csv"):
-        assert_export_rejected(capsys, tmp_path, bad, fmt, "bad.json: frames[12].arms.left.q: joint yumi_joint_3_l",
-                               "95.0000 deg outside its limits")
+        assert_export_rejected(
+            capsys,
+            tmp_path,
+            bad,
+            fmt,
+            "bad.json: frames[12].arms.left.q: joint yumi_joint_3_l",
+            "95.0000 deg outside its limits",
+        )
 
 
 def test_a_malformed_plan_file(tmp_path, capsys):

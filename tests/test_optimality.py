@@ -7,10 +7,10 @@ import importlib
 
 import numpy as np
 import pytest
+from conftest import SyntheticDb, open_db, open_scene, random_db, trade_places_scene, write_scene
+from reference.exhaustive import optimal_makespan
 
 import pickplan
-from conftest import SyntheticDb, open_db, open_scene, random_db, trade_places_scene, write_scene
-from reference_search import optimal_makespan
 
 
 def random_scene(tmp_path, rng, db: SyntheticDb, mode: int, n_pieces: int, swaps="forbid"):
@@ -18,28 +18,42 @@ def random_scene(tmp_path, rng, db: SyntheticDb, mode: int, n_pieces: int, swaps
     picks = rng.choice(len(cells), n_pieces, replace=False)
     places = rng.choice(len(cells), n_pieces, replace=False)
     # starts: reachable for their arm and not in collision, so most cases reach the planner
-    start_pairs = [(a, b) for a in cells for b in cells
-                   if db.reach["right"][(*a, 0)] and db.reach["left"][(*b, 0)] and a != b
-                   and db.dist[np.ravel_multi_index((*a, 0), (db.nx, db.ny, db.nz)),
-                               np.ravel_multi_index((*b, 0), (db.nx, db.ny, db.nz))] >= 50]
+    start_pairs = [
+        (a, b)
+        for a in cells
+        for b in cells
+        if db.reach["right"][(*a, 0)]
+        and db.reach["left"][(*b, 0)]
+        and a != b
+        and db.dist[
+            np.ravel_multi_index((*a, 0), (db.nx, db.ny, db.nz)), np.ravel_multi_index((*b, 0), (db.nx, db.ny, db.nz))
+        ]
+        >= 50
+    ]
     start_right, start_left = start_pairs[rng.integers(len(start_pairs))]
     folder = db.write(tmp_path / "db")
     return write_scene(
-        tmp_path / "scene.yaml", folder, mode=mode, swaps=swaps,
-        arms=[{"name": "right", "start_mm": db.xyz(*start_right, 0)},
-              {"name": "left", "start_mm": db.xyz(*start_left, 0)}],
-        pieces=[{"name": f"p{n}", "pick_mm": db.xy(*cells[a]), "place_mm": db.xy(*cells[b])}
-                for n, (a, b) in enumerate(zip(picks, places))],
+        tmp_path / "scene.yaml",
+        folder,
+        mode=mode,
+        swaps=swaps,
+        arms=[
+            {"name": "right", "start_mm": db.xyz(*start_right, 0)},
+            {"name": "left", "start_mm": db.xyz(*start_left, 0)},
+        ],
+        pieces=[
+            {"name": f"p{n}", "pick_mm": db.xy(*cells[a]), "place_mm": db.xy(*cells[b])}
+            for n, (a, b) in enumerate(zip(picks, places))
+        ],
     )
 
 
-def compare(scene_path, encoding="auto", via="auto", planner="optimal"):
+def compare(scene_path, encoding="auto", via="auto", engine=None):
     scene = pickplan.load_scene(scene_path)
     db = pickplan.load_database(scene.database)
     expected = optimal_makespan(scene, db)
     try:
-        solution = pickplan.solve(scene, database=db, planner=planner, time_limit=300, encoding=encoding,
-                                 via=via)
+        solution = pickplan.solve(scene, database=db, engine=engine, time_limit=300, encoding=encoding, via=via)
     except pickplan.InputError as exc:
         # rejected before planning: the reference must agree that no plan exists
         assert expected is None, f"pickplan refused a solvable scene ({expected} steps): {exc}"
@@ -55,31 +69,51 @@ def compare(scene_path, encoding="auto", via="auto", planner="optimal"):
 
 
 CASES = [  # (seed, mode, layers, pieces)
-    (1, 1, 1, 1), (2, 1, 1, 2), (3, 2, 1, 1), (4, 2, 1, 2), (5, 2, 1, 2), (6, 3, 2, 1), (7, 3, 2, 1), (8, 4, 2, 1),
-    (9, 4, 2, 1), (10, 1, 1, 2),
+    (1, 1, 1, 1),
+    (2, 1, 1, 2),
+    (3, 2, 1, 1),
+    (4, 2, 1, 2),
+    (5, 2, 1, 2),
+    (6, 3, 2, 1),
+    (7, 3, 2, 1),
+    (8, 4, 2, 1),
+    (9, 4, 2, 1),
+    (10, 1, 1, 2),
 ]
 
 
-# (encoding, swaps, route, planner): the random cells have swap-capable pairs, so swaps
-# forbidden exercise the swap rule of both encodings (joint: its swap guards). joint is solved
-# both by Fast Downward's translator (files) and by pickplan's own grounding (sas), in three of
-# its collision forms: SymK reads the one with axioms, blind A* the one with areas, A* on the
-# per-arm pattern databases (parts only one arm can carry) the one with flags. optimal on the sas route is
-# split's plan if at the lower bound, then breadth first over the divisions of the parts
-# (pickplan.divisions; optimal-fd: Fast Downward's A* on each division, pickplan.divisions_fd);
-# on the files route, SymK.
-ROUTES = [("substep", "forbid", "files", "optimal"), ("substep", "allow", "files", "optimal"),
-          ("joint", "allow", "files", "optimal"), ("joint", "forbid", "files", "optimal"),
-          *((("joint", swaps, "sas", planner) for swaps in ("allow", "forbid")
-             for planner in ("optimal", "optimal-fd", "symk-bd", "blind", "arm-pdbs")))]
+# (encoding, swaps, route, engine; None: --planner optimal's choice): the random cells have
+# swap-capable pairs, so swaps forbidden exercise the swap rule of both encodings (joint: its
+# swap guards). joint is solved by Fast Downward's translator (files) and by pickplan's own
+# grounding (sas) in three of its collision forms: SymK reads the one with axioms, blind A* the
+# one with areas, A* on the per-arm pattern databases the one with flags; and by the allocation
+# proofs (optimal's choice on two arms, and its Fast Downward reference).
+SYMK_PAIR = "symk:bd,symk:bd-pre"
+ROUTES = [
+    ("substep", "forbid", "files", None),
+    ("substep", "allow", "files", None),
+    ("joint", "allow", "files", SYMK_PAIR),
+    ("joint", "forbid", "files", SYMK_PAIR),
+    *(
+        ("joint", swaps, via, engine)
+        for swaps in ("allow", "forbid")
+        for via, engine in (
+            ("auto", None),
+            ("auto", "allocation-fd"),
+            ("sas", "symk:bd"),
+            ("sas", "fd:blind"),
+            ("sas", "fd:arm-pdbs"),
+        )
+    ),
+]
 
 
-@pytest.mark.parametrize("encoding,swaps,via,planner", ROUTES)
+@pytest.mark.parametrize("encoding,swaps,via,engine", ROUTES)
 @pytest.mark.parametrize("seed,mode,layers,pieces", CASES)
-def test_random_cells_match_exhaustive_search(tmp_path, seed, mode, layers, pieces, encoding, swaps, via, planner):
+def test_random_cells_match_exhaustive_search(tmp_path, seed, mode, layers, pieces, encoding, swaps, via, engine):
     rng = np.random.default_rng(seed)
     db = random_db(rng, nx=2, ny=3 if layers > 1 else 4, nz=layers)
-    compare(random_scene(tmp_path, rng, db, mode, pieces, swaps), encoding, via, planner)
+    compare(random_scene(tmp_path, rng, db, mode, pieces, swaps), encoding, via, engine)
 
 
 def test_joint_without_swap_capable_pairs(tmp_path):
@@ -90,9 +124,9 @@ def test_joint_without_swap_capable_pairs(tmp_path):
     db.dist[free & free.T & (np.arange(8)[:, None] < np.arange(8)[None, :])] = 10  # keep one orientation only
     scene = random_scene(tmp_path, rng, db, 2, 2)
     assert pickplan.prepare(scene).pddl.encoding == "joint"
-    compare(scene, "joint", "files")
-    compare(scene, "joint", "sas", "symk-bd")
-    compare(scene, "joint", "sas", "blind")
+    compare(scene, "joint", "files", SYMK_PAIR)
+    compare(scene, "joint", "sas", "symk:bd")
+    compare(scene, "joint", "sas", "fd:blind")
 
 
 def corridor_db() -> SyntheticDb:
@@ -102,23 +136,35 @@ def corridor_db() -> SyntheticDb:
     return db
 
 
-@pytest.mark.parametrize("encoding,via,planner", [("joint", "sas", "optimal"), ("joint", "sas", "symk-bd"),
-                                                  ("joint", "sas", "blind"),
-                                                  ("joint", "files", "optimal"), ("joint", "up", "optimal"),
-                                                  ("substep", "files", "optimal")])
+@pytest.mark.parametrize(
+    "encoding,via,engine",
+    [
+        ("joint", "auto", None),
+        ("joint", "sas", "symk:bd"),
+        ("joint", "sas", "fd:blind"),
+        ("joint", "files", SYMK_PAIR),
+        ("joint", "up", "symk:bd"),
+        ("substep", "files", None),
+    ],
+)
 @pytest.mark.parametrize("swaps", ["forbid", "allow"])
-def test_swap_rule(tmp_path, swaps, encoding, via, planner):
+def test_swap_rule(tmp_path, swaps, encoding, via, engine):
     # right at j=1 must carry a part to j=2 while left sits at j=2 and must carry one to j=1:
     # with swaps allowed the arms can exchange places in one step.
     db = corridor_db()
     folder = db.write(tmp_path / "db")
     scene = write_scene(
-        tmp_path / "scene.yaml", folder, mode=1, swaps=swaps,
+        tmp_path / "scene.yaml",
+        folder,
+        mode=1,
+        swaps=swaps,
         arms=[{"name": "right", "start_mm": db.xyz(0, 1, 0)}, {"name": "left", "start_mm": db.xyz(0, 2, 0)}],
-        pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(0, 3)},
-                {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 0)}],
+        pieces=[
+            {"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(0, 3)},
+            {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 0)},
+        ],
     )
-    assert compare(scene, encoding, via, planner) is not None
+    assert compare(scene, encoding, via, engine) is not None
 
 
 def test_swaps_matter_somewhere(tmp_path):
@@ -128,10 +174,15 @@ def test_swaps_matter_somewhere(tmp_path):
     results = {}
     for swaps in ("forbid", "allow"):
         path = write_scene(
-            tmp_path / f"{swaps}.yaml", folder, mode=1, swaps=swaps,
+            tmp_path / f"{swaps}.yaml",
+            folder,
+            mode=1,
+            swaps=swaps,
             arms=[{"name": "right", "start_mm": db.xyz(0, 1, 0)}, {"name": "left", "start_mm": db.xyz(0, 2, 0)}],
-            pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(0, 3)},
-                    {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 0)}],
+            pieces=[
+                {"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(0, 3)},
+                {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 0)},
+            ],
         )
         results[swaps] = pickplan.solve(path).plan.makespan
     assert results["allow"] < results["forbid"]
@@ -176,14 +227,14 @@ def several_parts_case(tmp_path, seed):
         pytest.skip("a random scene pickplan rejects on its face")
 
 
-@pytest.mark.parametrize("prover", ["divisions", "divisions_fd"])
+@pytest.mark.parametrize("prover", ["prove", "fast_downward"])
 @pytest.mark.parametrize("seed", range(6))
 def test_divisions_find_the_optimum_with_no_plan_to_beat(tmp_path, seed, prover):
     """The division searches alone (no plan from fast to beat) find and prove the optimum,
     in numpy and with Fast Downward."""
-    from pickplan.bounds import division_bounds
+    from pickplan.planners.bounds import division_bounds
 
-    prove = importlib.import_module(f"pickplan.{prover}").prove
+    prove = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove
     scene, database, prepared = several_parts_case(tmp_path, seed)
     task = prepared.task
     proof = prove(task, division_bounds(task), None)
@@ -198,22 +249,22 @@ def test_divisions_find_the_optimum_when_the_passes_jump(tmp_path, monkeypatch, 
     """Passes that go twice as far beyond the last each time (as where the passes stop
     growing) still give the least plan: a pass searches every division that could hold a
     shorter one, and a plan one search finds only lowers the other's bound."""
-    import pickplan.divisions
-    from pickplan.bounds import division_bounds
+    import pickplan.planners.allocation.prove
+    from pickplan.planners.bounds import division_bounds
 
-    monkeypatch.setattr(pickplan.divisions, "SLOW_GROWTH", float("inf"))  # (every pass "grew slowly")
+    monkeypatch.setattr(pickplan.planners.allocation.prove, "SLOW_GROWTH", float("inf"))  # (every pass "grew slowly")
     scene, database, prepared = several_parts_case(tmp_path, seed)
-    proof = pickplan.divisions.prove(prepared.task, division_bounds(prepared.task), None, parallel=2)
+    proof = pickplan.planners.allocation.prove.prove(prepared.task, division_bounds(prepared.task), None, parallel=2)
     assert proof.proven and proof.makespan == optimal_makespan(scene, database)
     assert proof.makespan is None or len(proof.steps) == proof.makespan
 
 
-@pytest.mark.parametrize("prover,no_memory", [("divisions", 0), ("divisions_fd", 1)])
+@pytest.mark.parametrize("prover,no_memory", [("prove", 0), ("fast_downward", 1)])
 def test_divisions_left_unsettled_prove_nothing(tmp_path, prover, no_memory):
     """A search that cannot run (no memory) or is cut off (no time) leaves no proof."""
-    from pickplan.bounds import division_bounds
+    from pickplan.planners.bounds import division_bounds
 
-    prove = importlib.import_module(f"pickplan.{prover}").prove
+    prove = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove
     task = several_parts_case(tmp_path, 0)[2].task
     for limits in ({"memory_limit_mb": no_memory}, {"time_limit": 0}):
         proof = prove(task, division_bounds(task), None, **limits)
@@ -229,11 +280,16 @@ def lone_arm_corridor(tmp_path, length: int, pieces: dict[str, tuple[int, int]])
     db.reach["left"][:] = False
     db.reach["left"][0, length - 1, 0] = True
     folder = db.write(tmp_path / "db")
-    path = write_scene(tmp_path / "scene.yaml", folder, mode=1,
-                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
-                             {"name": "left", "start_mm": db.xyz(0, length - 1, 0)}],
-                       pieces=[{"name": name, "pick_mm": db.xy(0, pick), "place_mm": db.xy(0, place)}
-                               for name, (pick, place) in pieces.items()])
+    path = write_scene(
+        tmp_path / "scene.yaml",
+        folder,
+        mode=1,
+        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(0, length - 1, 0)}],
+        pieces=[
+            {"name": name, "pick_mm": db.xy(0, pick), "place_mm": db.xy(0, place)}
+            for name, (pick, place) in pieces.items()
+        ],
+    )
     scene = pickplan.load_scene(path)
     return scene, pickplan.load_database(scene.database)
 
@@ -256,17 +312,17 @@ def test_lower_bound_is_the_lone_arms_best_tour_in_the_order_the_parts_allow(tmp
     assert optimal_makespan(scene, database) == 23
 
 
-@pytest.mark.parametrize("prover", ["divisions", "divisions_fd"])
+@pytest.mark.parametrize("prover", ["prove", "fast_downward"])
 def test_divisions_prove_that_no_plan_exists_where_the_other_arm_blocks_the_place(tmp_path, prover):
     """Part a must go to the far end, where the left arm stands for ever (the only waypoint it
     reaches): the lower bound (the right arm's tour alone) is no proof, the searches are. The
     numpy searches end once a pass met no bound in its way."""
-    from pickplan.bounds import division_bounds
+    from pickplan.planners.bounds import division_bounds
 
     scene, database = lone_arm_corridor(tmp_path, 3, {"a": (0, 2)})
     prepared = pickplan.prepare(scene, database)
     assert prepared.lower_bound == 8 and optimal_makespan(scene, database) is None
-    prove = importlib.import_module(f"pickplan.{prover}").prove
+    prove = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove
     proof = prove(prepared.task, division_bounds(prepared.task), None)
     assert proof.proven and proof.makespan is None and proof.steps is None
     # with a plan to beat, the searches have a bound (Fast Downward's A* ends "unsolvable
@@ -276,28 +332,28 @@ def test_divisions_prove_that_no_plan_exists_where_the_other_arm_blocks_the_plac
     assert pickplan.solve(prepared).outcome == pickplan.Outcome.UNSOLVABLE
 
 
-@pytest.mark.parametrize("prover", ["divisions", "divisions_fd"])
+@pytest.mark.parametrize("prover", ["prove", "fast_downward"])
 def test_divisions_with_no_division_the_arms_can_deliver_prove_that_no_plan_exists(tmp_path, prover):
-    from pickplan.bounds import division_bounds
+    from pickplan.planners.bounds import division_bounds
 
     path = trade_places_scene(tmp_path)
     scene = pickplan.load_scene(path)
     task = pickplan.build_task(scene, pickplan.load_database(scene.database))
     assert not np.isfinite(division_bounds(task).bounds).any()
-    proof = importlib.import_module(f"pickplan.{prover}").prove(task, division_bounds(task), None)
+    proof = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove(task, division_bounds(task), None)
     assert proof.proven and proof.makespan is None and proof.steps is None
 
 
 def test_divisions_keep_the_plan_found_when_the_other_search_then_stops(tmp_path, monkeypatch):
     """A search that finds nothing in the pass where the other finds the plan, and then runs
     out of time (or memory): the plan found is still the least, and proven so."""
-    import pickplan.division_search
-    from pickplan.bounds import division_bounds
-    from pickplan.divisions import prove
+    import pickplan.planners.allocation.joint_search
+    from pickplan.planners.allocation.prove import prove
+    from pickplan.planners.bounds import division_bounds
 
     task = several_parts_case(tmp_path, 0)[2].task
     honest = prove(task, division_bounds(task), None)
-    run = pickplan.division_search.DivisionSearch.run
+    run = pickplan.planners.allocation.joint_search.DivisionSearch.run
 
     def stops_late(search, shorter_than, deadline=None):
         result = run(search, shorter_than, deadline)
@@ -305,30 +361,35 @@ def test_divisions_keep_the_plan_found_when_the_other_search_then_stops(tmp_path
             raise TimeoutError("division search: past the deadline")
         return result
 
-    monkeypatch.setattr(pickplan.division_search.DivisionSearch, "run", stops_late)
+    monkeypatch.setattr(pickplan.planners.allocation.joint_search.DivisionSearch, "run", stops_late)
     proof = prove(task, division_bounds(task), None, parallel=2)
     assert proof.proven and proof.makespan == honest.makespan and len(proof.steps) == honest.makespan
 
 
-@pytest.mark.parametrize("prover", ["divisions", "divisions_fd"])
+@pytest.mark.parametrize("prover", ["prove", "fast_downward"])
 def test_a_drop_onto_the_other_arms_part_waits_for_its_pick(tmp_path, prover):
     """A 1 x 5 corridor: only the right arm reaches a (j = 0 -> 2), only the left arm b, which
     lies at a's place (j = 2 -> 4): the right arm's drop starts once the left arm has risen
     with b, in the least plan of both searches."""
-    from pickplan.bounds import division_bounds
+    from pickplan.planners.bounds import division_bounds
 
     db = open_db(nx=1, ny=5)
     db.reach["right"][0, 3:, 0] = False
     db.reach["left"][0, :2, 0] = False
     folder = db.write(tmp_path / "db")
-    path = write_scene(tmp_path / "scene.yaml", folder, mode=1,
-                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
-                             {"name": "left", "start_mm": db.xyz(0, 4, 0)}],
-                       pieces=[{"name": "a", "pick_mm": db.xy(0, 0), "place_mm": db.xy(0, 2)},
-                               {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 4)}])
+    path = write_scene(
+        tmp_path / "scene.yaml",
+        folder,
+        mode=1,
+        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(0, 4, 0)}],
+        pieces=[
+            {"name": "a", "pick_mm": db.xy(0, 0), "place_mm": db.xy(0, 2)},
+            {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 4)},
+        ],
+    )
     optimum = compare(path)
     task = pickplan.prepare(path).task
-    proof = importlib.import_module(f"pickplan.{prover}").prove(task, division_bounds(task), None)
+    proof = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove(task, division_bounds(task), None)
     assert proof.proven and proof.makespan == optimum
     risen = next(n for n, step in enumerate(proof.steps) if step["left"][:3] == ("pick", 3, "b"))
     drop = next(n for n, step in enumerate(proof.steps) if step["right"][:3] == ("drop", 1, "a"))
@@ -339,18 +400,25 @@ def test_splits_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
     """pickplan.split's first division (pickplan.bounds.candidate_divisions): parts only the right arm
     reaches go to it; the part both reach goes to the idle left arm, which keeps the busiest
     arm's work the least."""
-    from pickplan.bounds import candidate_divisions
+    from pickplan.planners.bounds import candidate_divisions
 
     db = open_db(nx=2, ny=4)
     db.reach["left"][0] = False  # the left arm reaches only the i = 1 row
     folder = db.write(tmp_path / "db")
-    path = write_scene(tmp_path / "scene.yaml", folder, mode=2,
-                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
-                             {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
-                       pieces=[{"name": "a", "pick_mm": db.xy(0, 0), "place_mm": db.xy(0, 1)},
-                               {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 3)},
-                               {"name": "c", "pick_mm": db.xy(1, 2), "place_mm": db.xy(1, 1)}])
+    path = write_scene(
+        tmp_path / "scene.yaml",
+        folder,
+        mode=2,
+        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+        pieces=[
+            {"name": "a", "pick_mm": db.xy(0, 0), "place_mm": db.xy(0, 1)},
+            {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 3)},
+            {"name": "c", "pick_mm": db.xy(1, 2), "place_mm": db.xy(1, 1)},
+        ],
+    )
     task = pickplan.prepare(path).task
     division = candidate_divisions(task)[0]
     assert division.arm_of == {"a": 0, "b": 0, "c": 1}
-    assert max(division.work) <= pickplan.prepare(path).lower_bound  # its work is less than the tours the bound rests on
+    assert (
+        max(division.work) <= pickplan.prepare(path).lower_bound
+    )  # its work is less than the tours the bound rests on

@@ -7,21 +7,29 @@ import subprocess
 import sys
 
 import pytest
+from conftest import REPO, write_scene
 
 import pickplan
-from conftest import REPO, write_scene
-from pickplan.pddl import ENCODINGS, reference_domains
+from pickplan.encodings import ENCODINGS
+from pickplan.encodings.pddl import reference_domains
 
 
-@pytest.fixture(scope="module", params=[(1, "substep"), (2, "substep"), (3, "substep"), (2, "joint"), (4, "joint")],
-                ids=lambda p: f"mode{p[0]}-{p[1]}")
+@pytest.fixture(
+    scope="module",
+    params=[(1, "substep"), (2, "substep"), (3, "substep"), (2, "joint"), (4, "joint")],
+    ids=lambda p: f"mode{p[0]}-{p[1]}",
+)
 def rendered(request, seed_db, tmp_path_factory):
     mode, encoding = request.param
     tmp = tmp_path_factory.mktemp(f"mode{mode}")
     scene = write_scene(
-        tmp / "s.yaml", seed_db, mode=mode,
-        pieces=[{"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
-                {"name": "p2", "pick_mm": [500, 50], "place_mm": [300, -350]}],
+        tmp / "s.yaml",
+        seed_db,
+        mode=mode,
+        pieces=[
+            {"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
+            {"name": "p2", "pick_mm": [500, 50], "place_mm": [300, -350]},
+        ],
     )
     return mode, scene, pickplan.prepare(scene, encoding=encoding).pddl
 
@@ -34,8 +42,14 @@ def test_rendering_is_byte_identical(rendered):
 
 def test_blocks_are_named(rendered):
     mode, _, pddl = rendered
-    for heading in (f";; --- navigation mode {mode}:", ";; --- arm right:", "reachable waypoints",
-                    "collision-free waypoint pairs", ";; --- parts ---", ";; --- waypoint coordinates"):
+    for heading in (
+        f";; --- navigation mode {mode}:",
+        ";; --- arm right:",
+        "reachable waypoints",
+        "collision-free waypoint pairs",
+        ";; --- parts ---",
+        ";; --- waypoint coordinates",
+    ):
         assert heading in pddl.problem
     first_block = {"substep": ";; ===== 1. choose", "joint": ";; ===== 1. the first arm"}[pddl.encoding]
     assert first_block in pddl.domain
@@ -46,8 +60,10 @@ def test_up_reader_parses(rendered):
     mode, _, pddl = rendered
     problem = pddl.up_problem
     names = {a.name for a in problem.actions}
-    expected = {"substep": {"move", "stay", "pick-descend", "drop-rise", "check", "commit-move"},
-                "joint": {"first-move", "second-stay", "first-pick-descend", "second-drop-rise"}}[pddl.encoding]
+    expected = {
+        "substep": {"move", "stay", "pick-descend", "drop-rise", "check", "commit-move"},
+        "joint": {"first-move", "second-stay", "first-pick-descend", "second-drop-rise"},
+    }[pddl.encoding]
     assert expected <= names
     assert len(problem.goals) == 1
     assert {o.name for o in problem.all_objects} >= {"right", "left", "p1", "p2", "wp-0-1-0"}
@@ -59,7 +75,10 @@ def test_translator_parses(rendered, tmp_path):
     (tmp_path / "p.pddl").write_text(pddl.problem)
     proc = subprocess.run(
         [sys.executable, "-m", "fast_downward.translate", "d.pddl", "p.pddl", "--sas-file", "out.sas"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=600,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "Translator operators:" in proc.stdout
@@ -88,16 +107,27 @@ def test_reference_domains_are_fresh(relative, text):
 def test_own_grounding_has_the_translators_actions(seed_db, tmp_path, mode):
     """pickplan's SAS task (route sas) has exactly the ground actions Fast Downward's
     translator finds for the rendered joint PDDL."""
-    from pickplan.sas import joint_sas
+    from pickplan.encodings.sas import joint_sas
 
-    scene = write_scene(tmp_path / "s.yaml", seed_db, mode=mode,
-                        pieces=[{"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
-                                {"name": "p2", "pick_mm": [500, 50], "place_mm": [300, -350]}])
+    scene = write_scene(
+        tmp_path / "s.yaml",
+        seed_db,
+        mode=mode,
+        pieces=[
+            {"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
+            {"name": "p2", "pick_mm": [500, 50], "place_mm": [300, -350]},
+        ],
+    )
     prepared = pickplan.prepare(scene, encoding="joint")
     (tmp_path / "d.pddl").write_text(prepared.pddl.domain)
     (tmp_path / "p.pddl").write_text(prepared.pddl.problem)
-    subprocess.run([sys.executable, "-m", "fast_downward.translate", "d.pddl", "p.pddl", "--sas-file", "fd.sas"],
-                   cwd=tmp_path, check=True, capture_output=True, timeout=600)
+    subprocess.run(
+        [sys.executable, "-m", "fast_downward.translate", "d.pddl", "p.pddl", "--sas-file", "fd.sas"],
+        cwd=tmp_path,
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
 
     def operators(sas_text):
         return sorted(block.split("\n", 1)[0] for block in sas_text.split("begin_operator\n")[1:])

@@ -7,21 +7,24 @@ import threading
 
 import numpy as np
 import pytest
+from conftest import open_db, open_scene, write_scene
+from reference.exhaustive import optimal_makespan
 
 import pickplan
-import pickplan.pipeline
-import pickplan.split
-from conftest import open_db, open_scene, write_scene
+import pickplan.files
+import pickplan.planners.prioritized.planner
+import pickplan.planners.strategies
 from pickplan.cli import main
-from pickplan.planner import CONFIGS, PLANNERS
-from reference_search import optimal_makespan
+from pickplan.planners.fast_downward.configs import CONFIGS
 
 PUBLISHED_4_PARTS = {  # the published instance's first four parts; optimum 46 steps in mode 1 (the paper's)
     "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [600, -150, 180]}],
-    "pieces": [{"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
-               {"name": "p2", "pick_mm": [300, 250], "place_mm": [400, -450]},
-               {"name": "p3", "pick_mm": [600, -50], "place_mm": [200, 350]},
-               {"name": "p4", "pick_mm": [600, 50], "place_mm": [200, -350]}],
+    "pieces": [
+        {"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},
+        {"name": "p2", "pick_mm": [300, 250], "place_mm": [400, -450]},
+        {"name": "p3", "pick_mm": [600, -50], "place_mm": [200, 350]},
+        {"name": "p4", "pick_mm": [600, 50], "place_mm": [200, -350]},
+    ],
 }
 
 
@@ -34,20 +37,22 @@ def small_scene(tmp_path):
     return open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3))])
 
 
-@pytest.mark.parametrize("name", [*(n for n, c in CONFIGS.items() if c.proves_optimal), "optimal", "optimal-small"])
-def test_every_optimal_configuration_proves_the_exhaustive_optimum(tmp_path, name):
+@pytest.mark.parametrize(
+    "engine", [*(n for n, c in CONFIGS.items() if c.proves_optimal), "symk:bd,fd:blind", "allocation", "allocation-fd"]
+)
+def test_every_optimal_engine_proves_the_exhaustive_optimum(tmp_path, engine):
     path = small_scene(tmp_path)
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
-    solution = pickplan.solve(scene, database=db, planner=name, time_limit=120)
+    solution = pickplan.solve(scene, database=db, engine=engine, time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY, solution.search.log[-2000:]
     assert solution.plan.optimal and solution.plan.makespan == optimal_makespan(scene, db)
 
 
-@pytest.mark.parametrize("name", [n for n, c in CONFIGS.items() if not c.proves_optimal])
-def test_every_satisficing_configuration_finds_a_valid_plan_without_claiming_optimality(tmp_path, name):
+@pytest.mark.parametrize("engine", [*(n for n, c in CONFIGS.items() if not c.proves_optimal), "prioritized", "batches"])
+def test_every_satisficing_engine_finds_a_valid_plan_without_claiming_optimality(tmp_path, engine):
     path = small_scene(tmp_path)
-    solution = pickplan.solve(path, planner=name, time_limit=120)
+    solution = pickplan.solve(path, engine=engine, time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY), solution.search.log[-2000:]
     # optimal only where the plan meets the admissible lower bound, which proves it
     assert solution.plan.makespan >= solution.plan.lower_bound
@@ -55,26 +60,25 @@ def test_every_satisficing_configuration_finds_a_valid_plan_without_claiming_opt
     assert (solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY) == solution.plan.optimal
 
 
-@pytest.mark.parametrize("name", ["symk-bd", "symk-bd-pre"])
-def test_the_memory_limit_holds_with_and_without_the_driver(tmp_path, name):
-    """symk-bd's search binary runs without Fast Downward's driver (pickplan.planner.planner_command),
-    symk-bd-pre's through it (its preprocessor): both stop at --memory-limit, which SymK's
+@pytest.mark.parametrize("engine", ["symk:bd", "symk:bd-pre"])
+def test_the_memory_limit_holds_with_and_without_the_driver(tmp_path, engine):
+    """symk:bd's search binary runs without Fast Downward's driver (process.planner_command),
+    symk:bd-pre's through it (its preprocessor): both stop at --memory-limit, which SymK's
     decision-diagram tables (about 400 MB) exceed, and say so."""
-    solution = pickplan.solve(small_scene(tmp_path), planner=name, memory_limit_mb=150, time_limit=120)
+    solution = pickplan.solve(small_scene(tmp_path), engine=engine, memory_limit_mb=150, time_limit=120)
     assert solution.outcome == pickplan.Outcome.OUT_OF_MEMORY and solution.plan is None, solution.search.log[-2000:]
 
 
 def test_portfolio_reports_the_winner_and_the_other_members(tmp_path):
-    # (on the files route: the sas route's optimal on two arms is pickplan.divisions, no portfolio)
-    solution = pickplan.solve(small_scene(tmp_path), planner="optimal", via="files", time_limit=120)
+    solution = pickplan.solve(small_scene(tmp_path), engine="symk:bd,symk:bd-pre", via="files", time_limit=120)
     members = solution.search.stats["members"]
-    assert set(members) == set(PLANNERS["optimal"].members)
+    assert set(members) == {"symk:bd", "symk:bd-pre"}
     assert members[solution.search.stats["winner"]] == "solved-optimally"
     assert solution.search.config == CONFIGS[solution.search.stats["winner"]].label
 
 
-@pytest.mark.parametrize("via", ["auto", "files"])  # fast's plan, then the divisions; LAMA and SymK racing
-def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(published_4_parts, via):
+@pytest.mark.parametrize("engine", ["anytime-allocation", "anytime-two-arms"])  # the proof, or LAMA and SymK
+def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(published_4_parts, engine):
     scene = pickplan.load_scene(published_4_parts)
     db = pickplan.load_database(scene.database)
     reported = []
@@ -83,13 +87,13 @@ def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(publi
         pickplan.check(plan, scene, db)  # already checked by pickplan; re-checked here as a user would
         reported.append(plan)
 
-    solution = pickplan.solve(scene, database=db, planner="anytime", time_limit=240, on_plan=on_plan, via=via)
+    solution = pickplan.solve(scene, database=db, engine=engine, time_limit=240, on_plan=on_plan)
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY, solution.search.log[-2000:]
     assert solution.plan.optimal and solution.plan.makespan == 46
     makespans = [p.makespan for p in reported]
     assert makespans and makespans == sorted(set(makespans), reverse=True)  # strictly better each time
     assert makespans[-1] == 46
-    assert reported[0].planner.engine == "split"  # two arms: fast's plan comes first, on either route
+    assert reported[0].planner.engine == "prioritized"  # two arms: fast's plan comes first
     times = [p.planner.time_s for p in reported]
     assert times == sorted(times)
 
@@ -97,14 +101,16 @@ def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(publi
 # The sweep's instance 2/2/0 (mode 2): fast's plan takes 19 steps, the optimum 18.
 FAST_SHORT_OF_OPTIMAL = {
     "arms": [{"name": "right", "start_mm": [300, -450, 180]}, {"name": "left", "start_mm": [500, 250, 180]}],
-    "pieces": [{"name": "p0", "pick_mm": [500, -250], "place_mm": [200, 450]},
-               {"name": "p1", "pick_mm": [400, -50], "place_mm": [400, -150]}],
+    "pieces": [
+        {"name": "p0", "pick_mm": [500, -250], "place_mm": [200, 450]},
+        {"name": "p1", "pick_mm": [400, -50], "place_mm": [400, -150]},
+    ],
 }
 
 
 def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path, seed_db):
     scene = write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL)
-    split = pickplan.solve(scene, planner="split")
+    split = pickplan.solve(scene, engine="prioritized")
     assert split.plan.makespan == 19 and not split.plan.optimal  # guard: split's plan is not the best here
     reported = []
     solution = pickplan.solve(scene, planner="anytime", time_limit=120, on_plan=reported.append)
@@ -112,22 +118,35 @@ def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path,
     # split's plans as its divisions come (which comes first depends on timing), then the optimum
     makespans = [p.makespan for p in reported]
     assert makespans == sorted(set(makespans), reverse=True) and makespans[-2:] == [19, 18]
-    assert [p.planner.engine for p in reported] == ["split"] * (len(reported) - 1) + ["divisions"]
+    assert [p.planner.engine for p in reported] == ["prioritized"] * (len(reported) - 1) + ["allocation"]
     optimal = pickplan.solve(scene, planner="optimal", time_limit=120)
     assert optimal.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and optimal.plan.makespan == 18
     # optimal wants split's plan only at the lower bound: asked for one that short, split lets the
     # other arm lead too (split alone stops at 19, close enough to the busier arm's tour) and finds it
     assert optimal.plan.lower_bound == 18 and optimal.search.stats == {"plan to beat": 18}
-    assert optimal.search.config == "split's plan, as short as the lower bound"
+    assert optimal.search.config == "prioritized's plan, as short as the lower bound"
 
 
 # The sweep's instance 3/10/2 (mode 3): optimal proves its 65 steps in 7-10 s (docs/benchmarks.md).
 TEN_PARTS = {
     "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [600, 150, 180]}],
-    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
-        ([600, -150], [300, 150]), ([500, 250], [400, 150]), ([400, -250], [300, 50]), ([300, 150], [200, -350]),
-        ([600, 150], [400, -50]), ([400, 250], [300, -250]), ([400, 150], [400, -350]), ([500, 50], [500, -450]),
-        ([600, 50], [500, -150]), ([600, -50], [400, -150])])],
+    "pieces": [
+        {"name": f"p{n}", "pick_mm": pick, "place_mm": place}
+        for n, (pick, place) in enumerate(
+            [
+                ([600, -150], [300, 150]),
+                ([500, 250], [400, 150]),
+                ([400, -250], [300, 50]),
+                ([300, 150], [200, -350]),
+                ([600, 150], [400, -50]),
+                ([400, 250], [300, -250]),
+                ([400, 150], [400, -350]),
+                ([500, 50], [500, -450]),
+                ([600, 50], [500, -150]),
+                ([600, -50], [400, -150]),
+            ]
+        )
+    ],
 }
 
 
@@ -135,10 +154,24 @@ TEN_PARTS = {
 # with Fast Downward, in about 3 s); fast's batches (beyond 10 parts) give 77.
 ELEVEN_PARTS = {
     "arms": [{"name": "right", "start_mm": [300, 250, 180]}, {"name": "left", "start_mm": [500, 350, 180]}],
-    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
-        ([500, 50], [400, 450]), ([400, -350], [600, -250]), ([300, -350], [400, 150]), ([300, 450], [400, -150]),
-        ([400, -150], [200, -450]), ([200, 350], [600, 250]), ([500, -150], [500, 50]), ([300, 150], [400, 250]),
-        ([500, 250], [200, 450]), ([300, -250], [300, 450]), ([500, -250], [400, -450])])],
+    "pieces": [
+        {"name": f"p{n}", "pick_mm": pick, "place_mm": place}
+        for n, (pick, place) in enumerate(
+            [
+                ([500, 50], [400, 450]),
+                ([400, -350], [600, -250]),
+                ([300, -350], [400, 150]),
+                ([300, 450], [400, -150]),
+                ([400, -150], [200, -450]),
+                ([200, 350], [600, 250]),
+                ([500, -150], [500, 50]),
+                ([300, 150], [400, 250]),
+                ([500, 250], [200, 450]),
+                ([300, -250], [300, 450]),
+                ([500, -250], [400, -450]),
+            ]
+        )
+    ],
 }
 
 
@@ -157,29 +190,42 @@ def test_optimal_cut_short_ends_without_a_plan_and_names_what_keeps_one(tmp_path
 # (the other arm's tour there admits no plan at all), over its divisions 61-62; optimum 61.
 SPLIT_NEEDS_DIVISIONS = {
     "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [500, -150, 180]}],
-    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
-        ([400, -50], [400, 250]), ([400, -150], [200, 450]), ([200, 350], [300, 350]), ([300, -150], [400, 50]),
-        ([400, 250], [400, -50]), ([400, 150], [200, -350]), ([600, -50], [300, 250]), ([300, 450], [400, -150]),
-        ([300, 350], [300, 450]), ([400, 450], [500, 250])])],
+    "pieces": [
+        {"name": f"p{n}", "pick_mm": pick, "place_mm": place}
+        for n, (pick, place) in enumerate(
+            [
+                ([400, -50], [400, 250]),
+                ([400, -150], [200, 450]),
+                ([200, 350], [300, 350]),
+                ([300, -150], [400, 50]),
+                ([400, 250], [400, -50]),
+                ([400, 150], [200, -350]),
+                ([600, -50], [300, 250]),
+                ([300, 450], [400, -150]),
+                ([300, 350], [300, 450]),
+                ([400, 450], [500, 250]),
+            ]
+        )
+    ],
 }
 
 
 def test_anytime_reports_splits_plans_division_by_division(tmp_path, seed_db):
     """anytime's first plans are fast's: split over its divisions, each division's plan
     reported as soon as it is shorter than all before (not only once all are planned)."""
-    from pickplan.split import solve_split
+    from pickplan.planners.prioritized.planner import solve_prioritized
 
     scene = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **SPLIT_NEEDS_DIVISIONS)
-    several = solve_split(pickplan.prepare(scene))
-    one_division = solve_split(pickplan.prepare(scene), divisions_tried=1)
+    several = solve_prioritized(pickplan.prepare(scene))
+    one_division = solve_prioritized(pickplan.prepare(scene), divisions_tried=1)
     assert one_division.plan.makespan > 1.2 * several.plan.makespan  # guard: one division is far off here
     callers = []
-    solve_split(pickplan.prepare(scene), on_plan=lambda plan: callers.append(threading.current_thread()))
+    solve_prioritized(pickplan.prepare(scene), on_plan=lambda plan: callers.append(threading.current_thread()))
     assert callers and threading.main_thread() not in callers  # from split's threads, as each division ends
     reported = []
     solution = pickplan.solve(scene, planner="anytime", time_limit=120, on_plan=reported.append)
-    split_plans = [p for p in reported if p.planner.engine == "split"]
-    assert split_plans and reported[:len(split_plans)] == split_plans  # split's come first
+    split_plans = [p for p in reported if p.planner.engine == "prioritized"]
+    assert split_plans and reported[: len(split_plans)] == split_plans  # split's come first
     assert all("(one division)" in p.planner.config for p in split_plans)
     assert split_plans[-1].makespan <= 1.1 * solution.plan.makespan and solution.plan.optimal
     makespans = [p.makespan for p in reported]
@@ -192,8 +238,10 @@ def test_anytime_reports_splits_plans_division_by_division(tmp_path, seed_db):
 # The sweep's instance 2/2/2 (mode 2): p1 goes where the right arm starts, p0 beside it.
 PLACES_AT_A_START = {
     "arms": [{"name": "right", "start_mm": [300, -150, 180]}, {"name": "left", "start_mm": [400, 150, 180]}],
-    "pieces": [{"name": "p0", "pick_mm": [500, 150], "place_mm": [400, -150]},
-               {"name": "p1", "pick_mm": [600, -150], "place_mm": [300, -150]}],
+    "pieces": [
+        {"name": "p0", "pick_mm": [500, 150], "place_mm": [400, -150]},
+        {"name": "p1", "pick_mm": [600, -150], "place_mm": [300, -150]},
+    ],
 }
 
 
@@ -201,7 +249,9 @@ def test_split_skips_only_tours_that_no_plan_can_follow(tmp_path, seed_db):
     """Where the leader's tour, waits and all, is never clear of a waypoint the other arm must
     pick or drop at for four step ends in a row, split does not plan around it: here A* (the
     sweeps' reference) finds no plan around every such tour, and one around the others."""
-    from pickplan.split import _leaves_room, _tour, reference_around
+    from reference.around_astar import reference_around
+
+    from pickplan.planners.prioritized.planner import _leaves_room, _tour
 
     task = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **PLACES_AT_A_START)).task
     skipped = followed = 0
@@ -220,32 +270,33 @@ def test_split_skips_only_tours_that_no_plan_can_follow(tmp_path, seed_db):
 
 
 def test_split_stops_where_it_cannot_beat_a_given_length(tmp_path, seed_db):
-    """solve_split(shorter_than=N): only a plan of fewer than N steps counts (optimal's head
+    """solve_prioritized(shorter_than=N): only a plan of fewer than N steps counts (optimal's head
     asks for one at the lower bound): the sweeps around a tour stop at that layer."""
-    from pickplan.split import solve_split
-
     from test_around import SIX_PARTS
 
+    from pickplan.planners.prioritized.planner import solve_prioritized
+
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
-    assert solve_split(prepared).plan.makespan == 41 and prepared.lower_bound == 36
-    assert solve_split(prepared, shorter_than=42).plan.makespan == 41
-    refused = solve_split(prepared, shorter_than=41)
+    assert solve_prioritized(prepared).plan.makespan == 41 and prepared.lower_bound == 36
+    assert solve_prioritized(prepared, shorter_than=42).plan.makespan == 41
+    refused = solve_prioritized(prepared, shorter_than=41)
     assert refused.plan is None and refused.outcome == pickplan.Outcome.NO_PLAN
     assert refused.search.config.endswith("no plan shorter than 41 steps"), refused.search.config
     assert refused.search.stats["divisions tried"] == 1
-    skipped = solve_split(prepared, shorter_than=prepared.lower_bound)  # no division's bound is below it
+    skipped = solve_prioritized(prepared, shorter_than=prepared.lower_bound)  # no division's bound is below it
     assert skipped.plan is None and skipped.search.stats["divisions tried"] == 0
 
 
 def test_split_says_it_ran_out_of_time_when_its_searches_stopped_at_the_limit(tmp_path, seed_db):
-    from pickplan.split import solve_split
     from test_around import SIX_PARTS
 
+    from pickplan.planners.prioritized.planner import solve_prioritized
+
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
-    stopped = solve_split(prepared, time_limit=0)
+    stopped = solve_prioritized(prepared, time_limit=0)
     assert stopped.plan is None and stopped.outcome == pickplan.Outcome.TIMEOUT
     assert stopped.search.config.endswith("out of time"), stopped.search.config
-    assert solve_split(prepared, time_limit=60).plan.makespan == 41
+    assert solve_prioritized(prepared, time_limit=60).plan.makespan == 41
 
 
 def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed_db, monkeypatch):
@@ -255,13 +306,13 @@ def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed
     scene = write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL)
     fast = pickplan.solve(scene, planner="fast", time_limit=120)
     assert fast.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and fast.plan.makespan == 18
-    assert fast.search.config.startswith("split's plan to beat, then breadth first"), fast.search.config
+    assert fast.search.config.startswith("prioritized's plan to beat, then breadth first"), fast.search.config
     assert fast.search.stats["plan to beat"] == 19
-    monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_S", 0)
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_PROOF_S", 0)
     unproven = pickplan.solve(scene, planner="fast", time_limit=120)
     assert unproven.outcome == pickplan.Outcome.SOLVED and unproven.plan.makespan == 19
     assert not unproven.plan.optimal and unproven.search.config.endswith("unfinished after 0 s")
-    monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_PARTS", 1)
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_PROOF_PARTS", 1)
     many = pickplan.solve(scene, planner="fast", time_limit=120)
     assert many.plan.makespan == 19 and many.search.config.startswith("parts split between the arms")
     loaded = pickplan.load_scene(scene)
@@ -275,14 +326,14 @@ def test_a_search_reports_its_f_layer_and_the_least_heuristic_value_it_met(tmp_p
     goal."""
     import time
 
-    from pickplan.pipeline import ground_forms
-    from pickplan.planner import PlannerRun
-    from pickplan.sas import COST_PER_STEP
+    from pickplan.encodings.sas import COST_PER_STEP
+    from pickplan.planners.fast_downward.portfolio import ground_forms
+    from pickplan.planners.fast_downward.process import PlannerRun
 
     task = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS)).task
-    sas = ground_forms(task, "arm-pdbs")["flags"]
+    sas = ground_forms(task, [CONFIGS["fd:arm-pdbs"]])["flags"]
     (tmp_path / "task.sas").write_text(sas.text)
-    run = PlannerRun.start(CONFIGS["arm-pdbs"], [tmp_path / "task.sas"], tmp_path / "run", 2000, sas)
+    run = PlannerRun.start(CONFIGS["fd:arm-pdbs"], [tmp_path / "task.sas"], tmp_path / "run", 2000, sas)
     layers, least = [], []
     while not run.poll():
         layers.append(run.f_layer())
@@ -291,16 +342,27 @@ def test_a_search_reports_its_f_layer_and_the_least_heuristic_value_it_met(tmp_p
     assert run.new_plans() and run.f_layer() == COST_PER_STEP * 41 and run.least_h() == 0
     seen = [x for x in layers if x is not None]
     assert seen == sorted(seen) and [x for x in least if x is not None] == sorted(
-        [x for x in least if x is not None], reverse=True)
+        [x for x in least if x is not None], reverse=True
+    )
     run.kill()
 
 
 # The sweep's instance 2/6/1 (mode 2): optimum 41 steps, lower bound 36, four divisions.
 SIX_PARTS = {
     "arms": [{"name": "right", "start_mm": [200, -450, 180]}, {"name": "left", "start_mm": [200, 450, 180]}],
-    "pieces": [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate([
-        ([400, -250], [600, 150]), ([500, 150], [400, 50]), ([400, 250], [600, -250]),
-        ([500, -250], [400, 350]), ([500, -350], [600, -50]), ([500, 450], [600, 50])])],
+    "pieces": [
+        {"name": f"p{n}", "pick_mm": pick, "place_mm": place}
+        for n, (pick, place) in enumerate(
+            [
+                ([400, -250], [600, 150]),
+                ([500, 150], [400, 50]),
+                ([400, 250], [600, -250]),
+                ([500, -250], [400, 350]),
+                ([500, -350], [600, -50]),
+                ([500, 450], [600, 50]),
+            ]
+        )
+    ],
 }
 
 
@@ -308,17 +370,24 @@ def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):
     """Two searches side by side in one pass for a plan shorter than 50: the division whose
     bound is 49 holds a plan of 49 steps, found almost at once; the other (bound 36) holds
     the optimum, 41, found later. The first plan only lowers the other search's bound."""
-    from pickplan.bounds import division_bounds
-    from pickplan.division_search import ArmStates
-    from pickplan.divisions import _run_pass
+    from pickplan.planners.allocation.joint_search import ArmStates
+    from pickplan.planners.allocation.prove import _run_pass
+    from pickplan.planners.bounds import division_bounds
 
     task = pickplan.prepare(write_scene(tmp_path / "six.yaml", seed_db, mode=2, **SIX_PARTS)).task
     divisions = division_bounds(task)
     quick, least = (int(np.flatnonzero(divisions.bounds == bound)[0]) for bound in (49, 36))
 
     def group(d):
-        return [(d, *(ArmStates(task, arm, [p for p, a in zip(divisions.pieces, divisions.arm_of[d]) if a == arm])
-                      for arm in (0, 1)))]
+        return [
+            (
+                d,
+                *(
+                    ArmStates(task, arm, [p for p, a in zip(divisions.pieces, divisions.arm_of[d]) if a == arm])
+                    for arm in (0, 1)
+                ),
+            )
+        ]
 
     plan, searches, stopped = _run_pass(task, [group(quick), group(least)], 50, 36, None, None)
     assert stopped is None and len(plan) == 41
@@ -328,12 +397,12 @@ def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):
 def test_divisions_still_prove_the_optimum_with_few_searches_alive(tmp_path, seed_db, monkeypatch, knob, value):
     """One search alive per core (the others wait to start), or no memory for paused searches
     (each is killed, and its division starts again, deeper, once the others are settled)."""
-    import pickplan.divisions_fd
-    from pickplan.bounds import division_bounds
+    import pickplan.planners.allocation.fast_downward
+    from pickplan.planners.bounds import division_bounds
 
-    monkeypatch.setattr(pickplan.divisions_fd, knob, value)
+    monkeypatch.setattr(pickplan.planners.allocation.fast_downward, knob, value)
     task = pickplan.prepare(write_scene(tmp_path / "six.yaml", seed_db, mode=2, **SIX_PARTS)).task
-    proof = pickplan.divisions_fd.prove(task, division_bounds(task), None, memory_limit_mb=2000)
+    proof = pickplan.planners.allocation.fast_downward.prove(task, division_bounds(task), None, memory_limit_mb=2000)
     assert proof.proven and proof.makespan == 41, proof.stats
     if knob == "PARKED_SHARE":
         assert proof.stats["sent back"] > 0, proof.stats
@@ -341,7 +410,7 @@ def test_divisions_still_prove_the_optimum_with_few_searches_alive(tmp_path, see
 
 def test_anytime_cli_keeps_a_validated_plan_on_disk_at_every_write(published_4_parts, tmp_path, capsys, monkeypatch):
     out = tmp_path / "out"
-    written = pickplan.pipeline.write_files
+    written = pickplan.files.write_files
     on_disk = []
 
     def write_then_validate(outdir, files):
@@ -350,7 +419,7 @@ def test_anytime_cli_keeps_a_validated_plan_on_disk_at_every_write(published_4_p
         assert main(["validate", str(out / "plan.json"), "--scene", str(published_4_parts)]) == 0
         return paths
 
-    monkeypatch.setattr(pickplan.pipeline, "write_files", write_then_validate)
+    monkeypatch.setattr(pickplan.files, "write_files", write_then_validate)
     assert main(["solve", str(published_4_parts), "-o", str(out), "--planner", "anytime", "--time-limit", "240"]) == 0
     lines = capsys.readouterr().out.splitlines()
     progress = [line for line in lines if line.startswith("plan: makespan ")]
@@ -364,9 +433,24 @@ def test_anytime_cli_keeps_a_validated_plan_on_disk_at_every_write(published_4_p
 def test_anytime_refuses_the_up_route_instead_of_losing_its_plans(tmp_path, capsys):
     """UP's solve() returns one final plan; LAMA's iterated plans would be lost there."""
     scene = open_scene(tmp_path, [((0, 0), (1, 3))], mode=1)
-    code = main(["solve", str(scene), "-o", str(tmp_path / "out"), "--planner", "anytime", "--via", "up"])
+    args = ["solve", str(scene), "-o", str(tmp_path / "out"), "--engine", "fd:lama,symk:bd", "--via", "up"]
+    code = main(args)
     err = capsys.readouterr().err.strip()
     assert code == 2 and "--via sas or files" in err, err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("planner", ["optimal", "fast", "anytime"])
+def test_a_route_never_changes_the_strategy(tmp_path, capsys, planner):
+    """--via picks how Fast Downward reads the task; where the strategy runs none (two arms,
+    a few parts: pickplan's own searches), another route is an error, not another algorithm."""
+    scene = open_scene(tmp_path, [((0, 0), (1, 3))], mode=1)
+    code = main(["solve", str(scene), "-o", str(tmp_path / "out"), "--planner", planner, "--via", "files"])
+    err = capsys.readouterr().err.strip()
+    if planner == "fast":  # its fallback, LAMA, reads the task by the route
+        assert code == 0, err
+        return
+    assert code == 2 and "--via files" in err and "--engine symk:bd" in err and "\n" not in err, err
     assert not (tmp_path / "out").exists()
 
 
@@ -378,7 +462,7 @@ def test_batched_chains_valid_batches_in_an_order_that_keeps_places_free(tmp_pat
     best = optimal_makespan(scene, db)
     makespans = {}
     for size in (1, 2, 3):
-        solution = pickplan.solve(scene, database=db, planner="batched", batch_size=size, time_limit=120)
+        solution = pickplan.solve(scene, database=db, engine="batches", batch_size=size, time_limit=120)
         order = solution.search.stats["order"]
         assert order.index("a") < order.index("c")
         assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
@@ -391,7 +475,7 @@ def test_batched_chains_valid_batches_in_an_order_that_keeps_places_free(tmp_pat
 
 def test_batched_refuses_parts_waiting_for_each_other(tmp_path, capsys):
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 2), (0, 1))])  # each lies where the other must go
-    code = main(["solve", str(path), "-o", str(tmp_path / "out"), "--planner", "batched"])
+    code = main(["solve", str(path), "-o", str(tmp_path / "out"), "--engine", "batches"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "cycle" in err and len(err.splitlines()) == 1, err
 
@@ -401,7 +485,7 @@ def test_split_plans_the_other_arm_around_the_busier_arms_tour(tmp_path, seed_db
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
     best = pickplan.solve(scene, database=db).plan.makespan
-    solution = pickplan.solve(scene, database=db, planner="split", time_limit=120)
+    solution = pickplan.solve(scene, database=db, engine="prioritized", time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED and not solution.plan.optimal
     assert "made around" in solution.search.config
     pickplan.check(solution.plan, scene, db)
@@ -423,10 +507,14 @@ def alone(task, arm: int, parts: list[str]):
     arms = list(task.arms)
     arms[1 - arm] = replace(other, usable=parked, grip=np.zeros_like(other.grip))
     used = arms[0].usable | arms[1].usable
-    return replace(task, arms=tuple(arms), pieces=tuple(p for p in task.pieces if p.name in parts),
-                   moves=task.moves[used[task.moves[:, 0]] & used[task.moves[:, 1]]],
-                   clear={(0, 1): np.outer(arms[0].usable, arms[1].usable)},
-                   clear_unless_swap={(0, 1): np.zeros((len(used), len(used)), bool)})
+    return replace(
+        task,
+        arms=tuple(arms),
+        pieces=tuple(p for p in task.pieces if p.name in parts),
+        moves=task.moves[used[task.moves[:, 0]] & used[task.moves[:, 1]]],
+        clear={(0, 1): np.outer(arms[0].usable, arms[1].usable)},
+        clear_unless_swap={(0, 1): np.zeros((len(used), len(used)), bool)},
+    )
 
 
 @pytest.mark.parametrize("which", ["published 4 parts, mode 4", "a part lies at another's place"])
@@ -437,11 +525,10 @@ def test_splits_tours_are_each_arms_least_tour_alone(tmp_path, seed_db, which):
     picked before that one is dropped) and as short as A*'s optimum on the arm's task alone."""
     import itertools
 
-    from pickplan.pipeline import ground_forms
-    from pickplan.plan import steps_from_actions
-    from pickplan.planner import run_planner
-    from pickplan.split import _tour
-    from pickplan.task import arm_moves
+    from pickplan.encodings.decode import steps_from_actions
+    from pickplan.planners.fast_downward.portfolio import ground_forms, run_planner
+    from pickplan.planners.prioritized.planner import _tour
+    from pickplan.task.task import arm_moves
 
     if which.startswith("published"):
         path = write_scene(tmp_path / "s.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS)
@@ -477,17 +564,21 @@ def test_splits_tours_are_each_arms_least_tour_alone(tmp_path, seed_db, which):
                         if pieces[other].place == pieces[part].pick:
                             assert picked.index(part) < dropped.index(other)
                 sub = alone(task, arm, list(parts))
-                result = run_planner(None, "arm-pdbs", 120, None, "sas", ground_forms(sub, "arm-pdbs"))
+                result = run_planner(
+                    None, [CONFIGS["fd:arm-pdbs"]], 120, None, "sas", ground_forms(sub, [CONFIGS["fd:arm-pdbs"]])
+                )
                 assert len(steps) == len(steps_from_actions(sub, "joint", result.actions)), (spec.name, parts)
                 checked += 1
     assert checked >= 6
 
 
 def test_split_refuses_more_parts_per_arm_than_its_tours_take(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(pickplan.split, "MAX_TOUR_PARTS", 1)  # a small cell: 3 parts are too many for one arm
+    monkeypatch.setattr(
+        pickplan.planners.prioritized.planner, "MAX_TOUR_PARTS", 1
+    )  # a small cell: 3 parts are too many for one arm
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     out = tmp_path / "out"
-    code = main(["solve", str(path), "-o", str(out), "--planner", "split"])
+    code = main(["solve", str(path), "-o", str(out), "--engine", "prioritized"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "at most 1 parts per arm" in err and len(err.splitlines()) == 1, err
     assert not out.exists()
@@ -503,14 +594,15 @@ def sas_structure_errors(text: str) -> list[str]:
             domains.append(int(lines[n + 3]))
         if lines[n] == "begin_operator":
             name, prevails = lines[n + 1], int(lines[n + 2])
-            prevail = [tuple(map(int, line.split())) for line in lines[n + 3:n + 3 + prevails]]
+            prevail = [tuple(map(int, line.split())) for line in lines[n + 3 : n + 3 + prevails]]
             n += 3 + prevails
-            effects = [list(map(int, line.split()))[-3:] for line in lines[n + 1:n + 1 + int(lines[n])]]
+            effects = [list(map(int, line.split()))[-3:] for line in lines[n + 1 : n + 1 + int(lines[n])]]
             touched = [v for v, _ in prevail] + [v for v, _, _ in effects]
             if len(touched) != len(set(touched)):
                 errors.append(f"{name}: a variable twice")
-            if not all(0 <= x < domains[v] for v, x in prevail) or \
-                    not all(-1 <= pre < domains[v] and 0 <= post < domains[v] for v, pre, post in effects):
+            if not all(0 <= x < domains[v] for v, x in prevail) or not all(
+                -1 <= pre < domains[v] and 0 <= post < domains[v] for v, pre, post in effects
+            ):
                 errors.append(f"{name}: a value out of its domain")
         n += 1
     return errors
@@ -521,25 +613,26 @@ def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_
     plan, the other planned around it. That plan is still possible and nothing shorter is (a
     plan of the tied task is one of the full task), so both blind A* and A* on the per-arm
     pattern databases must prove the same optimum; the task is well formed in every form."""
-    from pickplan.pipeline import ground_forms
-    from pickplan.plan import steps_from_actions
-    from pickplan.planner import run_planner
-    from pickplan.sas import COLLISION_FORMS, joint_sas
-    from pickplan.plan import PDDL_KINDS
+    from pickplan.encodings.decode import steps_from_actions
+    from pickplan.encodings.sas import COLLISION_FORMS, joint_sas
+    from pickplan.planners.fast_downward.portfolio import ground_forms, run_planner
+    from pickplan.task.step_model import PDDL_KINDS
 
     prepared = pickplan.prepare(write_scene(tmp_path / "published4.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS))
     task = prepared.task
-    best = pickplan.solve(prepared, planner="symk-bd", time_limit=120)  # one search: its actions
+    best = pickplan.solve(prepared, engine="symk:bd", time_limit=120)  # one search: its actions
     assert best.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
     steps = steps_from_actions(task, "joint", best.search.actions)
-    follow = [(PDDL_KINDS[(kind, phase)], part, task.grid.flat(cell))
-              for kind, phase, part, cell in (step["left"] for step in steps)]
+    follow = [
+        (PDDL_KINDS[(kind, phase)], part, task.grid.flat(cell))
+        for kind, phase, part, cell in (step["left"] for step in steps)
+    ]
     for form in COLLISION_FORMS:
         assert sas_structure_errors(joint_sas(task, form, follow).text) == [], form
         assert sas_structure_errors(joint_sas(task, form).text) == [], form
-    for planner in ("blind", "arm-pdbs"):
-        grounded = ground_forms(task, planner, follow)
-        result = run_planner(None, planner, 120, 2000, "sas", grounded)
+    for name in ("fd:blind", "fd:arm-pdbs"):
+        grounded = ground_forms(task, [CONFIGS[name]], follow)
+        result = run_planner(None, [CONFIGS[name]], 120, 2000, "sas", grounded)
         assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY, result.log[-2000:]
         assert len(steps_from_actions(task, "joint", result.actions)) == best.plan.makespan
     patterns = grounded["flags"].arm_patterns
@@ -547,7 +640,7 @@ def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_
 
 
 def test_sas_tasks_with_swap_guards_are_well_formed(tmp_path):
-    from pickplan.sas import COLLISION_FORMS, joint_sas
+    from pickplan.encodings.sas import COLLISION_FORMS, joint_sas
 
     task = pickplan.prepare(open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3))], swaps="forbid")).task
     assert task.swap_guards()
@@ -555,20 +648,19 @@ def test_sas_tasks_with_swap_guards_are_well_formed(tmp_path):
         assert sas_structure_errors(joint_sas(task, form).text) == [], form
 
 
-@pytest.mark.parametrize("planner", ["split", "fast", "anytime"])
-def test_every_part_already_placed_is_a_plan_of_no_steps(tmp_path, planner):
-    solution = pickplan.solve(open_scene(tmp_path, [((0, 1), (0, 1))]), planner=planner, time_limit=120)
+@pytest.mark.parametrize("engine", ["prioritized", "fast-two-arms", "anytime-allocation", "allocation", "batches"])
+def test_every_part_already_placed_is_a_plan_of_no_steps(tmp_path, engine):
+    solution = pickplan.solve(open_scene(tmp_path, [((0, 1), (0, 1))]), engine=engine, time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and solution.plan.makespan == 0
 
 
-def test_split_plans_around_a_tour_without_search_where_the_sas_task_is_not_available(tmp_path, seed_db):
-    """Through the files route the SAS task's tour-following is not available: the other arm
-    is planned around the leader's tour in the order it would take its parts alone
-    (pickplan.around); some arm waits where the tours would collide."""
+def test_prioritized_planning_waits_where_the_tours_would_collide(tmp_path, seed_db):
+    """The other arm is planned around the leader's tour in the order it would take its parts
+    alone; some arm waits where the tours would collide."""
     path = write_scene(tmp_path / "published4.yaml", seed_db, mode=1, **PUBLISHED_4_PARTS)
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
-    solution = pickplan.solve(scene, database=db, planner="split", via="files", time_limit=120)
+    solution = pickplan.solve(scene, database=db, engine="prioritized", time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED and "in the order it would take alone" in solution.search.config
     pickplan.check(solution.plan, scene, db)
     tours = solution.search.stats["tours"]
@@ -576,14 +668,15 @@ def test_split_plans_around_a_tour_without_search_where_the_sas_task_is_not_avai
     assert any(frame.arms[a.name].action == "stay" for frame in solution.plan.frames for a in scene.arms)
 
 
-@pytest.mark.parametrize("cells", [[((0, 1), (1, 2)), ((1, 0), (0, 3))],
-                                   [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))]])
+@pytest.mark.parametrize(
+    "cells", [[((0, 1), (1, 2)), ((1, 0), (0, 3))], [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))]]
+)
 def test_split_never_beats_the_exhaustive_optimum(tmp_path, cells):
     # the second cell: c's place is a's pick, so c's drop must wait for a's pick (carried by either arm)
     path = open_scene(tmp_path, cells)
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
-    solution = pickplan.solve(scene, database=db, planner="split", time_limit=120)
+    solution = pickplan.solve(scene, database=db, engine="prioritized", time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
     pickplan.check(solution.plan, scene, db)
     assert solution.plan.makespan >= optimal_makespan(scene, db)
@@ -599,10 +692,13 @@ def corridor_scene(folder, left_reach=((0, 2), (0, 3), (1, 3))):
     db.reach["left"][:] = False
     for i, j in left_reach:
         db.reach["left"][i, j, 0] = True
-    return write_scene(folder / "scene.yaml", db.write(folder / "db"), mode=1,
-                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
-                             {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
-                       pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 3)}])
+    return write_scene(
+        folder / "scene.yaml",
+        db.write(folder / "db"),
+        mode=1,
+        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+        pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 3)}],
+    )
 
 
 def test_split_says_no_plan_where_none_follows_its_tours(tmp_path, capsys):
@@ -610,7 +706,7 @@ def test_split_says_no_plan_where_none_follows_its_tours(tmp_path, capsys):
     scene = pickplan.load_scene(path)
     assert optimal_makespan(scene, pickplan.load_database(scene.database)) is not None  # a plan exists
     out = tmp_path / "out"
-    code = main(["solve", str(path), "-o", str(out), "--planner", "split"])
+    code = main(["solve", str(path), "-o", str(out), "--engine", "prioritized"])
     err = capsys.readouterr().err.strip()
     assert code == 6 and "without a plan" in err, err
     assert not (out / "plan.json").exists()
@@ -620,7 +716,7 @@ def test_split_plans_another_division_where_the_first_ones_tours_never_fit(tmp_p
     # the left arm may also carry the part (its column reaches the pick), but the right arm's
     # work is less: that division comes first, and no plan follows its tour (the test above)
     path = corridor_scene(tmp_path, left_reach=((0, 1), (0, 2), (0, 3), (1, 3)))
-    solution = pickplan.solve(path, planner="split", time_limit=120)
+    solution = pickplan.solve(path, engine="prioritized", time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED
     assert solution.search.stats["divisions tried"] == 2 and solution.search.stats["tours"] == [0, 12]
     scene = pickplan.load_scene(path)
@@ -628,8 +724,8 @@ def test_split_plans_another_division_where_the_first_ones_tours_never_fit(tmp_p
 
 
 def test_split_gives_no_plan_for_a_division_an_arm_cannot_deliver(tmp_path):
-    from pickplan.bounds import Candidate
-    from pickplan.split import _Shortest, _split
+    from pickplan.planners.bounds import Candidate
+    from pickplan.planners.prioritized.planner import _Shortest, _split
 
     prepared = pickplan.prepare(corridor_scene(tmp_path))  # only the right arm reaches part a
     tried = _split(prepared, Candidate({"a": 1}, [0.0, 0.0], None), None, _Shortest(), lambda *plan: None)
@@ -637,11 +733,13 @@ def test_split_gives_no_plan_for_a_division_an_arm_cannot_deliver(tmp_path):
 
 
 def test_fast_falls_back_to_lama_where_split_refuses_the_parts(tmp_path, monkeypatch):
-    monkeypatch.setattr(pickplan.split, "MAX_TOUR_PARTS", 1)  # every division gives some arm two parts
-    monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_PARTS", 0)  # as with the many parts this happens with
+    monkeypatch.setattr(
+        pickplan.planners.prioritized.planner, "MAX_TOUR_PARTS", 1
+    )  # every division gives some arm two parts
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_PROOF_PARTS", 0)  # as with the many parts this happens with
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     solution = pickplan.solve(path, planner="fast", time_limit=120)
-    assert solution.plan is not None and solution.search.config == CONFIGS["lama-first"].label
+    assert solution.plan is not None and solution.search.config == CONFIGS["fd:lama-first"].label
     scene = pickplan.load_scene(path)
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 
@@ -653,21 +751,23 @@ def test_fast_falls_back_to_lama_where_split_finds_no_plan(tmp_path, monkeypatch
     assert proven.search.config.startswith("no plan to beat, then breadth first"), proven.search.config
     scene = pickplan.load_scene(path)
     assert proven.plan.makespan == optimal_makespan(scene, pickplan.load_database(scene.database))
-    monkeypatch.setattr(pickplan.pipeline, "FAST_PROOF_PARTS", 0)  # as with many parts: LAMA
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_PROOF_PARTS", 0)  # as with many parts: LAMA
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
-    assert solution.search.config == CONFIGS["lama-first"].label
+    assert solution.search.config == CONFIGS["fd:lama-first"].label
     for plan in (proven.plan, solution.plan):
         pickplan.check(plan, scene, pickplan.load_database(scene.database))
 
 
 def test_fast_solves_many_parts_in_split_batches(tmp_path, monkeypatch):
-    monkeypatch.setattr(pickplan.pipeline, "FAST_SPLIT_PARTS", 2)  # "many" for a small cell
-    monkeypatch.setattr(pickplan.pipeline, "FAST_BATCH", 2)
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_PRIORITIZED_PARTS", 2)  # "many" for a small cell
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_BATCH", 2)
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
-    assert "2 parts per batch" in solution.search.config and "split" in solution.search.config, solution.search.config
+    assert "2 parts per batch" in solution.search.config and "prioritized" in solution.search.config, (
+        solution.search.config
+    )
     scene = pickplan.load_scene(path)
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 
@@ -676,15 +776,19 @@ def test_fast_batches_travel_in_the_layers_of_the_arms_starts(tmp_path, monkeypa
     """Many parts: fast's batches keep to the bottom layer where both arms start there (as
     good plans, several times cheaper on a fine grid); the plan is valid in the scene with
     all its layers."""
-    monkeypatch.setattr(pickplan.pipeline, "FAST_SPLIT_PARTS", 2)
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_PRIORITIZED_PARTS", 2)
     db = open_db(nx=2, ny=4, nz=2)
     folder = db.write(tmp_path / "db")
-    path = write_scene(tmp_path / "scene.yaml", folder, mode=4,
-                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
-                             {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
-                       pieces=[{"name": n, "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)}
-                               for n, (pick, place) in zip("abc", [((0, 1), (1, 2)), ((1, 0), (0, 3)),
-                                                                   ((1, 1), (0, 1))])])
+    path = write_scene(
+        tmp_path / "scene.yaml",
+        folder,
+        mode=4,
+        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+        pieces=[
+            {"name": n, "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)}
+            for n, (pick, place) in zip("abc", [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
+        ],
+    )
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.plan is not None
     assert "per batch, travelling in the bottom 1 of 2 layers" in solution.search.config, solution.search.config
@@ -697,16 +801,19 @@ def test_fast_batches_take_every_layer_where_the_bottom_one_cuts_a_part_off(tmp_
     """The right arm reaches its part only over the gap in the bottom layer at (0, 1): batches
     kept to the bottom layer are impossible (a task unsolvable on its face), so fast plans
     them with every layer."""
-    monkeypatch.setattr(pickplan.pipeline, "FAST_SPLIT_PARTS", 0)
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_PRIORITIZED_PARTS", 0)
     db = open_db(nx=2, ny=4, nz=2)
     db.reach["right"][1] = False
     db.reach["right"][0, 1, 0] = False
     db.reach["left"][0] = False
     folder = db.write(tmp_path / "db")
-    path = write_scene(tmp_path / "scene.yaml", folder, mode=4,
-                       arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)},
-                             {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
-                       pieces=[{"name": "a", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 3)}])
+    path = write_scene(
+        tmp_path / "scene.yaml",
+        folder,
+        mode=4,
+        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+        pieces=[{"name": "a", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 3)}],
+    )
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.plan is not None and "travelling in the bottom" not in solution.search.config
     assert any(frame.arms["right"].cell[2] == 1 for frame in solution.plan.frames)
@@ -718,10 +825,9 @@ def test_batched_with_split_batches_is_valid_for_the_full_scene(tmp_path):
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
-    solution = pickplan.solve(scene, database=db, planner="batched", batch_size=2, batch_planner="split",
-                              time_limit=120)
+    solution = pickplan.solve(scene, database=db, engine="batches", batch_size=2, time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
-    assert "split" in solution.search.config
+    assert "prioritized" in solution.search.config
     pickplan.check(solution.plan, scene, db)
     assert solution.plan.makespan >= optimal_makespan(scene, db)
 
@@ -730,12 +836,16 @@ def test_a_plan_that_meets_the_lower_bound_is_reported_optimal(tmp_path, capsys)
     # one part, nothing in the way: split's plan is as short as the bound, which proves it optimal
     path = open_scene(tmp_path, [((0, 1), (0, 2))], arms=((0, 0), (1, 3)))
     scene = pickplan.load_scene(path)
-    solution = pickplan.solve(scene, planner="split")
-    assert solution.plan.makespan == solution.plan.lower_bound == optimal_makespan(scene, pickplan.load_database(scene.database))
+    solution = pickplan.solve(scene, engine="prioritized")
+    assert (
+        solution.plan.makespan
+        == solution.plan.lower_bound
+        == optimal_makespan(scene, pickplan.load_database(scene.database))
+    )
     assert solution.plan.optimal and solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
     reported = []  # optimal's plan to beat is split's at the bound: reported, and nothing is searched
     optimal = pickplan.solve(scene, planner="optimal", on_plan=reported.append)
     assert [p.makespan for p in reported] == [optimal.plan.makespan] == [solution.plan.makespan]
-    assert optimal.search.config == "split's plan, as short as the lower bound", optimal.search.config
-    assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--planner", "split"]) == 0
+    assert optimal.search.config == "prioritized's plan, as short as the lower bound", optimal.search.config
+    assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--engine", "prioritized"]) == 0
     assert "optimal (proven: it meets the lower bound)" in capsys.readouterr().out

@@ -5,14 +5,23 @@ pick/place positions from the authors' PDDL task files (first N parts of ten).""
 from __future__ import annotations
 
 import pytest
-
-import pickplan
 from conftest import write_scene
 
+import pickplan
+
 ARMS = [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [600, -150, 180]}]
-PARTS = [((300, -250), (400, 450)), ((300, 250), (400, -450)), ((600, -50), (200, 350)), ((600, 50), (200, -350)),
-         ((200, 450), (500, -250)), ((200, -450), (500, 250)), ((600, 350), (300, -150)), ((600, -350), (300, 150)),
-         ((400, -250), (500, 450)), ((400, 250), (300, -350))]
+PARTS = [
+    ((300, -250), (400, 450)),
+    ((300, 250), (400, -450)),
+    ((600, -50), (200, 350)),
+    ((600, 50), (200, -350)),
+    ((200, 450), (500, -250)),
+    ((200, -450), (500, 250)),
+    ((600, 350), (300, -150)),
+    ((600, -350), (300, 150)),
+    ((400, -250), (500, 450)),
+    ((400, 250), (300, -350)),
+]
 
 # (mode, parts) -> published optimal makespan (steps). Modes 2-3 are not published;
 # their values come from an exhaustive search over the same model written outside the

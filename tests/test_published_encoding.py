@@ -9,11 +9,11 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import open_db, random_db, write_scene
+from test_optimality import compare, random_scene
 
 import pickplan
-from conftest import open_db, random_db, write_scene
-from pickplan.pddl import choose_encoding, render_domain
-from test_optimality import compare, random_scene
+from pickplan.encodings.pddl import choose_encoding, render_domain
 
 
 @pytest.mark.parametrize("mode,kinds", [(1, 7), (2, 11), (3, 13), (4, 29)])
@@ -37,7 +37,7 @@ def test_same_optimum_as_joint_and_exhaustive_search(tmp_path, seed, mode, layer
     scene = random_scene(tmp_path, rng, db, mode, pieces, swaps="allow")
     published = compare(scene, "published", "files")  # asserts: proven optimal = exhaustive, plan validated
     assert published is not None
-    assert compare(scene, "joint", "sas") == published
+    assert compare(scene, "joint") == published
 
 
 def test_swaps_forbidden_where_none_can_happen(tmp_path):
@@ -48,9 +48,9 @@ def test_swaps_forbidden_where_none_can_happen(tmp_path):
     db.dist[free & free.T & (np.arange(8)[:, None] < np.arange(8)[None, :])] = 10
     scene = random_scene(tmp_path, rng, db, 2, 2)
     # blind A*: Fast Downward's own search, which also reports its expansions
-    solution = pickplan.solve(scene, encoding="published", via="files", planner="blind", time_limit=300)
+    solution = pickplan.solve(scene, encoding="published", via="files", engine="fd:blind", time_limit=300)
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
-    assert solution.plan.makespan == compare(scene, "joint", "sas")  # joint == exhaustive search
+    assert solution.plan.makespan == compare(scene, "joint")  # joint == exhaustive search
     stats = solution.search.stats  # what benchmarks/compare.py reports
     assert stats["ground_actions"] > 1000 and stats["expanded"] > 0
     assert 0 < stats["translate_cpu_s"] and 0 < stats["translate_s"] < solution.search.time_s
@@ -60,11 +60,17 @@ def test_swaps_forbidden_where_none_can_happen(tmp_path):
 def two_part_open_scene(tmp_path):
     db = open_db(nx=2, ny=4)
     folder = db.write(tmp_path / "db")
-    return write_scene(tmp_path / "s.yaml", folder, mode=1,
-                        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
-                        pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 1)},
-                                {"name": "b", "pick_mm": db.xy(1, 2), "place_mm": db.xy(0, 3)}],
-                        swaps="allow")
+    return write_scene(
+        tmp_path / "s.yaml",
+        folder,
+        mode=1,
+        arms=[{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+        pieces=[
+            {"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 1)},
+            {"name": "b", "pick_mm": db.xy(1, 2), "place_mm": db.xy(0, 3)},
+        ],
+        swaps="allow",
+    )
 
 
 def test_through_up_and_plan_decoded(tmp_path):
@@ -77,11 +83,13 @@ def test_through_up_and_plan_decoded(tmp_path):
     assert {"front_pick", "pick_drop", "stay_left", "drop_stay"} <= names
     assert "stay_stay" not in names
     plan = solution.plan
-    phases = [(f.arms[arm].action, f.arms[arm].phase, f.arms[arm].piece) for f in plan.frames for arm in ("right", "left")]
+    phases = [
+        (f.arms[arm].action, f.arms[arm].phase, f.arms[arm].piece) for f in plan.frames for arm in ("right", "left")
+    ]
     for piece in ("a", "b"):
         for action in ("pick", "drop"):
             assert [p for act, p, pc in phases if act == action and pc == piece] == [1, 2, 3]
-    assert plan.makespan == compare(scene, "joint", "sas")
+    assert plan.makespan == compare(scene, "joint")
 
 
 def test_refused_where_it_does_not_apply(tmp_path):

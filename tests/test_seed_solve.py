@@ -4,12 +4,14 @@ navigation mode with 2 parts, both planners, both routes (files and UP)."""
 from __future__ import annotations
 
 import pytest
-
-import pickplan
 from conftest import write_scene
 
-PIECES = [{"name": "p1", "pick_mm": [400, -250], "place_mm": [300, -150]},
-          {"name": "p2", "pick_mm": [500, 250], "place_mm": [300, 150]}]
+import pickplan
+
+PIECES = [
+    {"name": "p1", "pick_mm": [400, -250], "place_mm": [300, -150]},
+    {"name": "p2", "pick_mm": [500, 250], "place_mm": [300, 150]},
+]
 ARMS = [{"name": "right", "start_mm": [300, -350, 180]}, {"name": "left", "start_mm": [300, 350, 180]}]
 
 
@@ -48,14 +50,14 @@ def test_richer_modes_are_never_slower(optimal_by_mode):
 @pytest.mark.parametrize("mode", [1, 2, 4])
 def test_own_grounding_matches_the_translator(optimal_by_mode, seed_db, tmp_path, mode):
     """The default (pickplan's own searches in numpy), Fast Downward's A* on pickplan's SAS
-    grounding (optimal-fd) and SymK on Fast Downward's translation of the PDDL agree."""
-    assert optimal_by_mode[mode][1].plan.planner.engine in ("divisions", "split")  # (no planner process)
+    grounding (allocation-fd) and SymK on Fast Downward's translation of the PDDL agree."""
+    assert optimal_by_mode[mode][1].plan.planner.engine in ("allocation", "prioritized")  # (no planner process)
     scene = write_scene(tmp_path / f"m{mode}.yaml", seed_db, mode=mode, arms=ARMS, pieces=PIECES)
-    for planner, via, engine in (("optimal-fd", "sas", "divisions (fast-downward)"), ("optimal", "files", None)):
-        other = pickplan.solve(scene, planner=planner, via=via)
+    for engine, via in (("allocation-fd", "auto"), ("symk:bd,symk:bd-pre", "files")):
+        other = pickplan.solve(scene, engine=engine, via=via)
         assert other.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
         assert other.plan.makespan == optimal_by_mode[mode][1].plan.makespan
-        assert engine is None or other.plan.planner.engine in (engine, "split")
+        assert via == "files" or other.plan.planner.engine == engine
 
 
 def test_encodings_agree(optimal_by_mode, seed_db, tmp_path):
@@ -67,7 +69,7 @@ def test_encodings_agree(optimal_by_mode, seed_db, tmp_path):
 
 def test_up_route_agrees(optimal_by_mode, seed_db, tmp_path):
     scene = write_scene(tmp_path / "m1.yaml", seed_db, mode=1, arms=ARMS, pieces=PIECES)
-    through_up = pickplan.solve(scene, planner="optimal", via="up")
+    through_up = pickplan.solve(scene, engine="symk:bd", via="up")
     assert through_up.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
     assert through_up.plan.makespan == optimal_by_mode[1][1].plan.makespan
     assert "unified-planning" in through_up.plan.planner.engine
@@ -77,7 +79,7 @@ def test_fast_planner_gives_a_valid_plan(optimal_by_mode, seed_db, tmp_path):
     scene = write_scene(tmp_path / "m2.yaml", seed_db, mode=2, arms=ARMS, pieces=PIECES)
     fast = pickplan.solve(scene, planner="fast")
     assert fast.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
-    assert "split" in fast.search.config  # two arms: split, not LAMA
+    assert "prioritized" in fast.search.engine + fast.search.config  # two arms: prioritized planning, not LAMA
     loaded = pickplan.load_scene(scene)
     pickplan.check(fast.plan, loaded, pickplan.load_database(loaded.database))
     assert fast.plan.makespan >= optimal_by_mode[2][1].plan.makespan
@@ -89,6 +91,6 @@ def test_fast_planner_gives_a_valid_plan(optimal_by_mode, seed_db, tmp_path):
 def test_time_limit(seed_db, tmp_path):
     # mode 4 over three layers grounds ~10^5 actions: far more than 2 s of work
     scene = write_scene(tmp_path / "m4.yaml", seed_db, mode=4, arms=ARMS, pieces=PIECES)
-    solution = pickplan.solve(scene, planner="optimal", time_limit=2, via="files")
+    solution = pickplan.solve(scene, engine="symk:bd,symk:bd-pre", time_limit=2, via="files")
     assert solution.outcome == pickplan.Outcome.TIMEOUT
     assert solution.plan is None

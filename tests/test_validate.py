@@ -6,9 +6,9 @@ from __future__ import annotations
 import json
 
 import pytest
+from conftest import open_db, open_scene, write_scene
 
 import pickplan
-from conftest import open_db, open_scene, write_scene
 from pickplan.cli import main
 
 
@@ -43,12 +43,22 @@ def test_real_plan_is_valid(solved):
 
 def teleport(db):
     """Step 1 takes the right arm from [0, 0, 0] straight to [0, 2, 0], two cells away."""
+
     def edit(data):
         cell = (0, 2, 0)
         mm = list(db.grid.cell_mm(cell))
-        data["frames"][1]["arms"]["right"] = {"cell": list(cell), "cell_mm": mm, "tcp_mm": mm, "action": "move",
-                                              "phase": 0, "gripper": "open", "holding": None, "piece": None,
-                                              "q": db.arms["right"].q[cell].tolist()}
+        data["frames"][1]["arms"]["right"] = {
+            "cell": list(cell),
+            "cell_mm": mm,
+            "tcp_mm": mm,
+            "action": "move",
+            "phase": 0,
+            "gripper": "open",
+            "holding": None,
+            "piece": None,
+            "q": db.arms["right"].q[cell].tolist(),
+        }
+
     return edit
 
 
@@ -149,16 +159,35 @@ def test_two_parts_for_one_place(tmp_path):
     db = open_db(nx=2, ny=4)
     folder = db.write(tmp_path / "db")
     arms = [{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(1, 3, 0)}]
-    legal = write_scene(tmp_path / "legal.yaml", folder, mode=2, arms=arms,
-                        pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 1)}])
+    legal = write_scene(
+        tmp_path / "legal.yaml",
+        folder,
+        mode=2,
+        arms=arms,
+        pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 1)}],
+    )
     plan = pickplan.solve(legal).plan
     # the same motions, judged against a scene where b already lies at a's target
-    crowded = write_scene(tmp_path / "crowded.yaml", folder, mode=2, arms=arms,
-                          pieces=[{"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 1)},
-                                  {"name": "b", "pick_mm": db.xy(1, 1), "place_mm": db.xy(1, 1)}])
+    crowded = write_scene(
+        tmp_path / "crowded.yaml",
+        folder,
+        mode=2,
+        arms=arms,
+        pieces=[
+            {"name": "a", "pick_mm": db.xy(0, 1), "place_mm": db.xy(1, 1)},
+            {"name": "b", "pick_mm": db.xy(1, 1), "place_mm": db.xy(1, 1)},
+        ],
+    )
     data = json.loads(plan.to_json())
-    data["pieces"].append({"name": "b", "pick_mm": [300, 0, 110], "place_mm": [300, 0, 110],
-                           "pick_cell": [1, 1, 0], "place_cell": [1, 1, 0]})
+    data["pieces"].append(
+        {
+            "name": "b",
+            "pick_mm": [300, 0, 110],
+            "place_mm": [300, 0, 110],
+            "pick_cell": [1, 1, 0],
+            "place_cell": [1, 1, 0],
+        }
+    )
     scene = pickplan.load_scene(crowded)
     with pytest.raises(pickplan.ValidationError) as info:
         pickplan.check(pickplan.Plan.model_validate(data), scene, pickplan.load_database(scene.database))

@@ -1,36 +1,58 @@
 """pickplan: minimum-time, collision-free pick-and-place for several robot arms.
 
-The data flows scene -> database -> task -> PDDL -> plan -> check; each stage is
-one module with a small typed interface:
+The flow: scene -> database -> task -> encodings -> planners -> plan -> export, one
+subpackage each. The user's API is pickplan.api, re-exported here:
 
-    scene = pickplan.load_scene("scene.yaml")        # pickplan.scene
-    db = pickplan.load_database(scene.database)      # pickplan.database (computed ones: pickplan.dbbuild)
-    built = pickplan.database_for(pickplan.load_cell("yumi"))   # build or load a cell's database
-    task = pickplan.build_task(scene, db)            # pickplan.task
-    pddl = pickplan.render(task)                     # pickplan.pddl (.domain, .problem, .up_problem)
-    solution = pickplan.solve(scene, database=db)    # pickplan.pipeline (plans, decodes, validates)
-    pickplan.check(solution.plan, scene, db)         # pickplan.validate
-    pickplan.export(solution.plan, "rapid", "out")   # pickplan.export (robot programs; timing: pickplan.motion)
+    solution = pickplan.solve("examples/yumi_2parts.yaml")   # plans, decodes, validates
+    solution.plan.makespan, solution.pddl.problem
+
+Names are imported on first use, so that `import pickplan` (and the CLI) loads only what a
+command needs.
 """
 
-__version__ = "0.1.0"
+from __future__ import annotations
 
-from .cell import Cell, load_cell  # noqa: E402
-from .database import Database, compare, load_database  # noqa: E402
-from .dbbuild import build_database, database_for  # noqa: E402
-from .errors import InputError, PickplanError, ValidationError  # noqa: E402
-from .export import FORMATS as EXPORT_FORMATS, Exported, export  # noqa: E402
-from .pddl import PddlFiles, render  # noqa: E402
-from .pipeline import Solution, prepare, solve, write_files  # noqa: E402
-from .plan import Plan  # noqa: E402
-from .planner import PLANNERS, Outcome  # noqa: E402
-from .scene import Scene, load_scene  # noqa: E402
-from .task import Task, build_task  # noqa: E402
-from .validate import check, load_plan  # noqa: E402
+import importlib
 
-__all__ = [
-    "Cell", "build_database", "compare", "database_for", "load_cell",
-    "Database", "EXPORT_FORMATS", "Exported", "InputError", "Outcome", "PLANNERS", "PddlFiles", "PickplanError",
-    "Plan", "Scene", "Solution", "Task", "ValidationError", "build_task", "check", "export", "load_database",
-    "load_plan", "load_scene", "prepare", "render", "solve", "write_files",
-]
+from pickplan.version import __version__
+
+_EXPORTS = {
+    "pickplan.api": ("solve",),
+    "pickplan.planners.base": ("Outcome", "Prepared", "Solution", "prepare"),
+    "pickplan.planners": ("PLANNERS", "ROUTES"),
+    "pickplan.planners.registry": ("STRATEGIES",),
+    "pickplan.scene.scene": ("Scene", "load_scene"),
+    "pickplan.scene.cell": ("Cell", "load_cell"),
+    "pickplan.database.model": ("Database",),
+    "pickplan.database.load": ("load_database",),
+    "pickplan.database.build": ("build_database",),
+    "pickplan.database.computed": ("database_for",),
+    "pickplan.database.compare": ("compare",),
+    "pickplan.task.task": ("Task", "build_task"),
+    "pickplan.encodings.pddl": ("PddlFiles", "render"),
+    "pickplan.plan.model": ("Plan",),
+    "pickplan.plan.validate": ("check", "load_plan"),
+    "pickplan.programs": ("FORMATS as EXPORT_FORMATS",),
+    "pickplan.programs.export": ("Exported", "export"),
+    "pickplan.files": ("write_files",),
+    "pickplan.errors": ("InputError", "PickplanError", "ValidationError"),
+}
+# public name -> (module, name there)
+_MODULE_OF = {
+    name.split(" as ")[-1]: (module, name.split(" as ")[0]) for module, names in _EXPORTS.items() for name in names
+}
+
+__all__ = ["__version__", *_MODULE_OF]
+
+
+def __getattr__(name: str):
+    if name not in _MODULE_OF:
+        raise AttributeError(f"module 'pickplan' has no attribute '{name}'")
+    module, original = _MODULE_OF[name]
+    value = getattr(importlib.import_module(module), original)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

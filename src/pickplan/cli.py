@@ -12,15 +12,21 @@ import argparse
 import json
 import sys
 
-from .errors import PickplanError
-from .export import FORMATS as EXPORT_FORMATS
-from .motion import TIMINGS
-from .pddl import ENCODING_CHOICES
-from .planner import COMPOSITE_PLANNERS, PLANNERS, ROUTES, Outcome
+from pickplan.encodings import ENCODING_CHOICES
+from pickplan.errors import PickplanError
+from pickplan.plan import TIMINGS
+from pickplan.planners import PLANNERS, ROUTES
+from pickplan.planners.outcome import Outcome
+from pickplan.programs import FORMATS as EXPORT_FORMATS
 
 EXIT_BY_OUTCOME = {
-    Outcome.SOLVED_OPTIMALLY: 0, Outcome.SOLVED: 0, Outcome.UNSOLVABLE: 3, Outcome.TIMEOUT: 4,
-    Outcome.OUT_OF_MEMORY: 5, Outcome.NO_PLAN: 6, Outcome.ERROR: 1,
+    Outcome.SOLVED_OPTIMALLY: 0,
+    Outcome.SOLVED: 0,
+    Outcome.UNSOLVABLE: 3,
+    Outcome.TIMEOUT: 4,
+    Outcome.OUT_OF_MEMORY: 5,
+    Outcome.NO_PLAN: 6,
+    Outcome.ERROR: 1,
 }
 OUTCOME_TEXT = {
     Outcome.UNSOLVABLE: "proven unsolvable: no plan exists for this scene",
@@ -48,27 +54,48 @@ def _parser() -> argparse.ArgumentParser:
     solve = sub.add_parser("solve", help="plan, validate and write plan.json, domain.pddl, problem.pddl")
     solve.add_argument("scene")
     solve.add_argument("-o", "--out", required=True, help="output folder")
-    solve.add_argument("--planner", choices=sorted([*PLANNERS, *COMPOSITE_PLANNERS]), default="optimal",
-                       help="; ".join(f"{k}: {v.description}" for k, v in PLANNERS.items()) +
-                       "; batched: --batch-size parts at a time, each batch optimal, the plans chained "
-                       "(many parts; valid, not optimal); split: the busier arm's tour optimal alone, the other "
-                       "arm's plan optimal around it (up to about 10 parts; valid, not optimal)")
-    solve.add_argument("--batch-size", type=_positive(int), default=2, metavar="N",
-                       help="parts per batch for --planner batched (default 2)")
-    solve.add_argument("--batch-planner", choices=["optimal", "split"], default="optimal",
-                       help="how --planner batched solves each batch (default optimal; split takes bigger "
-                       "batches, e.g. --batch-size 8)")
-    solve.add_argument("--time-limit", type=_positive(float), metavar="S",
-                       help="seconds for the Fast Downward run (translate + search; not pickplan's own grounding)")
-    solve.add_argument("--memory-limit", type=_positive(int), metavar="MB",
-                       help="memory limit for the planner (translate + search)")
-    solve.add_argument("--via", choices=("auto", *ROUTES), default="auto",
-                       help="sas: pickplan grounds the task, Fast Downward searches (joint encoding only); "
-                            "files: Fast Downward translates and searches the rendered files; "
-                            "up: through the UP Problem; auto (default): sas where it applies, else files")
-    solve.add_argument("--encoding", choices=ENCODING_CHOICES, default="auto",
-                       help="PDDL encoding (domains/README.md); auto: joint where it applies, else substep; "
-                            "published: the published design, the benchmark baseline (slow to ground)")
+    solve.add_argument(
+        "--planner",
+        choices=PLANNERS,
+        default="optimal",
+        help="what you want: optimal (the least makespan, proven), fast (a good plan quickly, no "
+        "guarantee), anytime (every better plan as it is found, until the proof or the time limit); "
+        "the strategy follows from the task (docs/planners.md)",
+    )
+    solve.add_argument(
+        "--engine",
+        metavar="NAME",
+        help="run this strategy instead of the one --planner picks: allocation, allocation-fd, "
+        "anytime-allocation, prioritized, batches, fast-two-arms, anytime-two-arms; or Fast Downward / SymK "
+        "configurations side by side, e.g. fd:lama-first or symk:bd,symk:bd-pre (docs/planners.md lists them)",
+    )
+    solve.add_argument(
+        "--batch-size", type=_positive(int), metavar="N", help="parts per batch for --engine batches (default 8)"
+    )
+    solve.add_argument(
+        "--time-limit",
+        type=_positive(float),
+        metavar="S",
+        help="seconds of planning in all: pickplan's own searches and the planner processes",
+    )
+    solve.add_argument(
+        "--memory-limit", type=_positive(int), metavar="MB", help="memory limit for the planner (translate + search)"
+    )
+    solve.add_argument(
+        "--via",
+        choices=("auto", *ROUTES),
+        default="auto",
+        help="how Fast Downward and SymK read the task (never which strategy runs): sas: pickplan's own "
+        "grounding (joint encoding only); files: the rendered PDDL through the translator; up: the UP Problem "
+        "through UP's engine; auto (default): sas where it applies, else files",
+    )
+    solve.add_argument(
+        "--encoding",
+        choices=ENCODING_CHOICES,
+        default="auto",
+        help="PDDL encoding (domains/README.md); auto: joint where it applies, else substep; "
+        "published: the published design, the benchmark baseline (slow to ground)",
+    )
     solve.add_argument("--json", action="store_true", help="print a machine-readable summary")
 
     pddl = sub.add_parser("pddl", help="write domain.pddl and problem.pddl only")
@@ -80,9 +107,12 @@ def _parser() -> argparse.ArgumentParser:
     val = sub.add_parser("validate", help="check a plan.json against a scene, independently of the planner")
     val.add_argument("plan")
     val.add_argument("--scene", required=True)
-    val.add_argument("--ignore-joints", action="store_true",
-                     help="check moves, reach, collisions and parts only, not the joint values (for a plan made "
-                          "on another database of the same cell, e.g. computed vs published)")
+    val.add_argument(
+        "--ignore-joints",
+        action="store_true",
+        help="check moves, reach, collisions and parts only, not the joint values (for a plan made "
+        "on another database of the same cell, e.g. computed vs published)",
+    )
     val.add_argument("--json", action="store_true")
 
     db = sub.add_parser("db", help="databases from robot models: build, export, compare")
@@ -94,30 +124,54 @@ def _parser() -> argparse.ArgumentParser:
     build.add_argument("--json", action="store_true")
     export = dbsub.add_parser("export", help="write a database in another layout")
     export.add_argument("db", help="a .npz database, a published-layout folder or a cell")
-    export.add_argument("--format", choices=("seed-csv",), required=True,
-                        help="seed-csv: db_joint_cfg.csv + db_collision.csv, the published RobotStudio layout")
+    export.add_argument(
+        "--format",
+        choices=("seed-csv",),
+        required=True,
+        help="seed-csv: db_joint_cfg.csv + db_collision.csv, the published RobotStudio layout",
+    )
     export.add_argument("-o", "--out", required=True, metavar="DIR")
     compare = dbsub.add_parser("compare", help="reachability and collision agreement of two databases")
     compare.add_argument("a", help="a .npz database, a published-layout folder or a cell")
     compare.add_argument("b")
-    compare.add_argument("--min-distance", type=float, default=50.0, metavar="MM",
-                         help="collision threshold (default 50, the published one)")
+    compare.add_argument(
+        "--min-distance",
+        type=float,
+        default=50.0,
+        metavar="MM",
+        help="collision threshold (default 50, the published one)",
+    )
     compare.add_argument("--json", action="store_true")
 
     exp = sub.add_parser("export", help="robot programs or trajectories from a plan.json (docs/export.md)")
     exp.add_argument("plan")
-    exp.add_argument("--format", required=True, choices=EXPORT_FORMATS,
-                     help="rapid: ABB RAPID for the YuMi (T_ROB_R.mod, T_ROB_L.mod); urscript: one script per UR arm; "
-                          "robotstudio: the published plan text; csv, json: timed joint trajectories")
+    exp.add_argument(
+        "--format",
+        required=True,
+        choices=EXPORT_FORMATS,
+        help="rapid: ABB RAPID for the YuMi (T_ROB_R.mod, T_ROB_L.mod); urscript: one script per UR arm; "
+        "robotstudio: the published plan text; csv, json: timed joint trajectories",
+    )
     exp.add_argument("-o", "--out", required=True, help="output folder")
-    exp.add_argument("--scene", help="validate the plan fully against this scene first (without it: the checks "
-                                     "plan.json alone allows, and the joint limits)")
-    exp.add_argument("--timing", choices=TIMINGS, default="scene",
-                     help="scene (default): every step lasts the plan's step duration; limits: each step as short as "
-                          "the joint velocity limits allow")
-    exp.add_argument("--gripper-s", type=_positive(float), metavar="S",
-                     help="with --timing limits: the least duration of a step in which a gripper closes or opens "
-                          "(default: the plan's step duration)")
+    exp.add_argument(
+        "--scene",
+        help="validate the plan fully against this scene first (without it: the checks "
+        "plan.json alone allows, and the joint limits)",
+    )
+    exp.add_argument(
+        "--timing",
+        choices=TIMINGS,
+        default="scene",
+        help="scene (default): every step lasts the plan's step duration; limits: each step as short as "
+        "the joint velocity limits allow",
+    )
+    exp.add_argument(
+        "--gripper-s",
+        type=_positive(float),
+        metavar="S",
+        help="with --timing limits: the least duration of a step in which a gripper closes or opens "
+        "(default: the plan's step duration)",
+    )
     exp.add_argument("--json", action="store_true", help="print a machine-readable summary")
 
     domains = sub.add_parser("domains", help="regenerate the reference domain files (domains/ in the repository)")
@@ -141,7 +195,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _solve(args) -> int:
-    from .pipeline import prepare, solve, write_files
+    from pickplan.api import prepare, solve
+    from pickplan.files import write_files
 
     prepared = prepare(args.scene, encoding=args.encoding)
     pddl_files = {"domain.pddl": prepared.pddl.domain, "problem.pddl": prepared.pddl.problem}
@@ -150,53 +205,83 @@ def _solve(args) -> int:
         """planner anytime: each better plan replaces OUT/plan.json as soon as it validated."""
         write_files(args.out, {"plan.json": plan.to_json(), **pddl_files})
         if not args.json:
-            print(f"plan: makespan {plan.makespan} steps after {plan.planner.time_s:.1f} s, "
-                  f"{_distance(plan)} [{plan.planner.engine.split(' ')[0]}]", flush=True)
+            print(
+                f"plan: makespan {plan.makespan} steps after {plan.planner.time_s:.1f} s, "
+                f"{_distance(plan)} [{plan.planner.engine.split(' ')[0]}]",
+                flush=True,
+            )
 
-    solution = solve(prepared, planner=args.planner, time_limit=args.time_limit,
-                     memory_limit_mb=args.memory_limit, via=args.via,
-                     on_plan=write_better if args.planner == "anytime" else None, batch_size=args.batch_size,
-                     batch_planner=args.batch_planner)
+    solution = solve(
+        prepared,
+        planner=args.planner,
+        time_limit=args.time_limit,
+        memory_limit_mb=args.memory_limit,
+        engine=args.engine,
+        via=args.via,
+        on_plan=write_better if args.planner == "anytime" else None,
+        batch_size=args.batch_size,
+    )
     plan = solution.plan
-    summary = {"ok": plan is not None, "outcome": solution.outcome.value, "planner": args.planner,
-               "encoding": solution.pddl.encoding, "engine": solution.search.engine,
-               "config": solution.search.config, "timings_s": {k: round(v, 3) for k, v in solution.timings.items()},
-               "stats": solution.search.stats, "warnings": list(solution.task.warnings)}
+    summary = {
+        "ok": plan is not None,
+        "outcome": solution.outcome.value,
+        "planner": args.planner,
+        "requested_engine": args.engine,
+        "encoding": solution.pddl.encoding,
+        "engine": solution.search.engine,
+        "config": solution.search.config,
+        "timings_s": {k: round(v, 3) for k, v in solution.timings.items()},
+        "stats": solution.search.stats,
+        "warnings": list(solution.task.warnings),
+    }
     if plan is None:
         summary["exit_code"] = EXIT_BY_OUTCOME[solution.outcome]
         if args.json:
             print(json.dumps(summary))
         else:
-            # optimal makes no plan its proof does not need (pickplan.pipeline._proven_by_divisions)
-            hint = "; --planner anytime keeps the best plan found within the limit" \
-                if solution.outcome == Outcome.TIMEOUT and args.planner in ("optimal", "optimal-fd") else ""
+            # optimal makes no plan its proof does not need
+            hint = (
+                "; --planner anytime keeps the best plan found within the limit"
+                if solution.outcome == Outcome.TIMEOUT and args.planner == "optimal"
+                else ""
+            )
             print(f"pickplan: {OUTCOME_TEXT[solution.outcome]} ({solution.search.time_s:.1f} s){hint}", file=sys.stderr)
         return EXIT_BY_OUTCOME[solution.outcome]
     written = write_files(args.out, {"plan.json": plan.to_json(), **pddl_files})
-    summary.update(makespan=plan.makespan, duration_s=plan.duration_s, optimal=plan.optimal,
-                   lower_bound=plan.lower_bound,
-                   files=[str(p) for p in written], exit_code=0)
+    summary.update(
+        makespan=plan.makespan,
+        duration_s=plan.duration_s,
+        optimal=plan.optimal,
+        lower_bound=plan.lower_bound,
+        files=[str(p) for p in written],
+        exit_code=0,
+    )
     if args.json:
         print(json.dumps(summary))
     else:
         for w in solution.task.warnings:
             print(f"warning: {w}", file=sys.stderr)
-        print(f"makespan {plan.makespan} steps = {plan.duration_s:g} s of motion, {_distance(plan)}; "
-              f"planner {args.planner} [{solution.search.stats.get('winner', solution.search.config)}, "
-              f"{solution.pddl.encoding} encoding] {sum(solution.timings.values()):.1f} s; "
-              f"wrote {', '.join(p.name for p in written)} to {args.out}")
+        print(
+            f"makespan {plan.makespan} steps = {plan.duration_s:g} s of motion, {_distance(plan)}; "
+            f"{args.engine or args.planner}: {solution.search.engine} ({solution.pddl.encoding} encoding) "
+            f"{sum(solution.timings.values()):.1f} s; "
+            f"wrote {', '.join(p.name for p in written)} to {args.out}"
+        )
     return 0
 
 
 def _distance(plan) -> str:
     if plan.optimal:
         return "optimal (proven: it meets the lower bound)" if plan.makespan == plan.lower_bound else "optimal (proven)"
-    return (f"not proven optimal, lower bound {plan.lower_bound} (at most {plan.makespan - plan.lower_bound} "
-            f"steps from the best)")
+    return (
+        f"not proven optimal, lower bound {plan.lower_bound} (at most {plan.makespan - plan.lower_bound} "
+        f"steps from the best)"
+    )
 
 
 def _pddl(args) -> int:
-    from .pipeline import prepare, write_files
+    from pickplan.api import prepare
+    from pickplan.files import write_files
 
     prepared = prepare(args.scene, encoding=args.encoding)
     written = write_files(args.out, {"domain.pddl": prepared.pddl.domain, "problem.pddl": prepared.pddl.problem})
@@ -208,10 +293,10 @@ def _pddl(args) -> int:
 
 
 def _validate(args) -> int:
-    from .database import load_database
-    from .errors import ValidationError
-    from .scene import load_scene
-    from .validate import check, load_plan
+    from pickplan.database.load import load_database
+    from pickplan.errors import ValidationError
+    from pickplan.plan.validate import check, load_plan
+    from pickplan.scene.scene import load_scene
 
     plan = load_plan(args.plan)
     scene = load_scene(args.scene)
@@ -219,8 +304,18 @@ def _validate(args) -> int:
         check(plan, scene, load_database(scene.database), joints=not args.ignore_joints)
     except ValidationError as exc:
         if args.json:
-            print(json.dumps({"ok": False, "step": exc.step, "arm": exc.arm, "rule": exc.rule, "detail": exc.detail,
-                              "exit_code": exc.exit_code}))
+            print(
+                json.dumps(
+                    {
+                        "ok": False,
+                        "step": exc.step,
+                        "arm": exc.arm,
+                        "rule": exc.rule,
+                        "detail": exc.detail,
+                        "exit_code": exc.exit_code,
+                    }
+                )
+            )
             return exc.exit_code
         print(f"pickplan: error: {args.plan}: invalid plan: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -232,26 +327,39 @@ def _validate(args) -> int:
 
 
 def _export(args) -> int:
-    from .export import export
+    from pickplan.programs.export import export
 
     result = export(args.plan, args.format, args.out, timing=args.timing, gripper_s=args.gripper_s, scene=args.scene)
     motion = result.motion
     if args.json:
-        print(json.dumps({"ok": True, "format": args.format, "timing": args.timing,
-                          "cycle_time_s": round(motion.cycle_time_s, 6), "nominal_s": motion.nominal_s,
-                          "makespan": motion.plan.makespan, "files": [str(p) for p in result.files], "exit_code": 0}))
+        print(
+            json.dumps(
+                {
+                    "ok": True,
+                    "format": args.format,
+                    "timing": args.timing,
+                    "cycle_time_s": round(motion.cycle_time_s, 6),
+                    "nominal_s": motion.nominal_s,
+                    "makespan": motion.plan.makespan,
+                    "files": [str(p) for p in result.files],
+                    "exit_code": 0,
+                }
+            )
+        )
     else:
-        print(f"cycle time {motion.cycle_time_s:g} s (timing {args.timing}); makespan {motion.plan.makespan} x "
-              f"{motion.plan.step_duration_s:g} s = {motion.nominal_s:g} s; "
-              f"wrote {', '.join(p.name for p in result.files)} to {args.out}")
+        print(
+            f"cycle time {motion.cycle_time_s:g} s (timing {args.timing}); makespan {motion.plan.makespan} x "
+            f"{motion.plan.step_duration_s:g} s = {motion.nominal_s:g} s; "
+            f"wrote {', '.join(p.name for p in result.files)} to {args.out}"
+        )
     return 0
 
 
 def _domains(args) -> int:
     from pathlib import PurePosixPath
 
-    from .pddl import reference_domains
-    from .pipeline import write_files
+    from pickplan.encodings.pddl import reference_domains
+    from pickplan.files import write_files
 
     files = reference_domains()
     for relative, text in files.items():
@@ -262,12 +370,15 @@ def _domains(args) -> int:
 
 
 def _schema(args) -> int:
-    from .cell import cell_json_schema
-    from .plan import Plan
-    from .scene import scene_json_schema
+    from pickplan.plan.model import Plan
+    from pickplan.scene.cell import cell_json_schema
+    from pickplan.scene.scene import scene_json_schema
 
-    schemas = {"scene": scene_json_schema, "cell": cell_json_schema,
-               "plan": lambda: Plan.model_json_schema(by_alias=True)}
+    schemas = {
+        "scene": scene_json_schema,
+        "cell": cell_json_schema,
+        "plan": lambda: Plan.model_json_schema(by_alias=True),
+    }
     print(json.dumps(schemas[args.which](), indent=2))
     return 0
 
@@ -275,9 +386,10 @@ def _schema(args) -> int:
 def _db(args) -> int:
     from pathlib import Path
 
-    from .cell import load_cell
-    from .database import compare, export_seed_csv
-    from .dbbuild import database_for, open_database
+    from pickplan.database.compare import compare
+    from pickplan.database.computed import database_for, open_database
+    from pickplan.database.seed_csv import export_seed_csv
+    from pickplan.scene.cell import load_cell
 
     if args.db_command == "build":
         progress = sys.stderr.isatty() and not args.json
@@ -289,8 +401,10 @@ def _db(args) -> int:
             print(f"{args.out}: up to date (same cell, models and builder); --force rebuilds")
             return 0
         for arm, r in built.report["arms"].items():
-            print(f"{arm}: reaches {' / '.join(map(str, r['reachable']))} waypoints per plane (table first); "
-                  f"largest joint jump between neighbours {r['largest_jump_deg']:.1f} deg")
+            print(
+                f"{arm}: reaches {' / '.join(map(str, r['reachable']))} waypoints per plane (table first); "
+                f"largest joint jump between neighbours {r['largest_jump_deg']:.1f} deg"
+            )
         stages = ", ".join(f"{k} {v:.1f} s" for k, v in built.report["seconds"].items())
         print(f"wrote {args.out} ({stages})")
         return 0
@@ -300,8 +414,16 @@ def _db(args) -> int:
         return 0
     agreement = compare(open_database(args.a), open_database(args.b), args.min_distance)
     if args.json:
-        print(json.dumps({"ok": True, "threshold_mm": agreement.threshold_mm, "reach": agreement.reach,
-                          "collision": agreement.collision}))
+        print(
+            json.dumps(
+                {
+                    "ok": True,
+                    "threshold_mm": agreement.threshold_mm,
+                    "reach": agreement.reach,
+                    "collision": agreement.collision,
+                }
+            )
+        )
         return 0
     print("counts: both / only A / only B / neither")
     for arm, planes in agreement.reach.items():
@@ -313,8 +435,15 @@ def _db(args) -> int:
     return 0
 
 
-COMMANDS = {"solve": _solve, "pddl": _pddl, "validate": _validate, "export": _export, "db": _db,
-            "domains": _domains, "schema": _schema}
+COMMANDS = {
+    "solve": _solve,
+    "pddl": _pddl,
+    "validate": _validate,
+    "export": _export,
+    "db": _db,
+    "domains": _domains,
+    "schema": _schema,
+}
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -22,7 +22,7 @@ sys.path.insert(0, str(HERE.parent))  # tests/: conftest's helpers
 from conftest import REPO, seed_db_dir, write_scene  # noqa: E402
 
 import pickplan  # noqa: E402
-from pickplan.export import render_export  # noqa: E402
+from pickplan.programs.export import render_export  # noqa: E402
 
 YUMI, UR = HERE / "yumi_2parts_mode1", HERE / "ur5e_pair_3parts"
 MAKESPANS = {YUMI: 28, UR: 20}
@@ -47,8 +47,14 @@ def scene_file(folder: Path, plan_dir: Path) -> Path:
     if plan_dir == UR:
         return REPO / "examples/ur5e_pair_3parts.yaml"
     example = yaml.safe_load((REPO / "examples/yumi_2parts_published_db.yaml").read_text())
-    return write_scene(folder / "yumi_2parts_mode1.yaml", seed_db_dir(), mode=1, arms=example["arms"],
-                       pieces=example["pieces"], step_duration_s=example["step_duration_s"])
+    return write_scene(
+        folder / "yumi_2parts_mode1.yaml",
+        seed_db_dir(),
+        mode=1,
+        arms=example["arms"],
+        pieces=example["pieces"],
+        step_duration_s=example["step_duration_s"],
+    )
 
 
 def main() -> None:

@@ -1,5 +1,5 @@
 # The published ABB YuMi cell: both arms of one IRB 14000, the grid of the
-# RobotStudio study (reference seed-db/FORMAT.md). Frame: the robot's base
+# RobotStudio study (docs/database.md). Frame: the robot's base
 # frame (yumi_body), X away from the robot, Y toward the left arm, mm.
 schema: pickplan.cell/1
 name: yumi

@@ -1,0 +1,286 @@
+"""Compute a database from robot models: IK per arm and waypoint, coal distances per waypoint pair.
+
+Per arm, every waypoint of the travel layers and every table point below the
+bottom layer gets one joint configuration: the tool at the point, oriented as
+the cell says (gripper down), joints at least joint_margin_deg inside their
+limits, no link against the arm itself, the torso, a base or the table.
+Configurations are solved in breadth-first order over the grid from the
+waypoint nearest the arm's home posture, each warm-started from an already
+solved neighbour (and a few seeds jittered around it), and kept only within
+_LARGEST_STEP_RAD_PER_M (60 degrees per 100 mm) of every solved neighbour:
+one posture branch per arm, no elbow or wrist flips between neighbours. A
+waypoint reachable only on another branch counts as unreachable
+(docs/database-agreement.md: random restarts find such islands, 300+ degrees
+away from their neighbours). The largest joint jump between neighbouring
+waypoints is reported.
+
+For every pair of arms and every pair of travel waypoints the database holds
+the minimum distance between the two arms' link shapes (coal), 0 where they
+touch or either waypoint is unreachable (the published convention). Bounding
+spheres in numpy order the link pairs so that coal only measures the few that
+can be the closest.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from itertools import product
+
+import coal
+import numpy as np
+import pinocchio as pin
+from tqdm import tqdm
+
+from pickplan.database.kinematics import ArmModel, load_arms
+from pickplan.database.model import ArmData, Database, Grid
+from pickplan.errors import InputError
+from pickplan.scene.cell import LoadedCell
+
+_WARM_STARTS = 3  # from how many solved neighbours an unreached waypoint is retried
+
+
+_JITTERED_SEEDS = 4  # extra seeds near the neighbour's posture, for IK stuck at a joint limit
+
+
+_JITTER_RAD = np.radians(20)
+
+
+# The largest change of any joint between neighbouring waypoints on one posture branch, per metre of tool
+# travel between them: 60 degrees for a 100 mm step, 115 for the 190 mm diagonal through three axes. A
+# continuous posture turns joints by tens of degrees per step (median ~30 in the published study),
+# whereas an elbow or wrist flip turns one by 180-360.
+_LARGEST_STEP_RAD_PER_M = np.radians(600)
+
+
+_NEIGHBOURS = [d for d in product((-1, 0, 1), repeat=3) if d != (0, 0, 0)]
+
+
+@dataclass
+class ArmReport:
+    reachable: list[int]  # per plane, table plane first
+    largest_jump_deg: float  # largest joint change between neighbouring reachable waypoints
+    largest_jump_at: tuple[tuple[float, float, float], tuple[float, float, float]] | None
+
+
+@dataclass
+class BuildReport:
+    arms: dict[str, ArmReport] = field(default_factory=dict)
+    seconds: dict[str, float] = field(default_factory=dict)  # stage -> wall time
+
+
+def build_database(loaded: LoadedCell, progress: bool = False) -> tuple[Database, BuildReport]:
+    cell = loaded.cell
+    report = BuildReport()
+    started = time.perf_counter()
+    arms = load_arms(loaded)
+    report.seconds["models"] = time.perf_counter() - started
+
+    g = cell.grid
+    grid = Grid(np.array(g.x_mm.values()), np.array(g.y_mm.values()), np.array(g.layers_mm), float(g.table_z_mm))
+    # Plane 0 is the table plane, planes 1.. the travel layers.
+    points = np.stack(np.meshgrid(grid.xs_mm, grid.ys_mm, [grid.table_z_mm, *grid.zs_mm], indexing="ij"), -1) / 1000
+    rotation = pin.rpy.rpyToMatrix(*np.radians(cell.tool_rpy_deg))
+    margin = np.radians(cell.joint_margin_deg)
+
+    data: dict[str, ArmData] = {}
+    started = time.perf_counter()
+    with tqdm(
+        total=len(arms) * points[..., 0].size, desc="inverse kinematics", unit="point", disable=not progress
+    ) as bar:
+        for name, arm in arms.items():
+            reach, q = _solve_grid(arm, points, rotation, margin, bar)
+            data[name] = ArmData(
+                name=name,
+                joint_names=arm.joint_names,
+                reach=reach[:, :, 1:],
+                q=q[:, :, 1:],
+                table_reach=reach[:, :, 0],
+                table_q=q[:, :, 0],
+                robot=arm.robot,
+                controller=arm.controller,
+                lower=arm.lower,
+                upper=arm.upper,
+                velocity=arm.velocity,
+            )
+            report.arms[name] = ArmReport([int(n) for n in reach.sum(axis=(0, 1))], *_largest_jump(reach, q, points))
+    report.seconds["inverse kinematics"] = time.perf_counter() - started
+    if not any(a.reach.any() for a in data.values()):
+        raise InputError(
+            f"{loaded.origin}: no arm reaches any waypoint of the grid: check grid, base_mm and tool_rpy_deg"
+        )
+
+    started = time.perf_counter()
+    names = list(arms)
+    pairs = [(a, b) for n, a in enumerate(names) for b in names[n + 1 :]]
+    distances = {}
+    with tqdm(total=len(pairs) * grid.n_cells, desc="arm-arm distances", unit="waypoint", disable=not progress) as bar:
+        for a, b in pairs:
+            distances[(a, b)] = _pair_distances(arms[a], data[a], arms[b], data[b], bar)
+    report.seconds["distances"] = time.perf_counter() - started
+    return Database(grid=grid, arms=data, distances=distances, source=f"computed:{loaded.origin}"), report
+
+
+def _solve_grid(arm: ArmModel, points: np.ndarray, rotation: np.ndarray, margin: float, bar) -> tuple:
+    shape = points.shape[:3]
+    lower, upper = arm.lower + margin, arm.upper - margin
+    reach = np.zeros(shape, bool)
+    q = np.zeros((*shape, len(arm.joint_names)))
+    warm_starts = np.zeros(shape, int)
+    rng = np.random.default_rng(0)
+
+    within = np.zeros(shape, bool)
+    for cell in np.ndindex(shape):
+        within[cell] = arm.can_reach(points[cell])
+
+    def attempt(cell, seeds) -> bool:
+        """Solve at cell from the seeds; only a solution on the branch of every solved neighbour counts."""
+        if not within[cell]:
+            return False
+        target = pin.SE3(rotation, points[cell])
+        solved = [c for c in _neighbours(cell, shape) if reach[c]]
+        near = np.array([q[c] for c in solved])
+        anchor = near.mean(axis=0) if solved else arm.home
+        # per solved neighbour, the largest joint change its distance allows
+        allowed = _LARGEST_STEP_RAD_PER_M * np.array([np.linalg.norm(points[c] - points[cell]) for c in solved])
+        solutions = []
+        for seed in seeds:
+            s = arm.solve_ik(target, seed, lower, upper)
+            if s is None:
+                continue
+            s = _nearest_turn(s, anchor, lower, upper)
+            if solved and np.any(np.abs(near - s).max(axis=1) > allowed):
+                continue  # IK slid onto another branch: that is a flip, not a neighbouring posture
+            if not arm.collides(s):
+                solutions.append(s)
+        if not solutions:
+            return False
+        q[cell] = min(solutions, key=lambda s: np.abs(s - anchor).max())
+        reach[cell] = True
+        return True
+
+    def spread(queue: deque) -> None:
+        # Breadth-first: each waypoint is warm-started from the neighbour that reached it.
+        while queue:
+            cell = queue.popleft()
+            for n in _neighbours(cell, shape):
+                if reach[n] or warm_starts[n] >= _WARM_STARTS:
+                    continue
+                warm_starts[n] += 1
+                jitter = rng.uniform(-_JITTER_RAD, _JITTER_RAD, (_JITTERED_SEEDS, len(lower)))
+                if attempt(n, [q[cell], *(q[cell] + jitter)]):
+                    queue.append(n)
+
+    # One posture family per arm: it grows from the first waypoint (nearest the home posture's tool point)
+    # that IK solves from home, and every other waypoint joins only next to a solved one, within
+    # _LARGEST_STEP_RAD_PER_M of every solved neighbour. A waypoint reachable only on another branch
+    # (another elbow or wrist solution) counts as unreachable: the arm cannot get there by neighbouring
+    # moves without a flip.
+    home_tool = arm.tool_pose(arm.home).translation
+    order = np.argsort(np.linalg.norm(points - home_tool, axis=-1), axis=None)
+    for flat in order:
+        cell = tuple(int(v) for v in np.unravel_index(flat, shape))
+        if attempt(cell, [arm.home]):
+            spread(deque([cell]))
+            break
+    bar.update(int(np.prod(shape)))
+    return reach, q
+
+
+def _nearest_turn(s: np.ndarray, anchor: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """s with each joint shifted by whole turns to lie nearest the anchor, within the limits: joints whose
+    range exceeds a turn (YuMi axes 4 and 6) reach the same pose at s and s +- 2 pi."""
+    turns = np.round((anchor - s) / (2 * np.pi))
+    shifted = s + 2 * np.pi * turns
+    return np.where((shifted >= lower) & (shifted <= upper), shifted, s)
+
+
+def _neighbours(cell, shape):
+    for d in _NEIGHBOURS:
+        n = (cell[0] + d[0], cell[1] + d[1], cell[2] + d[2])
+        if all(0 <= n[a] < shape[a] for a in range(3)):
+            yield n
+
+
+def _largest_jump(reach: np.ndarray, q: np.ndarray, points: np.ndarray):
+    best, where = 0.0, None
+    for d in _NEIGHBOURS:
+        if d < (0, 0, 0):
+            continue  # each neighbour pair once
+        src, dst = zip(*(_shifted(o, size) for o, size in zip(d, reach.shape, strict=True)), strict=True)
+        both = reach[src] & reach[dst]
+        if not both.any():
+            continue
+        jump = np.where(both, np.abs(q[src] - q[dst]).max(axis=-1), 0.0)
+        if jump.max() > best:
+            n = np.unravel_index(np.argmax(jump), jump.shape)
+            a = tuple(int(n[k] + src[k].start) for k in range(3))
+            b = tuple(int(n[k] + dst[k].start) for k in range(3))
+            best = float(jump.max())
+            where = (tuple(float(v) for v in points[a] * 1000), tuple(float(v) for v in points[b] * 1000))
+    return float(np.degrees(best)), where
+
+
+def _shifted(offset: int, size: int) -> tuple[slice, slice]:
+    """Index ranges of a point and its neighbour `offset` further along one axis."""
+    return (
+        (slice(0, size - offset), slice(offset, size))
+        if offset >= 0
+        else (slice(-offset, size), slice(0, size + offset))
+    )
+
+
+def _pair_distances(arm_a: ArmModel, data_a: ArmData, arm_b: ArmModel, data_b: ArmData, bar) -> np.ndarray:
+    """[n_cells, n_cells] minimum distance in mm between the two arms' moving link shapes."""
+    shapes_a = _with_bounds([arm_a.geom.geometryObjects[g].geometry for g in arm_a.moving])
+    shapes_b = _with_bounds([arm_b.geom.geometryObjects[g].geometry for g in arm_b.moving])
+    cells_a, poses_a, centres_a = _posed(arm_a, data_a, shapes_a)
+    cells_b, poses_b, centres_b = _posed(arm_b, data_b, shapes_b)
+    radii_a, radii_b = _radii(shapes_a), _radii(shapes_b)
+    n = data_a.reach.size
+    dist = np.zeros((n, n))
+    if not len(cells_a) or not len(cells_b):
+        return dist
+    # Lower bound per link pair: centre distance minus both bounding radii.
+    gap = np.linalg.norm(centres_a[:, None, :, None] - centres_b[None, :, None, :], axis=-1)
+    bound = np.maximum(gap - radii_a[:, None] - radii_b[None, :], 0.0)  # [ca, cb, la, lb]
+    bound = bound.reshape(len(cells_a), len(cells_b), -1)
+    order = np.argsort(bound, axis=-1)
+    nb = len(shapes_b)
+    request, result = coal.DistanceRequest(), coal.DistanceResult()
+    for ia, ca in enumerate(cells_a):
+        for ib, cb in enumerate(cells_b):
+            best = np.inf
+            for link_pair in order[ia, ib]:
+                if bound[ia, ib, link_pair] >= best:
+                    break
+                la, lb = divmod(int(link_pair), nb)
+                result.clear()
+                d = coal.distance(shapes_a[la], poses_a[ia][la], shapes_b[lb], poses_b[ib][lb], request, result)
+                best = min(best, d)
+            dist[ca, cb] = max(best, 0.0) * 1000
+        bar.update(1)
+    bar.update(n - len(cells_a))
+    return dist
+
+
+def _posed(arm: ArmModel, data: ArmData, shapes) -> tuple[np.ndarray, list, np.ndarray]:
+    cells = np.flatnonzero(data.reach.ravel())
+    qs = data.q.reshape(-1, data.q.shape[-1])[cells]
+    poses = [arm.placements(q) for q in qs]
+    local = np.array([s.aabb_center for s in shapes])
+    centres = np.array(
+        [[p.getRotation() @ c + p.getTranslation() for p, c in zip(row, local, strict=False)] for row in poses]
+    )
+    return cells, poses, centres.reshape(len(cells), len(shapes), 3)
+
+
+def _radii(shapes) -> np.ndarray:
+    return np.array([s.aabb_radius for s in shapes])
+
+
+def _with_bounds(shapes):
+    for s in shapes:
+        s.computeLocalAABB()
+    return shapes

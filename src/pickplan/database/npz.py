@@ -1,0 +1,87 @@
+"""pickplan's own database file: one .npz (schema pickplan.db/1), written atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from pickplan.database.model import ArmData, Database, Grid
+from pickplan.errors import InputError
+
+DB_SCHEMA = "pickplan.db/1"
+_ARM_ARRAYS = ("reach", "q", "table_reach", "table_q", "lower", "upper", "velocity")
+
+
+def save_npz(db: Database, path: Path, inputs_hash: str, report: dict | None = None) -> None:
+    """Write the database to one .npz file (temporary name, then rename: never half-written)."""
+    meta = {
+        "schema": DB_SCHEMA,
+        "inputs_hash": inputs_hash,
+        "source": db.source,
+        "table_z_mm": db.grid.table_z_mm,
+        "arms": [
+            {"name": a.name, "joint_names": list(a.joint_names), "robot": a.robot, "controller": a.controller}
+            for a in db.arms.values()
+        ],
+        "pairs": [list(pair) for pair in db.distances],
+        "report": report or {},
+    }
+    arrays = {
+        "meta": np.array(json.dumps(meta)),
+        "xs_mm": db.grid.xs_mm,
+        "ys_mm": db.grid.ys_mm,
+        "zs_mm": db.grid.zs_mm,
+    }
+    for n, arm in enumerate(db.arms.values()):
+        arrays.update({f"arm{n}_{key}": getattr(arm, key) for key in _ARM_ARRAYS})
+    for n, dist in enumerate(db.distances.values()):
+        arrays[f"distance{n}"] = dist.astype(np.float32)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # a private temporary name: two processes filling the same cache entry never share a half-written file
+    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(handle, "wb") as f:
+            np.savez_compressed(f, **arrays)
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
+def npz_meta(path: Path) -> dict:
+    """The metadata block of a database file (cheap: arrays are not read)."""
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            meta = json.loads(str(f["meta"]))
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such database file") from None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+        raise InputError(f"{path}: not a pickplan database file ({type(exc).__name__})") from None
+    if meta.get("schema") != DB_SCHEMA:
+        raise InputError(f"{path}: schema {meta.get('schema')!r}, expected {DB_SCHEMA}")
+    return meta
+
+
+def load_npz(path: Path) -> Database:
+    meta = npz_meta(path)
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            grid = Grid(f["xs_mm"], f["ys_mm"], f["zs_mm"], float(meta["table_z_mm"]))
+            arms = {}
+            for n, info in enumerate(meta["arms"]):
+                arrays = {key: f[f"arm{n}_{key}"] for key in _ARM_ARRAYS}
+                arms[info["name"]] = ArmData(
+                    name=info["name"],
+                    joint_names=tuple(info["joint_names"]),
+                    robot=info["robot"],
+                    controller=info["controller"],
+                    **arrays,
+                )
+            distances = {tuple(pair): f[f"distance{n}"].astype(float) for n, pair in enumerate(meta["pairs"])}
+    except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise InputError(f"{path}: damaged database file ({type(exc).__name__}: {exc})") from None
+    return Database(grid=grid, arms=arms, distances=distances, source=meta["source"])

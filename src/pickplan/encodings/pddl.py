@@ -1,0 +1,417 @@
+"""Render a task as PDDL from the Jinja templates of an encoding.
+
+The output is deterministic (same task, same bytes) and meant to be read:
+every block of facts has a comment naming it. The UP Problem is parsed from the
+rendered text on demand, so researchers can hand it to any UP engine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from pickplan.encodings import ENCODING_CHOICES, ENCODINGS
+from pickplan.errors import InputError
+from pickplan.task.step_model import MOVES_BY_MODE
+from pickplan.task.task import Task
+from pickplan.templating import environment
+from pickplan.version import __version__
+
+# Words a PDDL reader treats specially; user names must not be one of them.
+_RESERVED = {
+    "and",
+    "or",
+    "not",
+    "either",
+    "object",
+    "forall",
+    "exists",
+    "when",
+    "imply",
+    "define",
+    "domain",
+    "problem",
+    "arm",
+    "waypoint",
+    "part",
+    "substep",
+    "number",
+    "at",
+    "over",
+    "start",
+    "end",
+    "all",
+}
+
+
+def waypoint_name(cell) -> str:
+    return "wp-{}-{}-{}".format(*cell)
+
+
+def parse_waypoint(name: str) -> tuple[int, int, int]:
+    _, i, j, k = name.split("-")
+    return (int(i), int(j), int(k))
+
+
+@dataclass(frozen=True)
+class PddlFiles:
+    """A rendered domain/problem pair."""
+
+    encoding: str
+    domain: str
+    problem: str
+
+    @cached_property
+    def up_problem(self):
+        """The task as a unified_planning Problem (parsed from the rendered text; slow on big tasks)."""
+        from unified_planning.io import PDDLReader
+
+        return PDDLReader().parse_problem_string(self.domain, self.problem)
+
+
+def choose_encoding(task: Task, encoding: str = "auto") -> str:
+    """'auto' picks "joint" (fewer search states) where it applies: two arms.
+    "published" (the baseline) is never chosen automatically."""
+    if encoding not in ENCODING_CHOICES:
+        raise InputError(f"encoding: unknown encoding '{encoding}' (known: {', '.join(ENCODING_CHOICES)})")
+    joint_ok = len(task.arms) == 2
+    if encoding == "joint" and not joint_ok:
+        raise InputError(f"encoding: 'joint' needs exactly two arms, the scene has {len(task.arms)}")
+    if encoding == "published" and len(task.arms) != 2:
+        raise InputError(
+            f"encoding: 'published' is the published dual-arm design and needs exactly two arms "
+            f"(the scene has {len(task.arms)}); use --encoding substep"
+        )
+    if encoding == "published" and any(m.any() for m in task.clear_unless_swap.values()):
+        raise InputError(
+            "encoding: 'published' has no swap check (neither have the published files); it needs a "
+            "cell with no waypoint pair where a swap could end, or swaps: allow"
+        )
+    if encoding == "auto":
+        return "joint" if joint_ok else "substep"
+    return encoding
+
+
+def render(task: Task, encoding: str = "auto") -> PddlFiles:
+    encoding = choose_encoding(task, encoding)
+    for what, names in (("arms", [a.name for a in task.arms]), ("pieces", [p.name for p in task.pieces])):
+        for n, name in enumerate(names):
+            if name in _RESERVED:
+                raise InputError(f"{what}[{n}].name: '{name}' is a reserved PDDL word; choose another name")
+    env = environment()
+    if encoding == "published":
+        context = _published_context(task)
+    else:
+        context = _problem_context(task, with_cycle=encoding == "substep")
+    return PddlFiles(
+        encoding=encoding,
+        domain=render_domain(encoding, task.mode),
+        problem=env.get_template(f"{encoding}/problem.pddl.j2").render(version=__version__, **context),
+    )
+
+
+def arm_decisions(encoding: str, action: str) -> list[tuple[str, str, list[str]]]:
+    """(arm, kind, kind arguments) for each arm whose step a ground action decides, in arm order
+    (none for a check or a commit). Kinds: move, stay, pick-descend, pick-close, pick-rise,
+    drop-descend, drop-open, drop-rise; the arguments are the part (pick/drop) and, last,
+    the waypoint the arm is at when the step ends."""
+    name, *args = action.strip("()").split()
+    if encoding == "published":
+        return _published_decisions(name, args)
+    if encoding == "substep":
+        if name.startswith(("check", "commit")):
+            return []
+        return [(args[2], name, args[3:])]  # (?s ?s2 ?arm ...)
+    role, kind = name.split("-", 1)
+    if kind in ("move-past", "move-into"):
+        return [(args[0], "move", args[2:])]  # (?x ?y ?from ?to)
+    if kind == "escape":
+        return [(args[3], "move", [args[1], args[4]])]  # (?a ?wa ?wb ?x ?to)
+    if role == "first":
+        return [(args[0], kind, args[1:])]  # (?x ...)
+    return [(args[2], kind, args[3:])]  # (?a ?wa ?x ...)
+
+
+def render_domain(encoding: str, mode: int | None = None) -> str:
+    """The domain alone, as checked in under domains/. It depends on no task; the published
+    encoding has one domain per navigation mode (its action schemas are the mode's moves)."""
+    template = environment().get_template(f"{encoding}/domain.pddl.j2")
+    if encoding != "published":
+        return template.render(version=__version__)
+    if mode not in MOVES_BY_MODE:
+        raise InputError(f"mode: the published encoding has a domain per navigation mode 1-4, not {mode}")
+    kinds = published_kinds(mode)
+    return template.render(
+        version=__version__,
+        mode=mode,
+        kinds=kinds,
+        table_z=TABLE_Z,
+        pairs=[(k1, k2) for k1 in kinds for k2 in kinds if (k1.kind, k2.kind) != ("stay", "stay")],
+    )
+
+
+def reference_domains() -> dict[str, str]:
+    """Relative path under domains/ -> text, for every encoding (`pickplan domains`)."""
+    files = {}
+    for encoding in ENCODINGS:
+        if encoding == "published":
+            files.update({f"published/domain_mode{m}.pddl": render_domain(encoding, m) for m in MOVES_BY_MODE})
+        else:
+            files[f"{encoding}/domain.pddl"] = render_domain(encoding)
+    return files
+
+
+# --- the published encoding ---------------------------------------------------------
+# One action schema per pair of per-arm action kinds, positions as x, y, z objects,
+# negated static collision and reachability facts (Mateu-Gomez et al. 2024), expressing
+# pickplan's step model. A pick or a drop is one kind whose three phases step the arm's
+# stage and the part's status objects together (pick-step / drop-step facts).
+_WORDS = {(1, 1): "left", (1, -1): "right", (0, 1): "front", (0, -1): "back", (2, 1): "up", (2, -1): "down"}
+_WORD_ORDER = (1, 0, 2)  # as published: left-back-up, back-down, right-down
+AXES = "xyz"
+ARM_STAGES = ("free", "picking-1", "picking-2", "loaded", "dropping-1", "dropping-2")
+PART_STATUSES = ("lying", "picked-1", "picked-2", "carried", "dropped-1", "dropped-2", "placed")
+_PHASES = ("pick-descend", "pick-close", "pick-rise", "drop-descend", "drop-open", "drop-rise")
+TABLE_Z = "ztable"  # the z object of the table plane below the bottom layer (reachability only)
+
+
+@dataclass(frozen=True)
+class PublishedKind:
+    """What one arm does in a step: a move in a direction, stay, or a pick or drop phase."""
+
+    name: str
+    kind: str  # move | stay | pick | drop
+    delta: tuple[int, int, int] = (0, 0, 0)
+
+    @property
+    def changes(self) -> list[tuple[str, int]]:
+        """(axis letter, +1/-1) for each coordinate a move changes."""
+        return [(AXES[a], d) for a, d in enumerate(self.delta) if d]
+
+    def params(self, n: int) -> list[tuple[str, str]]:
+        """Arm n's parameters (name, type), in the order of the action's parameter list."""
+        out = [(f"?{c}{n}", f"{c}pos") for c in AXES] + [(f"?{c}{n}n", f"{c}pos") for c, _ in self.changes]
+        out.append((f"?g{n}", "arm-stage"))
+        if self.kind in ("pick", "drop"):
+            out += [(f"?g{n}n", "arm-stage"), (f"?p{n}", "part"), (f"?s{n}", "part-status"), (f"?s{n}n", "part-status")]
+        return out
+
+    def end(self, n: int) -> list[str]:
+        """Arm n's x, y, z variables at the end of the step."""
+        changed = {c for c, _ in self.changes}
+        return [f"?{c}{n}n" if c in changed else f"?{c}{n}" for c in AXES]
+
+
+def published_kinds(mode: int) -> list[PublishedKind]:
+    moves = [
+        PublishedKind("-".join(_WORDS[(a, d[a])] for a in _WORD_ORDER if d[a]), "move", d) for d in MOVES_BY_MODE[mode]
+    ]
+    return [*moves, PublishedKind("stay", "stay"), PublishedKind("pick", "pick"), PublishedKind("drop", "drop")]
+
+
+def _published_decisions(name: str, args: list[str]) -> list[tuple[str, str, list[str]]]:
+    by_name = {k.name: k for k in published_kinds(4)}  # mode 4 has every mode's directions
+    kinds = [by_name[n] for n in name.split("_")]  # "<first arm's kind>_<second arm's kind>"
+    arms, rest = args[:2], args[2:]
+    decisions = []
+    for n, (arm, kind) in enumerate(zip(arms, kinds), start=1):
+        values = dict(zip((p for p, _ in kind.params(n)), rest))
+        rest = rest[len(kind.params(n)) :]
+        cell = tuple(int(values[v][1:]) for v in kind.end(n))  # x3 -> 3
+        waypoint = waypoint_name(cell)
+        if kind.kind in ("move", "stay"):
+            decisions.append((arm, kind.kind, [waypoint]))
+        else:
+            phase = _PHASES[PART_STATUSES.index(values[f"?s{n}"])]
+            decisions.append((arm, phase, [values[f"?p{n}"], waypoint]))
+    return decisions
+
+
+def _published_context(task: Task) -> dict:
+    grid = task.grid
+    nx, ny, _ = grid.shape
+    arm_names = [a.name for a in task.arms]
+    coords = {
+        "x": [f"x{i}" for i in range(nx)],
+        "y": [f"y{j}" for j in range(ny)],
+        "z": [f"z{k}" for k in range(task.layers)],
+    }
+    mm = {"x": grid.xs_mm, "y": grid.ys_mm, "z": grid.zs_mm}
+    shape = (nx, ny, task.layers)
+    travel = np.zeros(grid.shape, bool)
+    travel[:, :, : task.layers] = True
+
+    def position(cell) -> str:
+        return " ".join(coords[c][v] for c, v in zip(AXES, cell))
+
+    positions = np.array([position(np.unravel_index(f, shape)) for f in range(int(np.prod(shape)))], dtype=object)
+    travel_flat = np.flatnonzero(travel.ravel())  # flat grid cell of each travel position, in order
+
+    unreachable = []
+    for a in task.arms:
+        usable = a.usable[travel_flat]
+        grip = a.grip.reshape(grid.shape)[:, :, 0]
+        unreachable.append(
+            {
+                "arm": a.name,
+                "travel": [f"(unreachable {a.name} {p})" for p in positions[~usable]],
+                "table": [f"(unreachable {a.name} x{i} y{j} {TABLE_Z})" for i, j in np.argwhere(~grip)],
+            }
+        )
+    ((ia, ib),) = task.arm_pairs()
+    a, b = arm_names[ia], arm_names[ib]
+    free = (task.clear[(ia, ib)] | task.clear_unless_swap[(ia, ib)])[np.ix_(travel_flat, travel_flat)]
+    both = np.outer(task.arms[ia].usable[travel_flat], task.arms[ib].usable[travel_flat])
+    rows, cols = np.nonzero(both & ~free)
+    collisions = [f"(collision {a} {b} {pa} {pb})" for pa, pb in zip(positions[rows], positions[cols])]
+
+    parts, goal_parts = [], []
+    for p in task.pieces:
+        status = "placed" if p.delivered_at_start else "lying"
+        facts = (
+            f"(status {p.name} {status}) (source {p.name} x{p.pick[0]} y{p.pick[1]}) "
+            f"(target {p.name} x{p.place[0]} y{p.place[1]})"
+        )
+        parts.append(
+            {
+                "facts": facts,
+                "pick_mm": _fmt_mm(grid.cell_mm(p.pick)[:2]),
+                "place_mm": _fmt_mm(grid.cell_mm(p.place)[:2]),
+            }
+        )
+        if not p.delivered_at_start:
+            goal_parts.append(p.name)
+
+    def chain(pred: str, stages, statuses) -> list[str]:
+        return [f"({pred} {g} {g2} {s} {s2})" for g, g2, s, s2 in zip(stages, stages[1:], statuses, statuses[1:])]
+
+    return _header_context(task) | {
+        "coords": coords,
+        "coord_labels": {c: [f"{name} = {v:g}" for name, v in zip(coords[c], mm[c])] for c in AXES},
+        "table_z": TABLE_Z,
+        "table_z_mm": f"{grid.table_z_mm:g}",
+        "increments": {
+            c: [f"(inc {u} {v})" for u, v in zip(coords[c], coords[c][1:])]
+            + [f"(dec {v} {u})" for u, v in zip(coords[c], coords[c][1:])]
+            for c in AXES
+        },
+        "stages": ARM_STAGES,
+        "statuses": PART_STATUSES,
+        "pick_steps": chain("pick-step", ARM_STAGES[:4], PART_STATUSES[:4]),
+        "drop_steps": chain("drop-step", (*ARM_STAGES[3:], ARM_STAGES[0]), PART_STATUSES[3:]),
+        "travelling": [f"(travelling {g})" for g in (ARM_STAGES[0], ARM_STAGES[3])],
+        "arm_starts": [
+            {"arm": t.name, "position": position(t.start), "mm": _fmt_mm(grid.cell_mm(t.start))} for t in task.arms
+        ],
+        "part_facts": parts,
+        "vacant": [f"(vacant x{c[0]} y{c[1]})" for c in task.initially_vacant_targets()],
+        "goal_parts": goal_parts,
+        "unreachable": unreachable,
+        "pair": {"a": a, "b": b, "collisions": collisions},
+    }
+
+
+def substep_cycle(arm_names: list[str]) -> list[tuple[str, str, tuple[str, ...]]]:
+    """The sub-steps of one step, in order: (object name, kind, arms)."""
+    cycle = [(f"choose-{a}", "chooser", (a,)) for a in arm_names]
+    for i, a in enumerate(arm_names):
+        for b in arm_names[i + 1 :]:
+            cycle.append((f"check-{a}-{b}", "checker", (a, b)))
+    cycle += [(f"commit-{a}", "committer", (a,)) for a in arm_names]
+    return cycle
+
+
+def _header_context(task: Task) -> dict:
+    """What every encoding's problem header and objects need."""
+    return {
+        "name": "pickplan-task",
+        "source": task.database.source,
+        "mode": task.mode,
+        "layers": task.layers,
+        "min_distance_mm": f"{task.scene.min_distance_mm:g}",
+        "swaps": task.scene.swaps,
+        "arms": [a.name for a in task.arms],
+        "parts": [p.name for p in task.pieces],
+    }
+
+
+def _fmt_mm(values) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in values) + ")"
+
+
+def _problem_context(task: Task, with_cycle: bool) -> dict:
+    grid = task.grid
+    names = np.array([waypoint_name(grid.cell(f)) for f in range(grid.n_cells)], dtype=object)
+    used = task.used_cells()
+    arm_names = [a.name for a in task.arms]
+    cycle = substep_cycle(arm_names)
+    cycle_facts = []
+    for n, (obj, kind, arms) in enumerate(cycle):
+        successor = cycle[(n + 1) % len(cycle)][0]
+        cycle_facts.append(f"({kind} {obj} {' '.join(arms)}) (then {obj} {successor})")
+
+    def pair_facts(pred: str, a: str, b: str, matrix: np.ndarray) -> list[str]:
+        rows, cols = np.nonzero(matrix)
+        return [f"({pred} {a} {wa} {b} {wb})" for wa, wb in zip(names[rows], names[cols])]
+
+    pairs = []
+    for ia, ib in task.arm_pairs():
+        a, b = arm_names[ia], arm_names[ib]
+        if with_cycle:  # substep: the swap rule is checked per pair of arms
+            pair = {
+                "a": a,
+                "b": b,
+                "free": pair_facts("clear", a, b, task.clear[(ia, ib)]),
+                "swap_ends": pair_facts("clear-unless-swap", a, b, task.clear_unless_swap[(ia, ib)]),
+            }
+        else:  # joint: by the swap guards below
+            pair = {"a": a, "b": b, "free": pair_facts("clear", a, b, task.free(ia, ib))}
+        pairs.append(pair)
+    guards = []
+    if not with_cycle:
+        a, b = arm_names
+        for frm, to, away in task.swap_guards():
+            guards.append(
+                {
+                    "move": f"(swap-move {a} {names[frm]} {names[to]})",
+                    "escapes": [f"(escape {a} {names[to]} {names[frm]} {b} {names[w]})" for w in away],
+                }
+            )
+
+    part_facts, goal_parts = [], []
+    for p in task.pieces:
+        pick_mm = _fmt_mm(grid.cell_mm(p.pick)[:2])
+        place_mm = _fmt_mm(grid.cell_mm(p.place)[:2])
+        if p.delivered_at_start:
+            facts = f"(delivered {p.name})"
+        else:
+            facts = (
+                f"(lying {p.name}) (source {p.name} {waypoint_name(p.pick)}) (target {p.name} {waypoint_name(p.place)})"
+            )
+            goal_parts.append(p.name)
+        part_facts.append({"facts": facts, "pick_mm": pick_mm, "place_mm": place_mm})
+
+    return _header_context(task) | {
+        "substeps": [c[0] for c in cycle],
+        "cycle": cycle_facts,
+        "waypoints": [{"name": names[f], "label": f"{names[f]} = {_fmt_mm(grid.cell_mm(grid.cell(f)))}"} for f in used],
+        "arm_starts": [
+            {"arm": a.name, "waypoint": waypoint_name(a.start), "mm": _fmt_mm(grid.cell_mm(a.start))} for a in task.arms
+        ],
+        "part_facts": part_facts,
+        "vacant": [waypoint_name(c) for c in task.initially_vacant_targets()],
+        "goal_parts": goal_parts,
+        "neighbours": [f"(neighbour {names[a]} {names[b]})" for a, b in task.moves],
+        "reach": [
+            {
+                "arm": a.name,
+                "reachable": [f"(reachable {a.name} {names[f]})" for f in np.flatnonzero(a.usable)],
+                "grip": [f"(can-grip {a.name} {names[f]})" for f in np.flatnonzero(a.grip & a.usable)],
+            }
+            for a in task.arms
+        ],
+        "pairs": pairs,
+        "swap_guards": guards,
+    }

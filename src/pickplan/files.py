@@ -1,0 +1,77 @@
+"""What every pickplan input file shares: names, YAML/JSON parsing, one-line validation errors."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Annotated
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from pickplan.errors import InputError
+
+# Names become PDDL object names; UP's reader lowercases everything, so only
+# lowercase identifiers survive a round trip unchanged.
+Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
+
+
+class Strict(BaseModel):
+    """Input files: unknown fields are errors, values are frozen, NaN and infinity are refused."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def parse_mapping(path: Path, text: str) -> dict:
+    try:
+        if path.suffix.lower() == ".json":
+            data = json.loads(text)
+        else:
+            data = yaml.safe_load(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}:{exc.lineno}: malformed JSON: {exc.msg}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}" if mark else str(path)
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise InputError(f"{where}: malformed YAML: {problem}") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a mapping of fields, got {type(data).__name__}")
+    return data
+
+
+def first_error(exc: ValidationError) -> str:
+    err = exc.errors()[0]
+    field = ".".join(str(p) for p in err["loc"])
+    msg = err["msg"]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown field"
+    elif err["type"] == "missing":
+        msg = "missing field"
+    msg = msg.removeprefix("Value error, ")
+    return f"{field}: {msg}" if field else msg
+
+
+def write_files(outdir: str | Path, files: dict[str, str]) -> list[Path]:
+    """Write every file or none of them: all are staged under temporary names in outdir
+    first, then each is renamed into place (a rename cannot leave a half-written file)."""
+    outdir = Path(outdir)
+    staged: list[tuple[Path, Path]] = []
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+        for name in files:
+            if (outdir / name).is_dir():
+                raise InputError(f"{outdir / name}: is a folder; cannot write {name} there")
+        for name, text in files.items():
+            tmp = outdir / f".{name}.pickplan-tmp"
+            staged.append((tmp, outdir / name))
+            tmp.write_text(text)
+        for tmp, final in staged:
+            os.replace(tmp, final)
+    except OSError as exc:
+        raise InputError(f"{outdir}: cannot write output ({exc.strerror or exc})") from None
+    finally:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
+    return [final for _, final in staged]

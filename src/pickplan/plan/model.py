@@ -1,0 +1,184 @@
+"""plan.json (schema pickplan.plan/1), and decoding a planner's ground actions into it.
+
+Frame t is the state after step t (frame 0 is the start). Per arm and frame:
+- action: start | move | stay | pick | drop, and phase 1..3 inside a pick/drop
+  (1 descend to the table, 2 close/open the gripper, 3 rise); phase 0 otherwise;
+- cell / cell_mm: the travel waypoint (the one above the table during a pick/drop);
+- tcp_mm: the real gripper point, on the table plane after phases 1 and 2;
+- gripper: physical state; closed from pick phase 2 until drop phase 2 opens it;
+- holding: the part the arm is responsible for in the step model, from the end
+  of its pick (phase 3) until the end of its drop (phase 3);
+- piece: the part being picked or dropped during a pick/drop, else null;
+- q: joint angles (radians) in the arm's joint_names order, from the database.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from pickplan.task.task import Task
+
+PLAN_SCHEMA = "pickplan.plan/1"
+
+
+Vec3 = tuple[float, float, float]
+
+
+Cell3 = tuple[int, int, int]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class ArmFrame(_Model):
+    cell: Cell3
+    cell_mm: Vec3
+    tcp_mm: Vec3
+    action: Literal["start", "move", "stay", "pick", "drop"]
+    phase: int = Field(ge=0, le=3)
+    gripper: Literal["open", "closed"]
+    holding: str | None
+    piece: str | None = None
+    q: list[float]
+
+
+class Frame(_Model):
+    t: int
+    arms: dict[str, ArmFrame]
+
+
+class PlannerInfo(_Model):
+    engine: str
+    config: str
+    time_s: float
+    stats: dict = Field(default_factory=dict)
+
+
+class JointLimits(_Model):
+    """From the robot model (URDF), in joint_names order: positions in rad (m for prismatic joints)."""
+
+    lower: list[float]
+    upper: list[float]
+    velocity: list[float]
+
+
+class PlanArm(_Model):
+    name: str
+    joint_names: list[str]
+    robot: str = Field(description="robot model name, e.g. abb_yumi")
+    controller: Literal["abb", "ur", "none"] = Field(description="the robot language that runs this arm")
+    limits: JointLimits
+
+
+class PlanPiece(_Model):
+    name: str
+    pick_mm: Vec3
+    place_mm: Vec3
+    pick_cell: Cell3
+    place_cell: Cell3
+
+
+class Plan(_Model):
+    schema_: Literal["pickplan.plan/1"] = Field(PLAN_SCHEMA, alias="schema")
+    mode: int = Field(ge=1, le=4)
+    makespan: int = Field(ge=0)
+    step_duration_s: float = Field(gt=0)
+    duration_s: float
+    optimal: bool
+    lower_bound: int | None = Field(None, ge=0, description="admissible lower bound on the makespan (pickplan.bounds)")
+    planner: PlannerInfo
+    arms: list[PlanArm]
+    pieces: list[PlanPiece]
+    frames: list[Frame] = Field(min_length=1)
+    warnings: list[str] = Field(default_factory=list)
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
+
+    def to_json(self) -> str:
+        return self.model_dump_json(by_alias=True, indent=1) + "\n"
+
+
+def steps_of(plan: Plan) -> list[dict]:
+    """The plan's steps as plan_from_steps takes them (its inverse)."""
+    return [
+        {arm: (f.action, f.phase, f.piece, tuple(f.cell)) for arm, f in frame.arms.items()} for frame in plan.frames[1:]
+    ]
+
+
+def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: PlannerInfo, lower_bound: int) -> Plan:
+    """The plan of a sequence of steps (steps_from_actions) from the task's start."""
+    grid, db = task.grid, task.database
+    warnings = list(task.warnings)
+
+    def arm_frame(arm: str, cell: Cell3, kind: str, phase: int, gripper: str, holding, piece) -> ArmFrame:
+        data = db.arms[arm]
+        cell_mm = grid.cell_mm(cell)
+        at_table = kind in ("pick", "drop") and phase in (1, 2)
+        tcp = (cell_mm[0], cell_mm[1], grid.table_z_mm) if at_table else cell_mm
+        if at_table and data.table_reach[cell[:2]]:
+            q = data.table_q[cell[:2]]
+        else:
+            q = data.q[cell]  # no table configuration known: the waypoint's (see warnings)
+        return ArmFrame(
+            cell=cell,
+            cell_mm=cell_mm,
+            tcp_mm=tcp,
+            action=kind,
+            phase=phase,
+            gripper=gripper,
+            holding=holding,
+            piece=piece,
+            q=[float(v) for v in q],
+        )
+
+    state = {a.name: {"cell": a.start, "gripper": "open", "holding": None} for a in task.arms}
+    frames = [Frame(t=0, arms={a: arm_frame(a, s["cell"], "start", 0, "open", None, None) for a, s in state.items()})]
+    for t, step in enumerate(steps, start=1):
+        arms = {}
+        for arm, (kind, phase, piece, cell) in step.items():
+            s = state[arm]
+            s["cell"] = cell
+            if kind == "pick" and phase == 2:
+                s["gripper"] = "closed"
+            if kind == "pick" and phase == 3:
+                s["holding"] = piece
+            if kind == "drop" and phase == 2:
+                s["gripper"] = "open"
+            if kind == "drop" and phase == 3:
+                s["holding"] = None
+            arms[arm] = arm_frame(arm, cell, kind, phase, s["gripper"], s["holding"], piece)
+        frames.append(Frame(t=t, arms=arms))
+
+    makespan = len(steps)
+    return Plan(
+        mode=task.mode,
+        makespan=makespan,
+        step_duration_s=task.scene.step_duration_s,
+        duration_s=round(makespan * task.scene.step_duration_s, 6),
+        optimal=optimal,
+        lower_bound=lower_bound,
+        planner=planner,
+        arms=[_plan_arm(db.arms[a.name]) for a in task.arms],
+        pieces=[
+            PlanPiece(
+                name=p.name,
+                pick_mm=(*grid.cell_mm(p.pick)[:2], grid.table_z_mm),
+                place_mm=(*grid.cell_mm(p.place)[:2], grid.table_z_mm),
+                pick_cell=p.pick,
+                place_cell=p.place,
+            )
+            for p in task.pieces
+        ],
+        frames=frames,
+        warnings=warnings,
+    )
+
+
+def _plan_arm(arm) -> PlanArm:
+    limits = JointLimits(lower=arm.lower.tolist(), upper=arm.upper.tolist(), velocity=arm.velocity.tolist())
+    return PlanArm(
+        name=arm.name, joint_names=list(arm.joint_names), robot=arm.robot, controller=arm.controller, limits=limits
+    )

@@ -1,0 +1,242 @@
+"""Independent plan checker: re-simulates plan.json against the scene, the database
+and the step model. It never looks at the PDDL, the task compiler or the
+planner, so an encoding bug cannot hide behind its own checker.
+
+check(plan, scene, db) raises ValidationError with the first violation
+(step, arm, rule); it returns None for a valid plan.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pickplan.database.model import Database
+from pickplan.errors import InputError, ValidationError
+from pickplan.plan.model import Plan
+from pickplan.scene.scene import Scene
+
+Q_TOLERANCE = 1e-6  # radians
+MM_TOLERANCE = 1e-6
+
+
+def load_plan(path: str | Path) -> Plan:
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read plan file ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a UTF-8 text file") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}:{exc.lineno}: malformed JSON: {exc.msg}") from None
+    try:
+        return Plan.model_validate(data)
+    except Exception as exc:  # pydantic.ValidationError
+        err = exc.errors()[0]
+        field = ".".join(str(p) for p in err["loc"])
+        raise InputError(f"{path}: {field}: {err['msg']}") from None
+
+
+def _is_move(mode: int, a, b) -> bool:
+    """One step of navigation mode 1..4 between distinct cells a and b (the brief's definitions)."""
+    di, dj, dk = (abs(x - y) for x, y in zip(a, b))
+    if max(di, dj, dk) != 1:
+        return False
+    if mode == 1:
+        return dk == 0 and di + dj == 1
+    if mode == 2:
+        return dk == 0
+    if mode == 3:
+        return dk == 0 or (di == 0 and dj == 0)
+    return True
+
+
+def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
+    """Raise ValidationError at the first rule the plan breaks. joints=False checks the step model only
+    (moves, reach, collisions, parts), for a plan made on another database of the same cell."""
+    grid = db.grid
+    names = [a.name for a in scene.arms]
+    layers = scene.layers or (1 if scene.mode <= 2 else grid.shape[2])
+
+    def fail(step, arm, rule, detail):
+        raise ValidationError(step, arm, rule, detail)
+
+    # --- header ---
+    for name in names:
+        if name not in db.arms:
+            fail(0, name, "arms", f"arm '{name}' is not in the database (it has {', '.join(db.arms)})")
+    if plan.mode != scene.mode:
+        fail(0, None, "mode", f"plan is for mode {plan.mode}, scene says {scene.mode}")
+    if [a.name for a in plan.arms] != names:
+        fail(0, None, "arms", f"plan arms {[a.name for a in plan.arms]} differ from scene arms {names}")
+    for a in plan.arms if joints else []:
+        if tuple(a.joint_names) != db.arms[a.name].joint_names:
+            fail(0, a.name, "joints", "joint_names differ from the database")
+    if plan.lower_bound is not None and plan.lower_bound > plan.makespan:
+        fail(0, None, "lower-bound", f"lower_bound {plan.lower_bound} exceeds the makespan {plan.makespan}")
+    if len(plan.frames) != plan.makespan + 1:
+        fail(0, None, "frames", f"{len(plan.frames)} frames for makespan {plan.makespan} (need makespan + 1)")
+    if plan.step_duration_s != scene.step_duration_s:
+        fail(0, None, "duration", f"step_duration_s {plan.step_duration_s}, scene says {scene.step_duration_s}")
+    if abs(plan.duration_s - plan.makespan * scene.step_duration_s) > 1e-6:
+        fail(0, None, "duration", f"duration_s {plan.duration_s} != makespan x {scene.step_duration_s} s")
+
+    # --- parts: recompute where each one starts and ends from the scene ---
+    if [p.name for p in plan.pieces] != [p.name for p in scene.pieces]:
+        fail(0, None, "pieces", "plan pieces differ from scene pieces")
+    source, target = {}, {}
+    for spec, piece in zip(scene.pieces, plan.pieces):
+        pick, place = grid.snap_xy(spec.pick_mm), grid.snap_xy(spec.place_mm)
+        if pick is None or place is None:
+            fail(0, None, "pieces", f"{spec.name} is off the grid")
+        if tuple(piece.pick_cell) != (*pick, 0) or tuple(piece.place_cell) != (*place, 0):
+            fail(0, None, "pieces", f"{spec.name}: cells differ from the scene's positions")
+        source[spec.name], target[spec.name] = (*pick, 0), (*place, 0)
+    for cells, what in ((source, "pick"), (target, "place")):
+        if len(set(cells.values())) != len(cells):
+            fail(0, None, "pieces", f"two parts share a {what} waypoint")
+    lying = {p: c for p, c in source.items() if c != target[p]}  # part -> cell where it lies, not yet picked
+    delivered = {p for p in source if source[p] == target[p]}
+
+    prev = None
+    for t, frame in enumerate(plan.frames):
+        if frame.t != t:
+            fail(t, None, "frames", f"frame {t} is labelled t={frame.t}")
+        if sorted(frame.arms) != sorted(names):
+            fail(t, None, "frames", f"frame arms {sorted(frame.arms)} differ from {sorted(names)}")
+        for name in names:
+            f = frame.arms[name]
+            data = db.arms[name]
+            cell = tuple(f.cell)
+            if not all(0 <= c < n for c, n in zip(cell, grid.shape)) or cell[2] >= layers:
+                fail(t, name, "grid", f"cell {list(cell)} outside the grid or the {layers} travel layer(s) used")
+            if not data.reach[cell]:
+                fail(t, name, "reach", f"waypoint {list(grid.cell_mm(cell))} unreachable for this arm")
+            if np.max(np.abs(np.subtract(f.cell_mm, grid.cell_mm(cell)))) > MM_TOLERANCE:
+                fail(t, name, "cell_mm", f"cell_mm {list(f.cell_mm)} is not the waypoint of cell {list(cell)}")
+            at_table = f.action in ("pick", "drop") and f.phase in (1, 2)
+            tcp = (*grid.cell_mm(cell)[:2], grid.table_z_mm) if at_table else grid.cell_mm(cell)
+            if np.max(np.abs(np.subtract(f.tcp_mm, tcp))) > MM_TOLERANCE:
+                fail(t, name, "tcp_mm", f"tcp_mm {list(f.tcp_mm)}, expected {list(tcp)}")
+            q_expected = data.table_q[cell[:2]] if at_table and data.table_reach[cell[:2]] else data.q[cell]
+            if joints and (len(f.q) != len(q_expected) or np.max(np.abs(np.subtract(f.q, q_expected))) > Q_TOLERANCE):
+                fail(t, name, "q", "joint values differ from the database configuration of this waypoint")
+
+        if t == 0:
+            for name, spec in zip(names, scene.arms):
+                f = frame.arms[name]
+                if tuple(f.cell) != grid.snap_xyz(spec.start_mm):
+                    fail(0, name, "start", f"starts at {list(f.cell_mm)}, scene says {list(spec.start_mm)}")
+                if (f.action, f.phase, f.gripper, f.holding) != ("start", 0, "open", None):
+                    fail(0, name, "start", "frame 0 must be action start, phase 0, gripper open, holding nothing")
+        else:
+            if all(frame.arms[n].action == "stay" for n in names):
+                fail(t, None, "idle-step", "no arm does anything in this step")
+            for name in names:
+                _check_transition(
+                    t, name, prev.arms[name], frame.arms[name], scene, db, lying, delivered, target, source
+                )
+            if scene.swaps == "forbid":
+                for i, a in enumerate(names):
+                    for b in names[i + 1 :]:
+                        pa, pb = tuple(prev.arms[a].cell), tuple(prev.arms[b].cell)
+                        na, nb = tuple(frame.arms[a].cell), tuple(frame.arms[b].cell)
+                        if pa != na and na == pb and nb == pa:
+                            fail(t, f"{a}/{b}", "swap", f"arms exchange waypoints {list(pa)} and {list(pb)}")
+
+        # --- collisions at the end of the step (a pick/drop counts at its waypoint above) ---
+        for i, a in enumerate(names):
+            for b in names[i + 1 :]:
+                ca, cb = tuple(frame.arms[a].cell), tuple(frame.arms[b].cell)
+                if ca == cb:
+                    fail(t, f"{a}/{b}", "collision", f"both arms at waypoint {list(ca)}")
+                d = db.distance(a, b)[grid.flat(ca), grid.flat(cb)]
+                if d <= 0 or d < scene.min_distance_mm:
+                    fail(
+                        t,
+                        f"{a}/{b}",
+                        "collision",
+                        f"distance {d:g} mm < {scene.min_distance_mm:g} mm at {list(ca)} / {list(cb)}",
+                    )
+        prev = frame
+
+    last = plan.frames[-1]
+    for name in names:
+        f = last.arms[name]
+        if f.holding is not None or (f.action in ("pick", "drop") and f.phase != 3):
+            fail(plan.makespan, name, "goal", "arm is not empty and idle at the end")
+    missing = sorted(set(source) - delivered)
+    if missing:
+        fail(plan.makespan, None, "goal", f"not delivered: {', '.join(missing)}")
+
+
+def _check_transition(t, name, before, after, scene, db, lying, delivered, target, source):
+    def fail(rule, detail):
+        raise ValidationError(t, name, rule, detail)
+
+    grid = db.grid
+    c0, c1 = tuple(before.cell), tuple(after.cell)
+    busy_before = before.action in ("pick", "drop") and before.phase in (1, 2)
+    if busy_before and (
+        after.action != before.action or after.phase != before.phase + 1 or after.piece != before.piece
+    ):
+        fail("phase-order", f"{before.action} phase {before.phase} must be followed by phase {before.phase + 1}")
+    if after.action == "move":
+        if c0 == c1 or not _is_move(scene.mode, c0, c1):
+            fail("move", f"{list(c0)} -> {list(c1)} is not a mode-{scene.mode} move")
+    elif c0 != c1:
+        fail("move", f"{after.action} must stay at {list(c0)}, went to {list(c1)}")
+    if after.action in ("move", "stay"):
+        if after.phase != 0 or after.piece is not None:
+            fail("phase-order", f"{after.action} has phase {after.phase} / piece {after.piece}")
+        if (after.gripper, after.holding) != (before.gripper, before.holding):
+            fail("gripper", "gripper or holding changed without a pick or drop")
+        return
+
+    piece = after.piece
+    if piece not in source:
+        fail(after.action, f"unknown piece {piece!r}")
+    if after.phase > 1 and (before.action, before.phase, before.piece) != (after.action, after.phase - 1, piece):
+        fail("phase-order", f"{after.action} phase {after.phase} of {piece} without phase {after.phase - 1} before it")
+    if after.phase == 1:
+        if after.action == "pick":
+            if before.holding is not None:
+                fail("pick", f"already holding {before.holding}")
+            if lying.get(piece) != c1:
+                fail("pick", f"{piece} does not lie below {list(grid.cell_mm(c1))}")
+        else:
+            if before.holding != piece:
+                fail("drop", f"drops {piece} but holds {before.holding}")
+            if target[piece] != c1:
+                fail("drop", f"{piece}'s target is {list(target[piece])}, not {list(c1)}")
+            if c1 in lying.values() or any(target[q] == c1 for q in delivered):
+                fail("drop", f"another part lies at {list(c1)}")
+        if scene.strict_table_reach and not db.arms[name].table_reach[c1[:2]]:
+            fail(after.action, "table point below is unreachable (strict_table_reach)")
+    reach_here = db.arms[name].reach[c1] and c1[2] == 0
+    if not reach_here:
+        fail(after.action, "pick/drop only from a reachable bottom-layer waypoint")
+
+    expected_gripper = {
+        ("pick", 1): "open",
+        ("pick", 2): "closed",
+        ("pick", 3): "closed",
+        ("drop", 1): "closed",
+        ("drop", 2): "open",
+        ("drop", 3): "open",
+    }[(after.action, after.phase)]
+    if after.gripper != expected_gripper:
+        fail("gripper", f"gripper {after.gripper} in {after.action} phase {after.phase}, expected {expected_gripper}")
+    if after.action == "pick":
+        if after.phase == 3:  # the part leaves the table with the rising gripper
+            del lying[piece]
+        expected_holding = piece if after.phase == 3 else None
+    else:
+        if after.phase == 3:
+            delivered.add(piece)
+        expected_holding = None if after.phase == 3 else piece
+    if after.holding != expected_holding:
+        fail("holding", f"holding {after.holding} in {after.action} phase {after.phase}, expected {expected_holding}")

@@ -1,0 +1,205 @@
+"""The least makespan of two arms over the divisions of the parts, with Fast Downward's A*
+on each division's task (`--planner optimal-fd`: pickplan.divisions does the same proofs in
+numpy, about twice as fast on the sweep; this is their reference, on the task's SAS form).
+
+A division's task is the joint task in which each part may be picked only by its own arm
+(pickplan.sas.joint_sas, pickers=). On it A* with the maximum of per-arm pattern databases
+(planner config arm-pdbs: each arm's position, hand, stage and delivered parts, now all of
+its own parts) knows each arm's exact remaining work alone, and has only the arms'
+interference left to search.
+
+1. A plan to beat: U steps, if any (pickplan.pipeline gives fast's to fast and anytime, and
+   to optimal split's only where it is at the lower bound: then nothing is searched).
+2. Every division gets its tour bound (pickplan.bounds.division_bounds); a division whose
+   bound is U or more cannot hold a shorter plan and is never searched.
+3. The others are searched by A* with bound 2U on the division's task (its operators cost
+   1, one per arm and step: a plan of s steps costs 2s), one search running per core, in
+   step through the f layers, as one A* over all divisions would: a search that starts
+   a layer above the current limit is paused (SIGSTOP) until every live search has got
+   that far; then the limit rises to the next layer and the searches go on (resumed, or
+   started as the limit reaches their division's bound). So the first plan found is
+   the least, and no division is searched deeper than the least plan needs. A plan
+   lowers U; a search whose f layer (Fast Downward prints each) reaches 2U has shown
+   that its division holds no plan shorter than U and is stopped, and so is one whose
+   division's bound the lower U rules out.
+4. When every division is settled, U is the least makespan. A search that runs out of
+   memory or time leaves its division unsettled: the best plan then is no proof.
+
+The paused searches may take PARKED_SHARE of the memory limit, the running ones share the
+rest: past their share, the paused searches deepest in f are killed, and their divisions
+start afresh once all others are settled. At most ALIVE_PER_CORE searches per core are
+alive at once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from pickplan.encodings.decode import steps_from_actions
+from pickplan.encodings.sas import COST_PER_STEP, joint_sas
+from pickplan.planners.allocation.prove import DivisionProof
+from pickplan.planners.bounds import Divisions
+from pickplan.planners.fast_downward.configs import ARM_PDBS, CONFIGS
+from pickplan.planners.fast_downward.process import PlannerRun, cores
+from pickplan.planners.outcome import Outcome
+from pickplan.task.task import Task
+
+SEARCH = CONFIGS["fd:arm-pdbs"]
+ALIVE_PER_CORE = 12  # searches alive (running or parked) per core; more divisions wait to start
+PARKED_SHARE = 0.5  # of the memory limit, for the parked searches (the running ones share the rest)
+
+
+def prove(
+    task: Task,
+    divisions: Divisions,
+    to_beat: int | None,
+    time_limit: float | None = None,
+    memory_limit_mb: int | None = None,
+    on_plan: Callable[[list[dict]], None] | None = None,
+    parallel: int | None = None,
+) -> DivisionProof:
+    """Search the divisions whose bound is below `to_beat` (steps; None: every division with
+    a finite bound) as the module text says. on_plan(steps) is called with every plan
+    shorter than all before it."""
+    started = time.perf_counter()
+    best = float("inf") if to_beat is None else to_beat
+    bounds = divisions.bounds
+    order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], divisions.tours[:, d].sum()))
+    waiting = [d for d in order if bounds[d] < best]
+    parallel = min(parallel or cores(), max(len(waiting), 1))
+    share = max(1, int(memory_limit_mb * (1 - PARKED_SHARE) / parallel)) if memory_limit_mb else None
+    stats = {
+        "divisions": len(order),
+        "searched": 0,
+        "settled by bound": len(order) - len(waiting),
+        "unsettled": 0,
+        "sent back": 0,
+    }
+    actions, log, out_of_time = None, "", False
+    running: dict[int, PlannerRun] = {}
+    parked: dict[int, PlannerRun] = {}  # paused at an f layer above the limit
+    deferred: dict[int, int] = {}  # divisions whose parked search was killed to free memory -> its f layer
+    first_layer: set[int] = set()  # running searches in the layer they started in
+    alive_max = ALIVE_PER_CORE * parallel
+    limit = COST_PER_STEP * bounds[waiting[0]] if waiting else 0  # the f layer the searches may work in
+
+    def ruled_out(d: int, run: PlannerRun | None = None) -> bool:
+        layer = run.f_layer() if run is not None else None
+        return bounds[d] >= best or layer is not None and layer >= COST_PER_STEP * best
+
+    def settle(d: int, run: PlannerRun) -> None:
+        nonlocal log
+        run.kill()
+        first_layer.discard(d)
+        log = run.log()
+        stats["search_peak_mb"] = max(stats.get("search_peak_mb", 0), run.peak_mb() or 0)
+
+    with tempfile.TemporaryDirectory(prefix="pickplan-divisions-") as tmp:
+        try:
+            while waiting or running or parked or deferred:
+                if time_limit is not None and time.perf_counter() - started > time_limit:  # none starts late
+                    left = [d for d in [*waiting, *deferred] if bounds[d] < best]
+                    stats["unsettled"] += len(running) + len(parked) + len(left)
+                    out_of_time = True
+                    break
+                for d in [d for d in [*waiting, *deferred] if ruled_out(d)]:  # by a plan found since
+                    waiting.remove(d) if d in waiting else deferred.pop(d)
+                    stats["settled by bound"] += 1
+                for d in [d for d, run in parked.items() if ruled_out(d, run)]:
+                    settle(d, parked.pop(d))
+                may_start = len(running) + len(parked) < alive_max
+                while len(running) < parallel:
+                    resumable = [d for d, run in parked.items() if run.f_layer() <= limit]
+                    startable = [d for d in waiting if COST_PER_STEP * bounds[d] <= limit] if may_start else []
+                    # A plan at the limit itself ends every other search in its layer, and it may lie
+                    # in a parked search or a new one (on the sweep's 3/10/2 the one, on 4/10/2 the
+                    # other): where both wait, a core on each kind. Within a kind: of the parked
+                    # searches the one that has met the least heuristic value (the nearest a goal
+                    # has come), of the new ones the highest bound (the least room for the arms'
+                    # interference).
+                    kinds = {d in first_layer for d in running}  # True: a new search, False: a resumed one
+                    choice = resumable + startable
+                    if resumable and startable and True not in kinds:
+                        choice = startable
+                    elif resumable and startable and False not in kinds:
+                        choice = resumable
+                    if not choice:
+                        break
+                    d = min(choice, key=lambda d: (parked[d].least_h() or 0 if d in parked else 0, -bounds[d]))
+                    if d in parked:
+                        running[d] = parked.pop(d)
+                        running[d].resume()
+                    else:
+                        waiting.remove(d)
+                        running[d] = _start(task, divisions, d, best, Path(tmp) / f"{d}-{stats['searched']}", share)
+                        first_layer.add(d)
+                        stats["searched"] += 1
+                        may_start = len(running) + len(parked) < alive_max
+                if not running:  # every live search is past the limit: raise it to the next layer
+                    nexts = [run.f_layer() for run in parked.values()]
+                    nexts += [COST_PER_STEP * bounds[d] for d in waiting] if may_start else []
+                    if nexts:
+                        limit = min(nexts)
+                    elif deferred:  # all else settled: the divisions sent back start again, and go
+                        # deeper than they had got (so each time one is sent back, it has got further)
+                        limit = max(limit, *deferred.values())
+                        waiting, deferred = list(deferred), {}
+                    continue
+                for d, run in list(running.items()):
+                    ended = run.poll()
+                    for plan in run.new_plans():
+                        if len(plan) // COST_PER_STEP < best:
+                            actions, best = plan, len(plan) // COST_PER_STEP
+                            if on_plan is not None:
+                                on_plan(steps_from_actions(task, "joint", actions))
+                    if ended or ruled_out(d, run):
+                        if ended and not ruled_out(d, run) and run.outcome(run.plans_seen > 0) not in _SETTLED:
+                            stats["unsettled"] += 1
+                        settle(d, running.pop(d))
+                    elif (layer := run.f_layer()) is not None and layer > limit:
+                        run.pause()
+                        parked[d] = running.pop(d)
+                        first_layer.discard(d)
+                # Over their share of the memory limit, the parked searches deepest in f go back: their
+                # divisions start afresh once all others are settled (not sooner, or they could be
+                # sent back again and again).
+                while (
+                    memory_limit_mb
+                    and sum(r.sampled_peak_mb or 0 for r in parked.values()) > memory_limit_mb * PARKED_SHARE
+                ):
+                    d = max(parked, key=lambda d: parked[d].f_layer())
+                    deferred[d] = parked[d].f_layer()
+                    parked.pop(d).kill()
+                    stats["sent back"] += 1
+                time.sleep(0.01)
+        finally:
+            for run in (*running.values(), *parked.values()):
+                run.kill()
+    makespan = None if best == float("inf") else int(best)
+    steps = None if actions is None else steps_from_actions(task, "joint", actions)
+    return DivisionProof(
+        steps, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats, log, out_of_time
+    )
+
+
+# A search ends settled when it found its division's least plan (below the bound) or showed
+# that there is none below the bound (A* with a bound says so with exit 13, which
+# PlannerRun.outcome reads as unsolvable for a search that proves optimality).
+_SETTLED = (Outcome.SOLVED_OPTIMALLY, Outcome.UNSOLVABLE)
+
+
+def _start(task: Task, divisions: Divisions, d: int, best: float, folder: Path, memory_limit_mb: int | None):
+    pickers = {p.name: int(a) for p, a in zip(divisions.pieces, divisions.arm_of[d])}
+    sas = joint_sas(task, SEARCH.sas_collisions, pickers=pickers)
+    bound = "" if best == float("inf") else f", bound={COST_PER_STEP * int(best)}"
+    config = dataclasses.replace(SEARCH, search=f"astar({ARM_PDBS}{bound})")
+    folder.mkdir(parents=True)
+    path = folder / "task.sas"
+    path.write_text(sas.text)
+    return PlannerRun.start(config, [path], folder / "run", memory_limit_mb, sas)

@@ -1,0 +1,198 @@
+"""The least makespan of two arms, proven over the divisions of the parts (`--planner
+optimal` on two arms, up to 12 parts).
+
+Every plan divides the parts between the arms: the arm that drops a part is the arm that
+picked it, as drops happen only at the part's place. So the least makespan is the least,
+over the divisions, of the least makespan of the division's task, in which each part may be
+picked only by its own arm; and no division's is below its tour bound
+(pickplan.bounds.division_bounds: each arm's least tour over its parts alone).
+
+The divisions are searched together in passes (pickplan.division_search: breadth first over
+both arms' states, in numpy and scipy.sparse), each pass for a plan of fewer steps than
+`shorter`, from the least bound + 1 on, one step more each pass (more where the passes stop
+growing: SLOW_GROWTH): a pass searches every division whose bound is below `shorter`, all
+of them frame by frame in one search, so the first plan it finds is the least of them all,
+and none outside it is shorter. A pass that finds nothing shows that no plan has fewer than
+`shorter` steps; a plan to beat (U steps) is the least once the pass for U has found none. Each pass is split between the cores (threads; its divisions
+dealt out by the states each searched in the pass before), and when one finds a plan the
+others stop.
+
+Each pass searches again what the last one did, and more: one more step of room for the
+arms' interference (on the sweep's hardest instance, 3/10/2, the last passes 2.5-2.7 times
+the states of the one before: docs/benchmarks.md, session 12). The memory limit is on
+pickplan's own process (resident), as the searches run in it. Fast Downward's A* on each
+division's task, in step through the f layers, is pickplan.divisions_fd (`--planner
+optimal-fd`): the same proofs, about twice as slow on the sweep; the tests hold the two to
+the same optima.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor, wait
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pickplan.planners.allocation.joint_search import ArmStates, DivisionSearch
+from pickplan.planners.bounds import Divisions
+from pickplan.planners.fast_downward.process import cores
+from pickplan.task.task import Task
+
+# A pass that searched less than this times the states of the one before (the bound barely
+# holds the searches back any more: their states are running out, as where no plan exists)
+# lets the next go twice as far beyond it as the last went (a plan found is the least all the
+# same: a pass searches every division that could hold a shorter one). On the review's
+# corridor where no plan exists (7 parts) the passes went 1.9x, 1.5x, 1.2x, ... 1.0x, 47 of
+# them; on the sweep's instances every pass but the last grew 2.5x or more.
+SLOW_GROWTH = 1.25
+
+
+@dataclass
+class DivisionProof:
+    """What the division searches settled."""
+
+    steps: list[dict] | None  # the best plan they found (joint steps), if shorter than the one to beat
+    makespan: int | None  # its steps, or the plan to beat's if they found none shorter
+    proven: bool  # no plan is shorter than `makespan` (with makespan None: no plan exists)
+    time_s: float
+    # divisions (those in which each arm can carry its parts), searched, unsettled, passes, states searched,
+    # search_arrays_mb (the most the searches' arrays held at once: an estimate, below the process's resident
+    # memory); divisions_fd: settled by bound, sent back, search_peak_mb (the largest search process's peak)
+    stats: dict = field(default_factory=dict)
+    log: str = ""  # divisions_fd: the last search's Fast Downward log
+    out_of_time: bool = False  # stopped at the time limit
+
+
+def prove(
+    task: Task,
+    divisions: Divisions,
+    to_beat: int | None,
+    time_limit: float | None = None,
+    memory_limit_mb: int | None = None,
+    on_plan: Callable[[list[dict]], None] | None = None,
+    parallel: int | None = None,
+) -> DivisionProof:
+    """Search the divisions for a plan shorter than `to_beat` (steps; None: any plan) as the
+    module text says. on_plan(steps) is called with the plan found, if any. A pass that runs
+    past the time limit, or during which pickplan's process holds more than the memory limit
+    (resident), leaves the proof unsettled."""
+    started = time.perf_counter()
+    deadline = None if time_limit is None else started + time_limit
+    bounds = divisions.bounds
+    order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], divisions.tours[:, d].sum()))
+    best = float("inf") if to_beat is None else to_beat
+    parallel = parallel or cores()
+    max_bytes = None if memory_limit_mb is None else memory_limit_mb * 2**20
+    stats = {"divisions": len(order), "searched": 0, "unsettled": 0, "passes": 0, "states": 0}
+    models: dict[tuple, ArmStates] = {}
+
+    def model(arm: int, d: int) -> ArmStates:  # (the same parts on an arm: the same model)
+        parts = tuple(np.flatnonzero(divisions.arm_of[d] == arm))
+        if (arm, parts) not in models:
+            models[(arm, parts)] = ArmStates(task, arm, [divisions.pieces[k] for k in parts])
+        return models[(arm, parts)]
+
+    steps, out_of_time = None, False
+    work: dict[int, int] = {}  # division -> the states its last pass searched
+    searched_last, step = None, 1  # the states of the pass before; how far the next one goes beyond
+    floor = int(bounds[order[0]]) if order else None  # no plan is shorter (None: no division lets the arms deliver)
+    shorter = floor + 1 if order else None
+    while shorter is not None and shorter <= best:
+        in_pass = [d for d in order if bounds[d] < shorter]
+        groups = [[(d, model(0, d), model(1, d)) for d in group] for group in _groups(in_pass, work, parallel)]
+        stats["searched"] = len(in_pass)
+        found, searches, stopped = _run_pass(task, groups, shorter, floor, deadline, max_bytes)
+        stats["passes"] += 1
+        for group, search in zip(groups, searches):
+            if search is not None:
+                stats["states"] += search.states
+                work.update(zip([d for d, *_ in group], search.states_of.tolist()))
+        searches = [search for search in searches if search is not None]
+        peak = sum(search.peak_bytes for search in searches) / 2**20  # (the searches of a pass run side by side)
+        stats["search_arrays_mb"] = round(max(stats.get("search_arrays_mb", 0), peak), 1)
+        if found is not None:
+            steps, best = found, len(found)
+            if on_plan is not None:
+                on_plan(steps)
+        if stopped is not None and (found is None or len(found) > floor):  # (else found is the least anyway)
+            out_of_time = isinstance(stopped, TimeoutError)
+            stats["unsettled"] = int(sum(bounds[d] < best for d in order))
+            break
+        if found is not None:
+            break
+        if len(in_pass) == len(order) and not any(search.cut for search in searches):
+            break  # every division searched to its end, the bound in the way of none: no plan at all
+        if shorter >= best:
+            break  # (none shorter than the plan to beat)
+        searched = sum(search.states for search in searches)
+        step = 2 * step if searched_last and searched < SLOW_GROWTH * searched_last else 1
+        searched_last, floor, shorter = searched, shorter, min(shorter + step, best)
+    makespan = None if best == float("inf") else int(best)
+    return DivisionProof(
+        steps, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats, out_of_time=out_of_time
+    )
+
+
+def _run_pass(
+    task: Task,
+    groups: list[list[tuple[int, ArmStates, ArmStates]]],
+    shorter: int,
+    floor: int,
+    deadline: float | None,
+    max_bytes: int | None,
+):
+    """One pass: a search of each group's divisions for a plan of fewer than `shorter` steps,
+    side by side (threads), where no plan has fewer than `floor`. A plan found lowers the
+    bound of the other searches to its length (a plan of `floor` steps stops them), and an
+    error in one or an interrupt stops them all. (The least plan found, of the
+    lowest-numbered division among equals; each group's search; the TimeoutError or
+    MemoryError that stopped one, if any, where its search is None.) An interrupt is raised
+    once all have stopped."""
+    stop = threading.Event()
+    lock = threading.Lock()
+    shortest = [shorter]  # the bound: no plan found yet, or the shortest found
+    found: list[tuple[int, int, list[dict]]] = []
+
+    def search(group) -> DivisionSearch:
+        divisions = [d for d, *_ in group]
+        search = DivisionSearch(task, [(one, other) for _, one, other in group], max_bytes)
+        try:
+            result = search.run(lambda: 0 if stop.is_set() else shortest[0], deadline)
+        except BaseException:
+            stop.set()  # (the others stop too)
+            raise
+        if result is not None:
+            with lock:
+                found.append((len(result[1]), divisions[result[0]], result[1]))
+                shortest[0] = min(shortest[0], len(result[1]))
+                if shortest[0] <= floor:
+                    stop.set()
+        return search
+
+    with ThreadPoolExecutor(len(groups)) as pool:
+        futures = [pool.submit(search, group) for group in groups]
+        try:
+            wait(futures)
+        finally:  # (an interrupt: the searches stop at their next frame)
+            stop.set()
+    errors = [f.exception() for f in futures if f.exception() is not None]
+    if any(not isinstance(e, (TimeoutError, MemoryError)) for e in errors):
+        raise next(e for e in errors if not isinstance(e, (TimeoutError, MemoryError)))
+    searches = [f.result() if f.exception() is None else None for f in futures]
+    return (min(found)[2] if found else None), searches, (errors[0] if errors else None)
+
+
+def _groups(divisions: list[int], work: dict[int, int], parallel: int) -> list[list[int]]:
+    """The divisions dealt out to `parallel` searches of about the same work: each pass
+    searches about the same multiple of what the last did (new divisions, little), so the
+    largest first, each to the search with the least so far."""
+    groups: list[list[int]] = [[] for _ in range(min(parallel, len(divisions)))]
+    load = [0] * len(groups)
+    for d in sorted(divisions, key=lambda d: -work.get(d, 1)):
+        least = load.index(min(load))
+        groups[least].append(d)
+        load[least] += work.get(d, 1)
+    return groups

@@ -1,0 +1,159 @@
+"""One arm and its parts as the breadth-first searches see it (pickplan.around,
+pickplan.division_search): its waypoints, its loads, the columns of its states, its moves
+and its least steps left alone.
+
+A load is the set of the arm's parts delivered and the one in its hand, if any; with the
+order free every such pair is a load (28,672 at 12 parts), along an order only its prefixes.
+A column is where the arm is at a step end: one of its W waypoints, or a phase done of a
+pick (W + 2 k + phases - 1, at part k's pick) or of a drop (W + 2 m + phases - 1, at the
+place of the part in hand). The third phase of a pick or drop ends it: the arm is at that
+waypoint again with the next load.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from pickplan.task.task import Task, TaskPiece, arm_moves, move_distances
+
+Bound = float | Callable[[], float]  # a plan counts if it has fewer steps (a callable is asked at every frame)
+
+
+class ArmModel:
+    """Arm `arm` of the task with `pieces` to deliver (those already at their place are dropped),
+    in any order or along the order given (in_order). `possible` is False where it cannot grip at
+    some pick or place; then nothing else is set."""
+
+    def __init__(self, task: Task, arm: int, pieces: list[TaskPiece], in_order: bool):
+        grid, spec = task.grid, task.arms[arm]
+        self.name = spec.name
+        self.pieces = pieces = [p for p in pieces if not p.delivered_at_start]
+        self.cells = cells = np.flatnonzero(spec.usable)  # the arm's waypoints, numbered 0..W-1 here
+        self.number = number = np.full(grid.n_cells, -1)
+        number[cells] = np.arange(len(cells))
+        self.start = number[grid.flat(spec.start)]
+        self.possible = all(spec.grip[grid.flat(c)] for p in pieces for c in (p.pick, p.place))
+        if not self.possible:
+            return
+        W, m = len(cells), len(pieces)
+        self.pick_w = np.array([number[grid.flat(p.pick)] for p in pieces], dtype=np.intp)
+        self.place_w = np.array([number[grid.flat(p.place)] for p in pieces], dtype=np.intp)
+        self._number_loads(m, in_order)
+        self.moves = np.zeros((W, W), np.float32)  # [from, to]: a move or a stay
+        own = arm_moves(task.moves, spec)
+        self.moves[number[own[:, 0]], number[own[:, 1]]] = 1
+        np.fill_diagonal(self.moves, 1)
+        # [column, column]: the moves and stays, and the second phases of a pick or drop
+        self.n_columns = W + 2 * m + 2
+        self.steps = np.zeros((self.n_columns, self.n_columns), np.float32)
+        self.steps[:W, :W] = self.moves
+        first_phase = W + np.arange(0, 2 * m + 2, 2)
+        self.steps[first_phase, first_phase + 1] = 1
+        self._steps_left_alone(task, spec, in_order)
+
+    def _number_loads(self, m: int, in_order: bool) -> None:
+        """delivered[load], carried[load]; load_of[delivered, carried + 1] -> load (-1: none);
+        after_pick[load, k], the load once part k is picked (-1: it may not be picked next);
+        after_drop[load], once the part in hand is dropped."""
+        if in_order:
+            prefix = (1 << np.arange(m + 1)) - 1  # pieces[:n] delivered
+            delivered = np.concatenate([prefix, prefix[:-1]])
+            carried = np.concatenate([np.full(m + 1, -1), np.arange(m)])
+        else:
+            sets = np.arange(1 << m)
+            free_of = [sets[(sets >> k & 1) == 0] for k in range(m)]
+            delivered = np.concatenate([sets, *free_of])
+            carried = np.concatenate([np.full(1 << m, -1), *(np.full(len(f), k) for k, f in enumerate(free_of))])
+        self.delivered, self.carried = delivered.astype(np.int64), carried.astype(np.intp)
+        self.n_loads = len(delivered)
+        self.load_of = np.full((1 << m, m + 1), -1, np.intp)
+        self.load_of[self.delivered, self.carried + 1] = np.arange(self.n_loads)
+        self.after_pick = np.where((self.carried < 0)[:, None], self.load_of[self.delivered, 1:], -1)
+        self.after_drop = np.full(self.n_loads, -1, np.intp)
+        held = self.carried >= 0
+        self.after_drop[held] = self.load_of[self.delivered[held] | 1 << self.carried[held], 0]
+        self.done = self.load_of[(1 << m) - 1, 0]
+
+    def has(self, k: int) -> np.ndarray:
+        """bool [load]: part k delivered."""
+        return (self.delivered >> k & 1) > 0
+
+    def picked(self, k: int) -> np.ndarray:
+        """bool [load]: part k picked (delivered or in hand)."""
+        return self.has(k) | (self.carried == k)
+
+    def drops_alone(self, task: Task) -> tuple[np.ndarray, list[str | None]]:
+        """The arm's own precedences of its drops: may_drop[load], a part in hand whose drop
+        may start as far as the arm's own parts go (a part of its own lying at the place is
+        delivered); and for each of its parts, the part of another arm lying at its place
+        (None: none), whose pick the drop waits for."""
+        lies_at = {p.pick: p.name for p in task.pending}
+        own = {p.name: k for k, p in enumerate(self.pieces)}
+        may_drop = self.carried >= 0
+        others: list[str | None] = []
+        for k, piece in enumerate(self.pieces):
+            part = lies_at.get(piece.place)
+            if part in own:
+                may_drop = may_drop & ((self.carried != k) | self.has(own[part]))
+            others.append(None if part in own else part)
+        return may_drop, others
+
+    def _steps_left_alone(self, task: Task, spec, in_order: bool) -> None:
+        """The arm's least steps left alone, nothing in its way, for the searches' bound:
+        to_pick[k, w] and to_place[k, w], the moves from waypoint w to part k's pick and
+        place; idle_left[load, k], the steps from k's pick (k not yet picked, nothing in hand)
+        to the end, inf where k may not be next; held_left[load], from the place of the part
+        in hand (not yet dropped) to the end. With the order given the rest follows it; with
+        the order free it comes from a Held-Karp table: onward[R, k], the least steps from
+        k's place to deliver the set R, one part after another."""
+        m, cells = len(self.pieces), self.cells
+        targets = np.concatenate([cells[self.pick_w], cells[self.place_w]])
+        to = move_distances(task.grid, task.moves[:, ::-1], spec, targets)[:, cells]  # (moves into the targets)
+        self.to_pick, self.to_place = to[:m], to[m:]
+        carry = 2 * 3 + self.to_place[np.arange(m), self.pick_w]  # the pick's three phases, the carry, the drop's
+        between = self.to_pick[:, self.place_w].T  # [k, j]: from k's place to j's pick
+        if in_order:  # after the drop of pieces[n], the rest in order
+            rest = np.append(np.cumsum((between[np.arange(m - 1), np.arange(1, m)] + carry[1:])[::-1])[::-1], 0)
+            onward = lambda left, k: rest[k]  # noqa: E731  (the set left is the order's tail)
+        else:
+            sets, bits = np.arange(1 << m), 1 << np.arange(m)
+            has = (sets[:, None] & bits) > 0  # [set, k]
+            table = np.zeros((1 << m, m))
+            size = has.sum(axis=1)
+            for r in range(1, m + 1):
+                done = sets[size == r]
+                then = np.where(has[done], carry + table[done[:, None] & ~bits, np.arange(m)], np.inf)  # [set, j]
+                table[done] = (then[:, None, :] + between[None]).min(axis=2)
+            onward = lambda left, k: table[left, k]  # noqa: E731
+        left = ((1 << m) - 1) & ~self.delivered  # [load]: the parts not delivered
+        self.idle_left = np.full((self.n_loads, m), np.inf)
+        loads, k = np.nonzero(self.after_pick >= 0)
+        self.idle_left[loads, k] = carry[k] + onward(left[loads] & ~(1 << k), k)
+        held = np.flatnonzero(self.carried >= 0)
+        self.held_left = np.full(self.n_loads, np.inf)
+        self.held_left[held] = 3 + onward(left[held] & ~(1 << self.carried[held]), self.carried[held])
+        # the same per column of a load's row: filled as loads are reached (most never are, with the order free)
+        self._left_at = np.empty((self.n_loads, self.n_columns), np.float32)
+        self._left_known = np.zeros(self.n_loads, bool)
+
+    def left_at(self, loads: np.ndarray) -> np.ndarray:
+        """float [row, column]: the arm's least steps left alone in each state of the rows'
+        loads (at a waypoint, or in a phase of a pick or drop; inf where there is no such state)."""
+        new = np.unique(loads[~self._left_known[loads]])
+        if len(new):
+            W, m = len(self.cells), len(self.pieces)
+            left = np.full((len(new), self.n_columns), np.inf, np.float32)
+            held = self.carried[new] >= 0
+            left[held, :W] = self.to_place[self.carried[new[held]]] + self.held_left[new[held], None]
+            left[held, W + 2 * m] = self.held_left[new[held]] - 1
+            left[held, W + 2 * m + 1] = self.held_left[new[held]] - 2
+            idle = ~held
+            left[idle, :W] = (self.to_pick[None] + self.idle_left[new[idle]][:, :, None]).min(axis=1, initial=np.inf)
+            left[idle, W : W + 2 * m : 2] = self.idle_left[new[idle]] - 1
+            left[idle, W + 1 : W + 2 * m : 2] = self.idle_left[new[idle]] - 2
+            left[new == self.done, :W] = 0
+            self._left_at[new] = left
+            self._left_known[new] = True
+        return self._left_at[loads]

@@ -1,0 +1,1 @@
+"""Fast Downward and SymK: named configurations, planner processes, portfolios, the UP route."""

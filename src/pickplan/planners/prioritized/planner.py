@@ -1,0 +1,278 @@
+"""One arm at a time (`--planner split`): a good plan for up to about ten parts from small
+optimal searches, in numpy (no planner process).
+
+1. Every part goes to one arm, in each of a few divisions (pickplan.bounds.candidate_divisions:
+   the one in which the busiest arm has the least work, its approaches and carries, and
+   those of the least tour bounds); steps 2-4 plan each (one per core at a time) and the
+   shortest plan wins.
+2. The busier arm's least tour over its parts alone (the other arm parked, no collisions)
+   comes from the tour bound's Held-Karp table (pickplan.bounds.tour_order), between its
+   waypoints one of the ways of the least moves (pickplan.task.move_path): no search.
+3. The other arm's plan is made around that tour, the leader following it and waiting
+   wherever it may (pickplan.around: breadth-first searches in numpy): first with the other
+   arm's parts in the order it would take alone (tens of milliseconds), then, where that
+   plan is longer than the longer of the two tours (which no plan around the tour can
+   beat), with its order free: the least makespan around the tour (up to
+   pickplan.around.MAX_ANY_ORDER_PARTS parts; about a tenth of a second on ten parts).
+   Neither goes on once it has shown that it cannot beat the shortest plan so far, nor
+   past the time limit.
+4. If the plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
+   leader was in the way), or there is none, step 3 runs again with the other arm leading;
+   the shorter plan wins. A tour that leaves the other arm no room for one of its picks or
+   drops (the leader, waits and all, never clear of that waypoint long enough: _leaves_room)
+   is not planned around.
+
+The plan is checked against the full scene like every other plan. It is not optimal
+(the leader's tour is chosen blind to the other arm, the divisions are guesses), but
+close on most instances: the published 10-part instance in mode 4 gets 76 steps, the
+optimum is 73 (docs/benchmarks.md). It comes with the full task's lower bound.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from pickplan.errors import InputError
+from pickplan.planners.base import combined_failure, combined_solution
+from pickplan.planners.bounds import MAX_TOUR_PARTS, Candidate, candidate_divisions, tour_order
+from pickplan.planners.fast_downward.process import cores
+from pickplan.planners.outcome import Outcome
+from pickplan.planners.prioritized.around import (
+    MAX_ANY_ORDER_PARTS,
+    around_in_any_order,
+    around_in_order,
+    may_wait_after,
+    one_blas_thread,
+)
+from pickplan.task.task import Task, move_path
+
+Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.steps_from_actions gives them
+# A plan longer than this times the larger of its leader's tour and the lower bound (the leader
+# was in the way): try the other arm as the leader too.
+LEADER_SLACK = 1.2
+# Divisions planned, the best plan kept (pickplan.bounds.candidate_divisions): on the sweep's
+# 10-part instances (4 seeds x 4 modes) the worst plan went from 2.2x to 1.14x the optimum
+# (docs/benchmarks.md, session 7).
+DIVISIONS_TRIED = 4
+
+
+def solve_prioritized(
+    prepared,
+    *,
+    time_limit: float | None = None,
+    divisions_tried: int | None = None,
+    shorter_than: int | None = None,
+    on_plan: Callable | None = None,
+):
+    """split's plan (see the module text); with `shorter_than`, only a plan of fewer steps
+    counts: a division whose bound is no less is not planned, and a search around a tour
+    stops as soon as it has shown that it holds none (no plan then). on_plan(plan), if given,
+    gets each division's plan that is shorter than all before it, checked, as soon as it is
+    made (one call at a time, from the threads planning divisions)."""
+    task = prepared.task
+    if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
+        raise InputError("prioritized planning plans two arms in the joint encoding (--encoding joint)")
+    started = time.perf_counter()
+    divisions = candidate_divisions(task, divisions_tried or DIVISIONS_TRIED, prepared.divisions)
+    for division in divisions:
+        for n, arm in enumerate(task.arms):
+            if (count := sum(a == n for a in division.arm_of.values())) > MAX_TOUR_PARTS:
+                raise InputError(
+                    f"prioritized planning: at most {MAX_TOUR_PARTS} parts per arm, and its division of "
+                    f"the parts gives {arm.name} {count}"
+                )
+    # One division per core at a time (numpy works outside the interpreter's lock). The shortest plan
+    # so far is the one to beat: a division whose bound is no less is not planned, and a search
+    # around a tour stops once it has shown that it holds nothing shorter.
+    workers = min(len(divisions), cores())
+    deadline = None if time_limit is None else started + time_limit
+    counts = float("inf") if shorter_than is None else shorter_than  # a plan counts below this many steps
+    shortest = _Shortest()
+    shortest.offer(counts)
+    reported = _Shortest()  # the shortest plan given to on_plan
+
+    def report(steps: list[dict], how: str, tours: list[int | None]) -> None:
+        """A division's plan as soon as it is made: the one to beat, and to on_plan if it is
+        shorter than all before it (one report at a time)."""
+        shortest.offer(len(steps))
+        if on_plan is not None:
+            with reported.lock:
+                if len(steps) < min(reported.steps, counts):
+                    reported.steps = len(steps)
+                    on_plan(
+                        combined_solution(
+                            prepared, steps, "prioritized", _config("one division", how), started, {"tours": tours}
+                        ).plan
+                    )
+
+    def attempt(division: Candidate) -> _Split | None:
+        if division.bound is not None and shortest.steps < float("inf") and division.bound >= shortest.steps:
+            return None
+        return _split(prepared, division, deadline, shortest, report)
+
+    with one_blas_thread(), ThreadPoolExecutor(workers) as pool:  # (pickplan.around's small products)
+        try:
+            tries = [t for t in pool.map(attempt, divisions) if t is not None]
+        except BaseException:  # Ctrl-C: the other threads' searches stop at their next frame
+            shortest.offer(-float("inf"))
+            raise
+    planned = [t for t in tries if t.steps is not None]
+    which = {0: "none planned: every division's bound too high", 1: "one division"}.get(
+        len(tries), f"the best of {len(tries)} divisions"
+    )
+    stats = {"divisions tried": len(tries)}
+    if not planned:
+        if any(t.timed_out for t in tries):
+            return combined_failure(
+                prepared,
+                Outcome.TIMEOUT,
+                "prioritized",
+                f"parts split between the arms ({which}): out of time",
+                started,
+                stats,
+            )
+        shorter = "" if shorter_than is None else f" shorter than {shorter_than} steps"
+        return combined_failure(
+            prepared,
+            Outcome.NO_PLAN,
+            "prioritized",
+            f"parts split between the arms ({which}): no plan{shorter}",
+            started,
+            stats,
+        )
+    best = min(planned, key=lambda t: len(t.steps))
+    stats = {"tours": best.tours} | stats
+    return combined_solution(prepared, best.steps, "prioritized", _config(which, best.how), started, stats)
+
+
+def _config(which: str, how: str) -> str:
+    return f"parts split between the arms ({which}), each arm's tour the least alone (Held-Karp), {how}"
+
+
+class _Shortest:
+    """The steps of the shortest plan found so far, shared by the threads planning divisions."""
+
+    def __init__(self):
+        self.steps = float("inf")
+        self.lock = threading.Lock()
+
+    def offer(self, steps: float) -> None:
+        with self.lock:
+            self.steps = min(self.steps, steps)
+
+
+@dataclass
+class _Split:
+    """split's plan for one division of the parts."""
+
+    steps: list[dict] | None  # None: no plan
+    how: str
+    tours: list[int | None]  # each arm's tour (None: it cannot deliver its parts alone)
+    timed_out: bool = False  # a search around a tour stopped at the deadline
+
+
+def _split(
+    prepared,
+    division: Candidate,
+    deadline: float | None,
+    shortest: _Shortest,
+    report: Callable[[list[dict], str, list], None],
+) -> _Split:
+    """Steps 2-4 of the module text for one division (none of its searches around a tour goes
+    on once it has shown that it cannot beat `shortest`, or past the deadline);
+    report(steps, how, tours) gets each plan it makes that is shorter than its plans before."""
+    task = prepared.task
+    parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in range(len(task.arms))]
+    tours = [_tour(task, n, parts[n]) for n in range(len(task.arms))]
+    lengths = [None if t is None else len(t) for t in tours]
+    steps, how = None, ""
+
+    def found(plan: list[dict] | None, made: str) -> None:
+        nonlocal steps, how
+        if plan is not None and (steps is None or len(plan) < len(steps)):
+            steps, how = plan, made
+            report(steps, how, lengths)
+
+    # The busier arm leads, and the other arm's plan is made around its tour: first in the
+    # order it would take alone, then, unless that plan is as short as the longer tour (no
+    # plan around the tour is shorter), in the best order. If that plan is much longer than
+    # it should be or none exists, the other arm leads as well, and the shorter plan wins.
+    if None in tours:
+        return _Split(None, "", lengths)  # an arm cannot deliver its parts alone (no plan follows)
+    busier = int(division.work[1] > division.work[0])
+    for leader in (busier, 1 - busier):
+        follower = 1 - leader
+        if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], parts[follower]):
+            continue  # (no plan around this tour is shorter, or none follows it at all)
+        around = f"{task.arms[follower].name}'s plan made around {task.arms[leader].name}'s tour"
+        try:
+            found(
+                around_in_order(
+                    task, leader, tours[leader], _order(task, tours[follower]), lambda: shortest.steps, deadline
+                ),
+                f"{around}, its parts in the order it would take alone",
+            )
+            if (steps is None or len(steps) > max(lengths)) and len(parts[follower]) <= MAX_ANY_ORDER_PARTS:
+                pieces = [p for p in task.pieces if p.name in parts[follower]]
+                found(
+                    around_in_any_order(task, leader, tours[leader], pieces, lambda: shortest.steps, deadline),
+                    f"{around}, its parts in the best order",
+                )
+        except TimeoutError:
+            return _Split(steps, how, lengths, timed_out=True)
+        if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
+            break
+    return _Split(steps, how, lengths)
+
+
+def _order(task: Task, tour: list[Step]) -> list:
+    """The parts in the order the tour picks them."""
+    by_name = {p.name: p for p in task.pieces}
+    return [by_name[part] for kind, phase, part, _ in tour if kind == "pick" and phase == 1]
+
+
+def _tour(task: Task, arm: int, parts: list[str]) -> list[Step] | None:
+    """The arm's least tour over its parts alone (the steps an optimal search on its task
+    alone would find, the other arm parked and no collisions, without the search), as steps:
+    to each part's pick, the pick's three phases, on to its place, the drop's. None if it
+    cannot deliver them."""
+    pieces = [p for p in task.pieces if p.name in parts]
+    order = tour_order(task, arm, pieces)
+    if order is None:
+        return None
+    grid, spec = task.grid, task.arms[arm]
+    steps, here = [], grid.flat(spec.start)
+    for piece in (pieces[k] for k in order):
+        for kind, cell in (("pick", piece.pick), ("drop", piece.place)):
+            way = move_path(grid, task.moves, spec, here, grid.flat(cell))
+            steps += [("move", 0, None, grid.cell(c)) for c in way]
+            steps += [(kind, phase, piece.name, cell) for phase in (1, 2, 3)]
+            here = grid.flat(cell)
+    return steps
+
+
+def _leaves_room(task: Task, leader: int, tour: list[Step], parts: list[str]) -> bool:
+    """Whether the leader's tour leaves the other arm room for each pick and drop of its
+    parts: an arm picking or dropping at a waypoint is there at four step ends in a row (it
+    arrives, then three phases), and the leader meanwhile either waits at one waypoint of
+    its tour (after a step it may wait after) or goes on along it, clear of that waypoint
+    each time. Where some pick or drop has neither, no plan follows the tour: a search
+    around it would only show that (on the sweep's 4/10/2 in 0.15-0.26 s, each of the four
+    divisions' busier arms)."""
+    grid = task.grid
+    along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
+    may_wait = may_wait_after(tour)
+    free = task.free(0, 1) if leader == 1 else task.free(0, 1).T  # [the other arm's waypoint, the leader's]
+    for piece in task.pieces:
+        if piece.name in parts:
+            for cell in (piece.pick, piece.place):
+                clear = free[grid.flat(cell), along]
+                if not (clear & may_wait).any() and not (np.convolve(clear, np.ones(4), "valid") == 4).any():
+                    return False
+    return True

@@ -1,0 +1,155 @@
+"""Which strategy runs: the user says what they want (optimal, fast, anytime), the task's shape
+picks how. CHOICES is the whole decision, read top to bottom: the first row of the wanted
+planner whose condition the task meets. docs/planners.md gives each row's measurements.
+
+An expert names a strategy instead with --engine: one of STRATEGIES, or Fast Downward / SymK
+configurations side by side ("fd:lama-first", "symk:bd,symk:bd-pre"; pickplan.planners.
+fast_downward.configs.CONFIGS). --via picks only the route by which Fast Downward and SymK
+read the task (sas, files, up); it never changes the strategy.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pickplan.errors import InputError
+from pickplan.planners import PLANNERS, ROUTES, strategies
+from pickplan.planners.base import Prepared, Request, Solution
+from pickplan.planners.fast_downward.configs import portfolio_configs
+from pickplan.planners.outcome import Outcome, SearchResult
+
+
+def two_arms(p: Prepared) -> bool:
+    """two arms in the joint encoding"""
+    return len(p.task.arms) == 2 and p.pddl.encoding == "joint"
+
+
+def allocatable(p: Prepared) -> bool:
+    """two arms in the joint encoding, and few enough parts to bound every allocation (bounds.MAX_DIVISIONS)"""
+    return two_arms(p) and p.divisions is not None
+
+
+def any_task(p: Prepared) -> bool:
+    return True
+
+
+@dataclass(frozen=True)
+class Strategy:
+    name: str
+    run: Callable[[Prepared, Request], Solution]
+    description: str
+    routes: tuple[str, ...] = ()  # the --via routes it reads the task by; () = pickplan's own searches only
+    needs: Callable[[Prepared], bool] = any_task
+
+
+STRATEGIES = {
+    s.name: s
+    for s in (
+        Strategy(
+            "allocation",
+            strategies.allocation,
+            "proves the least makespan of two arms over the allocations of the parts to the arms "
+            "(breadth first over both arms' states, numpy)",
+            needs=allocatable,
+        ),
+        Strategy(
+            "allocation-fd",
+            strategies.allocation_fd,
+            "the same proof with Fast Downward's A* per allocation (the reference for allocation)",
+            routes=("sas",),
+            needs=allocatable,
+        ),
+        Strategy(
+            "anytime-allocation",
+            strategies.anytime_allocation,
+            "fast's plans first, then allocation's better ones up to its proof",
+            needs=allocatable,
+        ),
+        Strategy(
+            "prioritized",
+            strategies.prioritized,
+            "prioritized planning: one arm's least tour alone, the other arm's least plan around it",
+            needs=two_arms,
+        ),
+        Strategy(
+            "batches",
+            strategies.batches,
+            "--batch-size parts at a time (default 8), each batch by prioritized planning, the plans chained",
+            needs=two_arms,
+        ),
+        Strategy(
+            "fast-two-arms",
+            strategies.fast_two_arms,
+            "prioritized planning (batches of 8 beyond 10 parts); up to 8 parts at most 1 s of allocation's "
+            "proof; LAMA's first plan where neither finds one",
+            routes=ROUTES,
+            needs=two_arms,
+        ),
+        Strategy(
+            "anytime-two-arms",
+            strategies.anytime_two_arms,
+            "fast's plans first, then LAMA's ever better plans while SymK proves the optimum",
+            routes=ROUTES,
+            needs=two_arms,
+        ),
+    )
+}
+
+
+@dataclass(frozen=True)
+class Choice:
+    planner: str
+    when: Callable[[Prepared], bool]
+    engine: str  # a STRATEGIES name or a Fast Downward / SymK portfolio
+
+
+CHOICES = (
+    Choice("optimal", allocatable, "allocation"),
+    Choice("optimal", any_task, "symk:bd,symk:bd-pre"),
+    Choice("fast", two_arms, "fast-two-arms"),
+    Choice("fast", any_task, "fd:lama-first"),
+    Choice("anytime", allocatable, "anytime-allocation"),
+    Choice("anytime", two_arms, "anytime-two-arms"),
+    Choice("anytime", any_task, "fd:lama,symk:bd"),
+)
+
+
+def choose(prepared: Prepared, planner: str) -> str:
+    """The engine CHOICES gives this planner on this task."""
+    if planner not in PLANNERS:
+        raise InputError(f"--planner: unknown planner '{planner}' (known: {', '.join(PLANNERS)}; see --engine)")
+    return next(c.engine for c in CHOICES if c.planner == planner and c.when(prepared))
+
+
+def solve_prepared(
+    prepared: Prepared, planner: str = "optimal", engine: str | None = None, request: Request | None = None
+) -> Solution:
+    """Run the engine named (or the one CHOICES gives the planner) on the prepared task."""
+    request = request or Request()
+    if request.via not in ("auto", *ROUTES):
+        raise InputError(f"--via: unknown route '{request.via}' (known: auto, {', '.join(ROUTES)})")
+    name = engine or choose(prepared, planner)
+    strategy = STRATEGIES.get(name)
+    members = None if strategy else portfolio_configs(name)
+    if strategy is not None:
+        if not strategy.needs(prepared):
+            raise InputError(f"--engine {name}: plans {strategy.needs.__doc__} only")
+        if request.via != "auto" and request.via not in strategy.routes:
+            chosen = f"--engine {name}" if engine else f"--planner {planner} on this task runs {name}, which"
+            raise InputError(
+                f"--via {request.via}: {chosen} reads no planner input by that route; choose a Fast Downward / "
+                "SymK engine to run by it (e.g. --engine symk:bd,symk:bd-pre)"
+            )
+    if prepared.lower_bound is None:  # (every strategy would prove it the long way)
+        search = SearchResult(
+            Outcome.UNSOLVABLE,
+            None,
+            "lower bound",
+            "no allocation of the parts to the arms lets each arm deliver its own (pickplan.planners.bounds)",
+            0.0,
+        )
+        return Solution(Outcome.UNSOLVABLE, None, prepared, search, dict(prepared.timings))
+    if strategy is not None:
+        return strategy.run(prepared, request)
+    return strategies.portfolio(prepared, request, members)

@@ -1,0 +1,331 @@
+"""The strategies the registry chooses from: each turns a prepared task and a Request into a
+checked Solution, by pickplan's own searches, Fast Downward / SymK portfolios, or both in turn.
+
+- allocation: a plan at the lower bound if prioritized planning finds one, else the proof over
+  the task allocations (pickplan.planners.allocation);
+- fast_two_arms: prioritized planning (batches beyond FAST_PRIORITIZED_PARTS parts), then on
+  small tasks a short allocation proof; LAMA where neither finds a plan;
+- anytime: fast_two_arms' plans as they come, then the allocation proof, or a portfolio;
+- portfolio: Fast Downward / SymK configurations side by side on the whole task.
+"""
+
+from __future__ import annotations
+
+import time
+
+from pickplan.encodings.decode import steps_from_actions
+from pickplan.encodings.sas import SasTask
+from pickplan.errors import InputError
+from pickplan.plan.model import PlannerInfo
+from pickplan.planners.base import (
+    Outcome,
+    Prepared,
+    Request,
+    SearchResult,
+    Solution,
+    checked_plan,
+    checked_steps,
+    combined_failure,
+    solved,
+    time_left,
+)
+from pickplan.planners.batches import batch_order, solve_in_batches
+from pickplan.planners.fast_downward.configs import CONFIGS, SearchConfig
+from pickplan.planners.fast_downward.portfolio import ground_forms, run_planner
+from pickplan.planners.fast_downward.process import largest_peak
+from pickplan.planners.prioritized.planner import solve_prioritized
+
+# fast on two arms: prioritized planning of all the parts up to this many; beyond, batches of
+# FAST_BATCH parts, each by prioritized planning, which keep plans within about 1.5x the lower
+# bound where one prioritized plan of all the parts takes seconds (docs/performance.md).
+FAST_PRIORITIZED_PARTS = 10
+FAST_BATCH = 8
+# Up to this many parts, where the lower bound does not prove the prioritized plan, fast gives the
+# allocation proof FAST_PROOF_S more: it finishes within that on nearly all such tasks, and the
+# prioritized plan can be 1.2x the optimum there.
+FAST_PROOF_PARTS = 8
+FAST_PROOF_S = 1.0
+# optimal's plan to beat comes from prioritized planning over this many allocations, and counts
+# only at the lower bound (then nothing is searched). Two: the balanced allocation and the one of
+# the least tour bound, which is where a plan at the bound lies when there is one.
+OPTIMAL_HEAD_DIVISIONS = 2
+
+
+def allocation(prepared: Prepared, request: Request) -> Solution:
+    """optimal on two arms: the proof over the task allocations, in numpy."""
+    return _allocation_proof(prepared, request, any_head=False)
+
+
+def allocation_fd(prepared: Prepared, request: Request) -> Solution:
+    """The same proof with Fast Downward's A* per allocation (the reference for allocation)."""
+    return _allocation_proof(prepared, request, any_head=False, fast_downward=True)
+
+
+def anytime_allocation(prepared: Prepared, request: Request) -> Solution:
+    """anytime on two arms: fast's plans as they come, then the allocation proof's better ones."""
+    return _allocation_proof(prepared, request, any_head=True)
+
+
+def prioritized(prepared: Prepared, request: Request) -> Solution:
+    """Prioritized planning alone: one arm's least tour, the other arm's least plan around it."""
+    return solve_prioritized(prepared, time_limit=request.time_limit, on_plan=request.on_plan)
+
+
+def batches(prepared: Prepared, request: Request) -> Solution:
+    """batch_size (default FAST_BATCH) parts at a time, each batch by prioritized planning."""
+    return solve_in_batches(prepared, request.batch_size or FAST_BATCH, request.time_limit)
+
+
+def fast_two_arms(prepared: Prepared, request: Request) -> Solution:
+    """fast on two arms: prioritized planning or its batches; on small tasks whose plan the
+    lower bound does not prove, up to FAST_PROOF_S of the allocation proof; LAMA where
+    neither finds a plan."""
+    started = time.perf_counter()
+    solution = _prioritized_or_batches(prepared, request.time_limit)
+    if _fast_proves(prepared, solution, request.time_limit, started):
+        proven = _allocation_proof(prepared, request, head=solution, proof_limit=FAST_PROOF_S, started=started)
+        if proven.plan is not None or proven.outcome == Outcome.UNSOLVABLE:
+            return proven  # (the prioritized plan, proven or not, or a shorter one; or the proof that none exists)
+    elif solution.plan is not None:
+        return solution
+    head = solution if solution.plan is not None else None
+    return portfolio(
+        prepared, request.with_time(time_left(request.time_limit, started)), [CONFIGS["fd:lama-first"]], head, started
+    )
+
+
+def anytime_two_arms(prepared: Prepared, request: Request) -> Solution:
+    """anytime on two arms beyond the allocation proof's reach: fast's plan (at most half the
+    time), then LAMA's ever better plans while SymK proves the optimum."""
+    started = time.perf_counter()
+    half = None if request.time_limit is None else request.time_limit / 2
+    solution = _prioritized_or_batches(prepared, half, request.on_plan)
+    if solution.plan is not None and solution.plan.optimal:
+        return solution  # (as short as the lower bound: no proof needed)
+    head = solution if solution.plan is not None else None
+    members = [CONFIGS["fd:lama"], CONFIGS["symk:bd"]]
+    return portfolio(prepared, request.with_time(time_left(request.time_limit, started)), members, head, started)
+
+
+def portfolio(
+    prepared: Prepared,
+    request: Request,
+    members: list[SearchConfig],
+    head: Solution | None = None,
+    started: float | None = None,
+) -> Solution:
+    """Fast Downward / SymK configurations side by side on the whole task, by the request's
+    route. `head`: a plan found before (since `started`); only shorter plans are reported, and
+    it stays the answer unless the portfolio's is shorter or as short and proven."""
+    started = time.perf_counter() if started is None else started
+    spent = time.perf_counter() - started
+    timings = dict(prepared.timings)
+    via = request.via
+    if via == "auto":
+        via = "sas" if prepared.pddl.encoding == "joint" else "files"
+    grounded: dict[str, SasTask] = {}  # pickplan's own grounding, in each form a member reads
+    if via == "sas":
+        if prepared.pddl.encoding != "joint":
+            raise InputError("--via sas: pickplan grounds only the joint encoding (use --via files)")
+        start = time.perf_counter()
+        grounded = ground_forms(prepared.task, members)
+        timings["ground_s"] = time.perf_counter() - start
+    if via == "up":
+        start = time.perf_counter()
+        prepared.pddl.up_problem  # parse now, so the time shows as its own phase
+        timings["up_parse_s"] = time.perf_counter() - start
+
+    def makespan(actions: list[str]) -> int:  # idle steps are actions, but no steps of the plan
+        return len(steps_from_actions(prepared.task, prepared.pddl.encoding, actions))
+
+    def report(actions: list[str], member: str) -> None:  # better plans, if better than the head start
+        if head is not None and makespan(actions) >= head.plan.makespan:
+            return
+        info = PlannerInfo(
+            engine=f"{member} ({via})", config=CONFIGS[member].label, time_s=round(time.perf_counter() - started, 3)
+        )
+        request.on_plan(checked_plan(prepared, actions, False, info, {}))
+
+    result = run_planner(
+        prepared.pddl,
+        members,
+        request.time_limit,
+        request.memory_limit_mb,
+        via,
+        grounded or None,
+        report if request.on_plan else None,
+        makespan,
+    )
+    winner = CONFIGS.get(result.stats.get("winner"))
+    if winner is not None and winner.sas_collisions in grounded:
+        result.stats["ground_actions"] = grounded[winner.sas_collisions].n_operators
+    timings["planner_s"] = spent + result.time_s
+    plan = None
+    if result.actions is not None:
+        info = PlannerInfo(
+            engine=result.engine, config=result.config, time_s=round(spent + result.time_s, 3), stats=result.stats
+        )
+        plan = checked_plan(prepared, result.actions, result.outcome == Outcome.SOLVED_OPTIMALLY, info, timings)
+    if head is not None and (
+        plan is None or plan.makespan > head.plan.makespan or (plan.makespan == head.plan.makespan and not plan.optimal)
+    ):
+        return Solution(head.outcome, head.plan, prepared, head.search, timings)
+    return Solution(solved(plan) or result.outcome, plan, prepared, result, timings)
+
+
+def _prioritized_or_batches(prepared: Prepared, time_limit: float | None, on_plan=None) -> Solution:
+    """fast's plan. on_plan gets the plans as they come: prioritized planning's allocation by
+    allocation, batches' once combined."""
+    batched = len(prepared.task.pending) > FAST_PRIORITIZED_PARTS
+    if batched:
+        try:
+            batch_order(prepared.task)
+        except InputError:  # parts waiting for each other's places cannot be batched: one plan takes them all
+            batched = False
+    if not batched:
+        return _prioritized_or_none(prepared, time_limit, on_plan=on_plan)
+    solution = _fast_batches(prepared, time_limit)
+    if solution.plan is not None and on_plan is not None:
+        on_plan(solution.plan)
+    return solution
+
+
+def _fast_batches(prepared: Prepared, time_limit: float | None) -> Solution:
+    """Batches of FAST_BATCH parts, first travelling in as few layers as hold the arms' starts
+    (as good plans, several times faster on grids of three layers), else in all of them."""
+    started = time.perf_counter()
+    narrowed = min(prepared.task.layers, max(arm.start[2] for arm in prepared.task.arms) + 1)
+    if narrowed < prepared.task.layers:
+        try:
+            solution = solve_in_batches(prepared, FAST_BATCH, time_limit, narrowed)
+            if solution.plan is not None:
+                return solution
+        except InputError:  # a part (the scene is valid: prepare built it) only the upper layers reach
+            pass
+        time_limit = time_left(time_limit, started)
+    return solve_in_batches(prepared, FAST_BATCH, time_limit)
+
+
+def _fast_proves(prepared: Prepared, solution: Solution, time_limit: float | None, started: float) -> bool:
+    """Whether fast gives its plan (or its failure) the allocation proof: no plan or one the
+    lower bound does not prove, of at most FAST_PROOF_PARTS parts, with time left."""
+    few = len(prepared.task.pending) <= min(FAST_PROOF_PARTS, FAST_PRIORITIZED_PARTS)
+    return (
+        few
+        and (solution.plan is None or not solution.plan.optimal)
+        and prepared.divisions is not None
+        and (time_limit is None or time.perf_counter() - started < time_limit)
+    )
+
+
+def _prioritized_or_none(
+    prepared: Prepared,
+    time_limit: float | None,
+    divisions_tried: int | None = None,
+    shorter_than: int | None = None,
+    on_plan=None,
+) -> Solution:
+    """Prioritized planning's plan of all the parts, or no plan where it refuses them (more
+    parts for one arm than its tours take)."""
+    started = time.perf_counter()
+    try:
+        return solve_prioritized(
+            prepared, time_limit=time_limit, divisions_tried=divisions_tried, shorter_than=shorter_than, on_plan=on_plan
+        )
+    except InputError as refused:
+        return combined_failure(prepared, Outcome.NO_PLAN, "prioritized", str(refused), started, {})
+
+
+def _allocation_proof(
+    prepared: Prepared,
+    request: Request,
+    head: Solution | None = None,
+    proof_limit: float | None = None,
+    started: float | None = None,
+    any_head: bool = True,
+    fast_downward: bool = False,
+) -> Solution:
+    """A plan to beat (at most half the time), then the allocation searches
+    (pickplan.planners.allocation; fast_downward: Fast Downward's A* per allocation) prove it
+    optimal or find the optimum. The plan to beat is fast's (any_head), or prioritized
+    planning's only if it is as short as the lower bound; `head`: fast's plan, if at hand,
+    and `started` when its planning began. request.on_plan gets the plan to beat and every
+    shorter one, checked. proof_limit: at most so many seconds for the proof."""
+    if fast_downward:
+        from pickplan.planners.allocation.fast_downward import prove
+    else:
+        from pickplan.planners.allocation.prove import prove
+
+    time_limit, on_plan = request.time_limit, request.on_plan
+    started = time.perf_counter() if started is None else started
+    # The proof does not need fast's plan (an allocation is searched only once the f limit
+    # reaches its bound, whatever the plan to beat), only one at the lower bound (then nothing
+    # is searched): optimal asks prioritized planning for that alone (its searches around a
+    # tour stop at the bound). anytime's first plans are fast's, as each comes.
+    own = head is None  # the plan to beat is made here (else it is fast's own call)
+    half = None if time_limit is None else time_limit / 2
+    if own and any_head:  # (its plans go to on_plan as they come)
+        head = _prioritized_or_batches(prepared, half, on_plan)
+    elif own:
+        head = _prioritized_or_none(prepared, half, OPTIMAL_HEAD_DIVISIONS, prepared.lower_bound + 1, on_plan)
+    elif head.plan is not None and on_plan is not None:
+        on_plan(head.plan)
+    to_beat = head.plan.makespan if head.plan is not None else None
+    timings = dict(prepared.timings)
+    engine = "allocation-fd" if fast_downward else "allocation"
+    module = "pickplan.planners.allocation" + (".fast_downward" if fast_downward else "")
+
+    def info(config: str, stats: dict) -> PlannerInfo:
+        return PlannerInfo(engine=engine, config=config, time_s=round(time.perf_counter() - started, 3), stats=stats)
+
+    def better(steps: list[dict]) -> None:
+        on_plan(checked_steps(prepared, steps, info(f"a plan of the allocation searches ({module})", {}), {}))
+
+    if head.plan is None:
+        beat = "no plan"
+    elif own and any_head:
+        beat = f"fast's plan ({head.search.engine})"
+    else:
+        beat = f"{head.search.engine}'s plan"
+    if head.plan is not None and head.plan.optimal:  # as short as the lower bound: nothing to search
+        proof = None
+        config, stats = f"{beat}, as short as the lower bound", {"plan to beat": to_beat}
+    else:
+        limit = time_left(time_limit, started)
+        limit = proof_limit if limit is None else limit if proof_limit is None else min(limit, proof_limit)
+        proof = prove(
+            prepared.task,
+            prepared.divisions,
+            to_beat,
+            limit,
+            request.memory_limit_mb,
+            better if on_plan is not None else None,
+        )
+        unfinished = (
+            f", unfinished after {limit:.3g} s" if proof.out_of_time else "" if proof.proven else ", unfinished"
+        )
+        searched = f"{proof.stats['searched']} of {proof.stats['divisions']} allocations of the parts"
+        if fast_downward:
+            how = "A* on per-arm pattern databases"
+        else:
+            passes = proof.stats["passes"]
+            how = f"breadth first over both arms' states in {passes} pass{'es' * (passes != 1)}"
+        config = f"{beat} to beat, then {how} over {searched} ({module}){unfinished}"
+        stats = proof.stats | {"plan to beat": to_beat}
+    stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # the plan to beat's and the proof's
+    elapsed = time.perf_counter() - started
+    timings["planner_s"] = elapsed
+    if proof is not None and proof.steps is not None:
+        plan = checked_steps(prepared, proof.steps, info(config, stats), timings, proof.proven)
+    elif head.plan is not None:  # already checked: it only gains the proof
+        plan = head.plan.model_copy(
+            update={"optimal": head.plan.optimal or proof.proven, "planner": info(config, stats)}
+        )
+    else:
+        plan = None
+    timed_out = time_limit is not None and elapsed >= time_limit
+    outcome = solved(plan) or (
+        Outcome.UNSOLVABLE if proof.proven else Outcome.TIMEOUT if timed_out else Outcome.NO_PLAN
+    )
+    search = SearchResult(outcome, None, engine, config, elapsed, stats, proof.log if proof else head.search.log)
+    return Solution(outcome, plan, prepared, search, timings)

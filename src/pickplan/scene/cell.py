@@ -1,0 +1,159 @@
+"""The cell file (schema pickplan.cell/1): robots, arms, grid and table of a computed database.
+
+A cell says what `pickplan db build` needs to compute a database from robot
+models: which URDF(s), where each robot stands, which chain is which arm and
+where its tool point is, and the grid of waypoints. The defaults reproduce the
+published YuMi grid (docs/database.md): X 200..600 and Y -450..450
+every 100 mm, travel layers Z = 180, 310, 440, table plane Z = 110.
+
+The collision threshold is not part of the cell: the database stores distances,
+so one database serves every scene's `min_distance_mm`.
+
+A cell is YAML or JSON, or the name of a shipped cell (SHIPPED_CELLS).
+URDF paths are resolved against the cell file's folder; `package:NAME/FILE`
+names a file shipped in pickplan/robots/.
+"""
+
+from __future__ import annotations
+
+import json
+from importlib.resources import files
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from pickplan.errors import InputError
+from pickplan.files import Name, Strict, first_error, parse_mapping
+
+SHIPPED_CELLS = ("yumi", "ur5e_pair", "yumi_fine")
+Vec3 = tuple[float, float, float]
+
+
+class Axis(Strict):
+    """Evenly spaced waypoint coordinates: start, start + step, ... (count values), mm."""
+
+    start: float
+    step: float = Field(gt=0)
+    count: int = Field(ge=1, le=200)
+
+    def values(self) -> list[float]:
+        return [self.start + n * self.step for n in range(self.count)]
+
+
+class GridSpec(Strict):
+    x_mm: Axis = Axis(start=200, step=100, count=5)
+    y_mm: Axis = Axis(start=-450, step=100, count=10)
+    layers_mm: list[float] = Field([180, 310, 440], min_length=1, description="travel layer heights, bottom first")
+    table_z_mm: float = Field(110, description="tool point height when the gripper opens/closes over a part")
+
+    @model_validator(mode="after")
+    def _ascending(self) -> GridSpec:
+        z = self.layers_mm
+        if any(b <= a for a, b in zip(z, z[1:], strict=False)):
+            raise ValueError("layers_mm: layer heights must be strictly ascending")
+        if self.table_z_mm >= z[0]:
+            raise ValueError("table_z_mm: the table plane must lie below the bottom travel layer")
+        return self
+
+
+class ArmSpec(Strict):
+    name: Name = Field(description="the arm's name in scenes and plans")
+    tool_frame: str = Field(
+        description="URDF link or frame at the tool point; the arm's chain runs from the root to it"
+    )
+    controller: Literal["abb", "ur", "none"] = Field("none", description="which robot language runs this arm")
+    home_deg: list[float] | None = Field(
+        None, description="natural posture (chain order, degrees): first IK seed and the posture IK leans toward"
+    )
+
+
+class RobotSpec(Strict):
+    name: Name = Field(description="model name, e.g. abb_yumi; also the prefix of a repeated URDF's names")
+    urdf: str = Field(description="URDF path (relative to the cell file) or package:NAME/FILE")
+    srdf: str | None = Field(None, description="optional SRDF whose disable_collisions pairs are never checked")
+    prefix: str = Field("", description="prepended to every link and joint name, so one URDF can appear twice")
+    base_mm: Vec3 = (0.0, 0.0, 0.0)
+    base_rpy_deg: Vec3 = (0.0, 0.0, 0.0)
+    arms: list[ArmSpec] = Field(min_length=1)
+
+
+class Cell(Strict):
+    schema_: Literal["pickplan.cell/1"] = Field(alias="schema")
+    name: Name
+    robots: list[RobotSpec] = Field(min_length=1)
+    grid: GridSpec = GridSpec()
+    table_top_mm: float = Field(0.0, description="table surface height; every link must stay above it")
+    tool_rpy_deg: Vec3 = Field(
+        (180.0, 0.0, 0.0), description="tool frame orientation at every waypoint (default: z pointing down)"
+    )
+    joint_margin_deg: float = Field(2.0, ge=0, le=30, description="keep every joint this far inside its limits")
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _unique_arms(self) -> Cell:
+        names = [a.name for r in self.robots for a in r.arms]
+        if len(names) < 2:
+            raise ValueError("robots: a cell needs at least two arms")
+        dup = next((n for n in names if names.count(n) > 1), None)
+        if dup:
+            raise ValueError(f"robots: the arm name '{dup}' is used twice")
+        if self.grid.table_z_mm <= self.table_top_mm:
+            raise ValueError("grid.table_z_mm: the tool point at the table plane must be above table_top_mm")
+        return self
+
+    @property
+    def arms(self) -> list[ArmSpec]:
+        return [a for r in self.robots for a in r.arms]
+
+
+class LoadedCell(BaseModel):
+    """A cell and the folder its relative paths are resolved against."""
+
+    cell: Cell
+    base: Path
+    origin: str  # "shipped:NAME" or the file path, for messages
+
+    def resolve(self, reference: str) -> Path:
+        if reference.startswith("package:"):
+            return Path(str(files("pickplan.robots").joinpath(reference.removeprefix("package:"))))
+        return self.base / reference
+
+
+def load_cell(where: str | Path | Cell, base: Path | None = None) -> LoadedCell:
+    """A cell from a shipped name (`yumi`), a YAML/JSON file, or a Cell (inline in a scene)."""
+    if isinstance(where, Cell):
+        return LoadedCell(cell=where, base=base or Path.cwd(), origin="database.cell")
+    if isinstance(where, str) and where in SHIPPED_CELLS:
+        path = Path(str(files("pickplan.robots").joinpath(f"{where}.cell.yaml")))
+        return LoadedCell(
+            cell=_validate(parse_mapping(path, path.read_text()), str(path)),
+            base=path.parent,
+            origin=f"shipped:{where}",
+        )
+    path = Path(where) if base is None else base / where
+    if not path.is_file():
+        shipped = ", ".join(SHIPPED_CELLS)
+        raise InputError(f"{where}: no such cell file (and not a shipped cell: {shipped})")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read cell file ({exc})") from None
+    return LoadedCell(
+        cell=_validate(parse_mapping(path, text), str(path)), base=path.resolve().parent, origin=str(path)
+    )
+
+
+def _validate(data: dict, where: str) -> Cell:
+    try:
+        return Cell.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(f"{where}: {first_error(exc)}") from None
+
+
+def cell_json_schema() -> dict:
+    return Cell.model_json_schema(by_alias=True)
+
+
+def canonical_json(cell: Cell) -> str:
+    return json.dumps(cell.model_dump(mode="json", by_alias=True), sort_keys=True)

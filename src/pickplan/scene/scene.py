@@ -1,0 +1,140 @@
+"""The scene file (schema pickplan.scene/1): the cell, its database and today's parts.
+
+A scene is YAML or JSON. Relative database paths are resolved against the
+scene file's folder. Loading never touches the database files; that is the
+database module's job.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
+
+from pickplan.errors import InputError
+from pickplan.files import Name, Strict, first_error, parse_mapping
+from pickplan.scene.cell import SHIPPED_CELLS, Cell
+
+SCENE_SCHEMA = "pickplan.scene/1"
+
+Point2 = tuple[float, float]
+Point3 = tuple[float, float, float]
+
+
+class PublishedDatabase(Strict):
+    """The published RobotStudio YuMi database, shipped with pickplan (see docs/database.md)."""
+
+    kind: Literal["published"]
+
+
+class SeedCsvDatabase(Strict):
+    """Two CSV files in the published RobotStudio layout (see docs/database.md)."""
+
+    kind: Literal["seed-csv"]
+    joints: Path = Field(description="db_joint_cfg.csv: reachability and joint angles per waypoint")
+    collision: Path = Field(description="db_collision.csv: minimum arm-arm distance per waypoint pair")
+
+
+class ComputedDatabase(Strict):
+    """Computed from robot models (pickplan db build): built once, then loaded from the cache."""
+
+    kind: Literal["computed"]
+    # A mapping is a cell, anything else a name or path: so an inline cell's errors name its own fields.
+    cell: Annotated[
+        Annotated[str, Tag("reference")] | Annotated[Cell, Tag("cell")],
+        Discriminator(lambda v: "cell" if isinstance(v, (dict, Cell)) else "reference"),
+    ] = Field("yumi", description=f"a shipped cell ({', '.join(SHIPPED_CELLS)}), a cell file, or the cell itself")
+
+
+class FileDatabase(Strict):
+    """A database file written by `pickplan db build` (.npz)."""
+
+    kind: Literal["file"]
+    path: Path
+
+
+class Arm(Strict):
+    name: Name = Field(description="for the published and seed-csv databases: 'right' or 'left' (the CSV column block)")
+    start_mm: Point3 = Field(description="start waypoint in the database frame, mm")
+
+
+class Piece(Strict):
+    name: Name
+    pick_mm: Point2 = Field(description="where the part lies now (X, Y on the table), mm")
+    place_mm: Point2 = Field(description="where it must go (X, Y on the table), mm")
+
+
+class Scene(Strict):
+    """Everything one solve needs. Field names are part of the file format."""
+
+    schema_: Literal["pickplan.scene/1"] = Field(alias="schema")
+    database: PublishedDatabase | SeedCsvDatabase | ComputedDatabase | FileDatabase = Field(discriminator="kind")
+    min_distance_mm: float = Field(50.0, ge=0, description="waypoint pairs closer than this collide")
+    mode: int = Field(ge=1, le=4, description="navigation mode 1..4")
+    layers: int | None = Field(
+        None, ge=1, description="travel layers used, from the bottom; default 1 for modes 1-2, all for 3-4"
+    )
+    swaps: Literal["forbid", "allow"] = "forbid"
+    step_duration_s: float = Field(0.5, gt=0, le=3600)
+    strict_table_reach: bool = Field(
+        False, description="refuse (instead of warn) a pick/drop where the table point below is unreachable"
+    )
+    arms: list[Arm] = Field(min_length=2)
+    pieces: list[Piece] = Field(min_length=1)
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> Scene:
+        seen: set[str] = set()  # arms and parts share one namespace (they become PDDL objects)
+        for what, items in (("arms", self.arms), ("pieces", self.pieces)):
+            for i, item in enumerate(items):
+                if item.name in seen:
+                    raise ValueError(f"{what}[{i}].name: the name '{item.name}' is already used")
+                seen.add(item.name)
+        if self.mode <= 2 and self.layers not in (None, 1):
+            raise ValueError(f"layers: mode {self.mode} moves in the bottom layer only, so layers must be 1")
+        return self
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file; database paths come back absolute."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read scene file ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a UTF-8 text file") from None
+    data = parse_mapping(path, text)
+    try:
+        scene = Scene.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(f"{path}: {first_error(exc)}") from None
+    return scene.model_copy(update={"database": _resolved(scene.database, path.resolve().parent)})
+
+
+def _resolved(db, base: Path):
+    """The database spec with every relative path made absolute against the scene's folder."""
+    if db.kind == "published":
+        return db
+    if db.kind == "seed-csv":
+        return db.model_copy(update={"joints": base / db.joints, "collision": base / db.collision})
+    if db.kind == "file":
+        return db.model_copy(update={"path": base / db.path})
+    if isinstance(db.cell, str):
+        return db if db.cell in SHIPPED_CELLS else db.model_copy(update={"cell": str(base / db.cell)})
+    robots = [
+        r.model_copy(update={"urdf": _absolute(r.urdf, base), "srdf": r.srdf and _absolute(r.srdf, base)})
+        for r in db.cell.robots
+    ]
+    return db.model_copy(update={"cell": db.cell.model_copy(update={"robots": robots})})
+
+
+def _absolute(reference: str, base: Path) -> str:
+    return reference if reference.startswith("package:") else str(base / reference)
+
+
+def scene_json_schema() -> dict:
+    return Scene.model_json_schema(by_alias=True)

@@ -1,0 +1,283 @@
+"""The planning task: a scene resolved against its database.
+
+This is the planner-independent model every encoding renders: which cells each
+arm may occupy, which moves the navigation mode allows, which waypoint pairs
+are collision-free, where each part starts and ends. Everything that makes a
+task unsolvable on its face (a part no single arm can carry, an arm starting in
+collision) is rejected here, naming the field, before any planner runs.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from pickplan.database.model import Database, Grid
+from pickplan.errors import InputError
+from pickplan.scene.scene import Scene
+from pickplan.task.step_model import MOVES_BY_MODE
+
+Cell = tuple[int, int, int]
+
+
+@dataclass(frozen=True)
+class TaskArm:
+    name: str
+    start: Cell
+    usable: np.ndarray  # bool [n_cells] flat: reachable and inside the travel layers used
+    grip: np.ndarray  # bool [n_cells] flat: may pick/drop at the table below (bottom layer only)
+
+
+@dataclass(frozen=True)
+class TaskPiece:
+    name: str
+    pick: Cell  # bottom-layer waypoint above the part
+    place: Cell
+    carriers: tuple[str, ...]  # arms that can do both the pick and the drop
+
+    @property
+    def delivered_at_start(self) -> bool:
+        return self.pick == self.place
+
+
+@dataclass(frozen=True)
+class Task:
+    scene: Scene
+    database: Database
+    layers: int
+    arms: tuple[TaskArm, ...]
+    pieces: tuple[TaskPiece, ...]
+    moves: np.ndarray  # int [n_moves, 2]: directed (from, to) flat cells the mode allows
+    # (index a, index b) for a < b -> bool [n_cells, n_cells], arm a on rows:
+    clear: dict[tuple[int, int], np.ndarray]  # collision-free, and no swap through it possible
+    clear_unless_swap: dict[tuple[int, int], np.ndarray]  # collision-free, but a swap could end here
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def grid(self) -> Grid:
+        return self.database.grid
+
+    @property
+    def mode(self) -> int:
+        return self.scene.mode
+
+    @property
+    def pending(self) -> tuple[TaskPiece, ...]:
+        """The parts still to deliver (those not already at their place)."""
+        return tuple(p for p in self.pieces if not p.delivered_at_start)
+
+    def arm_pairs(self):
+        return itertools.combinations(range(len(self.arms)), 2)
+
+    def free(self, a: int, b: int) -> np.ndarray:
+        """bool [n_cells, n_cells]: arm a at row, arm b at column do not collide."""
+        return self.clear[(a, b)] | self.clear_unless_swap[(a, b)]
+
+    def swap_guards(self) -> list[tuple[int, int, np.ndarray]]:
+        """Two arms: the first arm's moves (from, to) that could be half of a swap, each with where the second
+        arm may go when it stands at `to` (it must leave, but not toward `from`): the joint encoding's guard."""
+        first, second = self.arms
+        free = self.free(0, 1)
+        second_moves = arm_moves(self.moves, second)
+        guards = []
+        for to, frm in zip(*np.nonzero(self.clear_unless_swap[(0, 1)])):
+            away = second_moves[second_moves[:, 0] == to, 1]
+            away = away[(away != frm) & free[to, away]]
+            guards.append((int(frm), int(to), away))
+        return guards
+
+    def initially_vacant_targets(self) -> list[Cell]:
+        """Target waypoints where nothing lies at the start (a drop needs its target vacant;
+        a target where another part lies becomes vacant when that part's pick ends)."""
+        lying = {p.pick for p in self.pending}
+        return sorted({p.place for p in self.pending if p.place not in lying})
+
+    def used_cells(self) -> np.ndarray:
+        """Flat cells at least one arm may occupy, ascending."""
+        return np.flatnonzero(np.any([a.usable for a in self.arms], axis=0))
+
+
+def build_task(scene: Scene, db: Database) -> Task:
+    grid = db.grid
+    layers = scene.layers or (1 if scene.mode <= 2 else grid.shape[2])
+    if layers > grid.shape[2]:
+        raise InputError(f"layers: {layers} travel layers asked for, the database has {grid.shape[2]}")
+    in_layers = np.zeros(grid.shape, bool)
+    in_layers[:, :, :layers] = True
+    warnings: list[str] = []
+
+    arms = []
+    for n, spec in enumerate(scene.arms):
+        if spec.name not in db.arms:
+            raise InputError(f"arms[{n}].name: '{spec.name}' is not in the database (it has {', '.join(db.arms)})")
+        data = db.arms[spec.name]
+        start = grid.snap_xyz(spec.start_mm)
+        where = f"arms[{n}].start_mm"
+        if start is None:
+            raise InputError(f"{where}: {list(spec.start_mm)} is not within half a cell of a travel waypoint")
+        if start[2] >= layers:
+            raise InputError(f"{where}: {list(spec.start_mm)} is in travel layer {start[2] + 1}; layers: {layers}")
+        if not data.reach[start]:
+            raise InputError(f"{where}: arm {spec.name} cannot reach its start {list(grid.cell_mm(start))}")
+        usable = (data.reach & in_layers).ravel()
+        table_ok = data.table_reach | (not scene.strict_table_reach)
+        grip = np.zeros(grid.shape, bool)
+        grip[:, :, 0] = data.reach[:, :, 0] & table_ok
+        arms.append(TaskArm(spec.name, start, usable, grip.ravel()))
+
+    clear, risky = {}, {}
+    moves = _moves(grid, scene.mode, np.any([a.usable for a in arms], axis=0))
+    adjacent = np.zeros((grid.n_cells, grid.n_cells), bool)
+    adjacent[moves[:, 0], moves[:, 1]] = True
+    for a, b in itertools.combinations(range(len(arms)), 2):
+        dist = db.distance(arms[a].name, arms[b].name)
+        # 0 means "touching or unknown" in the published database: never free.
+        free = (dist >= scene.min_distance_mm) & (dist > 0)
+        free &= np.outer(arms[a].usable, arms[b].usable)
+        np.fill_diagonal(free, False)  # two grippers never share a waypoint
+        # A swap (a: wb -> wa while b: wa -> wb) ends in a free pair that was also
+        # free at the start of the step, across one allowed move.
+        swap = free & free.T & adjacent if scene.swaps == "forbid" else np.zeros_like(free)
+        clear[(a, b)] = free & ~swap
+        risky[(a, b)] = swap
+        sa, sb = grid.flat(arms[a].start), grid.flat(arms[b].start)
+        if not free[sa, sb]:
+            raise InputError(
+                f"arms: {arms[a].name} and {arms[b].name} start in collision "
+                f"(distance {dist[sa, sb]:g} mm, min_distance_mm {scene.min_distance_mm:g})"
+            )
+
+    components = [move_distances(grid, moves, arm, grid.flat(arm.start)) < np.inf for arm in arms]
+    pieces = []
+    picks: dict[Cell, str] = {}
+    places: dict[Cell, str] = {}
+    for n, spec in enumerate(scene.pieces):
+        cells = []
+        for field_name in ("pick_mm", "place_mm"):
+            xy = getattr(spec, field_name)
+            ij = grid.snap_xy(xy)
+            if ij is None:
+                raise InputError(
+                    f"pieces[{n}].{field_name}: {list(xy)} is off the grid (more than half a cell from any waypoint)"
+                )
+            cells.append((ij[0], ij[1], 0))
+        pick, place = cells
+        for cell, seen, what in ((pick, picks, "pick"), (place, places, "place")):
+            if cell in seen:
+                raise InputError(
+                    f"pieces[{n}].{what}_mm: {spec.name} has the same {what} waypoint as {seen[cell]} "
+                    f"{list(grid.cell_mm(cell)[:2])}"
+                )
+            seen[cell] = spec.name
+        if pick == place:
+            warnings.append(f"piece {spec.name} already lies at its target; nothing to do for it")
+            pieces.append(TaskPiece(spec.name, pick, place, ()))
+            continue
+        fp, fq = grid.flat(pick), grid.flat(place)
+        can_pick = [a.name for a, comp in zip(arms, components) if a.grip[fp] and comp[fp]]
+        can_place = [a.name for a, comp in zip(arms, components) if a.grip[fq] and comp[fq]]
+        carriers = tuple(name for name in can_pick if name in can_place)
+        if not can_pick or not can_place:
+            what, xy = ("pick", spec.pick_mm) if not can_pick else ("place", spec.place_mm)
+            raise InputError(
+                f"pieces[{n}].{what}_mm: no arm can {what} {spec.name} at {list(xy)} (the waypoint above or the "
+                f"table point below is unreachable, or not connected to the arm's start in mode {scene.mode})"
+            )
+        if not carriers:
+            raise InputError(
+                f"pieces[{n}]: no single arm reaches both the pick {list(spec.pick_mm)} and the place "
+                f"{list(spec.place_mm)} of {spec.name} (picked by {', '.join(can_pick)}, placed by "
+                f"{', '.join(can_place)}); handing a part over between arms is not supported yet"
+            )
+        for cell in (pick, place):
+            for arm_spec in scene.arms:
+                data = db.arms[arm_spec.name]
+                if arm_spec.name in carriers and not data.table_reach[cell[:2]]:
+                    warnings.append(
+                        f"piece {spec.name}: the table point below {list(grid.cell_mm(cell)[:2])} is unreachable "
+                        f"for arm {arm_spec.name} in the database; allowed (strict_table_reach: false)"
+                    )
+        pieces.append(TaskPiece(spec.name, pick, place, carriers))
+
+    return Task(scene, db, layers, tuple(arms), tuple(pieces), moves, clear, risky, tuple(warnings))
+
+
+def _moves(grid: Grid, mode: int, usable: np.ndarray) -> np.ndarray:
+    """All directed one-step moves of the mode between usable cells, sorted."""
+    usable = usable.reshape(grid.shape)
+    cells = np.argwhere(usable)  # [n, 3]
+    shape = np.array(grid.shape)
+    pairs = []
+    for delta in MOVES_BY_MODE[mode]:
+        dest = cells + np.array(delta)
+        inside = np.all((dest >= 0) & (dest < shape), axis=1)
+        src, dest = cells[inside], dest[inside]
+        ok = usable[tuple(dest.T)]
+        pairs.append(
+            np.stack(
+                [
+                    np.ravel_multi_index(tuple(src[ok].T), grid.shape),
+                    np.ravel_multi_index(tuple(dest[ok].T), grid.shape),
+                ],
+                axis=1,
+            )
+        )
+    moves = np.concatenate(pairs) if pairs else np.zeros((0, 2), int)
+    return moves[np.lexsort((moves[:, 1], moves[:, 0]))]
+
+
+def arms_reversed(task: Task) -> Task:
+    """The same task with the two arms in the other order (the joint encoding's first arm
+    acts first in each step, and the SAS task can tie only the second to a tour)."""
+    assert len(task.arms) == 2, "two arms"
+    return replace(
+        task,
+        arms=task.arms[::-1],
+        clear={(0, 1): task.clear[(0, 1)].T},
+        clear_unless_swap={(0, 1): task.clear_unless_swap[(0, 1)].T},
+    )
+
+
+def arm_moves(moves: np.ndarray, arm: TaskArm) -> np.ndarray:
+    """The mode's moves that start and end at waypoints this arm may occupy."""
+    return moves[arm.usable[moves[:, 0]] & arm.usable[moves[:, 1]]]
+
+
+def move_distances(grid: Grid, moves: np.ndarray, arm: TaskArm, sources) -> np.ndarray:
+    """Moves from each source cell to every cell within the arm's reachable grid, ignoring
+    the other arms (inf where it cannot get): a row per source, or one array for a single
+    source. Breadth-first from all sources at once, one matrix product per move."""
+    rows = np.atleast_1d(np.asarray(sources, dtype=np.intp))
+    step = np.zeros((grid.n_cells, grid.n_cells), np.float32)
+    arm_step = arm_moves(moves, arm)
+    step[arm_step[:, 0], arm_step[:, 1]] = 1
+    dist = np.full((len(rows), grid.n_cells), np.inf)
+    frontier = np.zeros(dist.shape, bool)
+    frontier[np.arange(len(rows)), rows] = True
+    reached = frontier.copy()
+    moved = 0
+    while frontier.any():
+        dist[frontier] = moved
+        frontier = (frontier.astype(np.float32) @ step > 0) & ~reached
+        reached |= frontier
+        moved += 1
+    return dist[0] if np.ndim(sources) == 0 else dist
+
+
+def move_path(grid: Grid, moves: np.ndarray, arm: TaskArm, source: int, target: int) -> list[int]:
+    """The flat cells one least-moves way from source to target visits after the source
+    (move_distances' grid; [] if they are the same), traced back from the target: each
+    cell's predecessor the lowest-numbered cell one move nearer the source from which a
+    move leads to it. Raises ValueError if the arm cannot get there."""
+    from_source = move_distances(grid, moves, arm, source)
+    if not np.isfinite(from_source[target]):
+        raise ValueError(f"arm {arm.name} cannot move from cell {source} to cell {target}")
+    steps = arm_moves(moves, arm)
+    path, here = [], target
+    while here != source:
+        path.append(here)
+        before = steps[steps[:, 1] == here, 0]
+        here = int(before[from_source[before] == from_source[here] - 1].min())
+    return path[::-1]
