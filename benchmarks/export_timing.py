@@ -30,7 +30,7 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for parts in args.parts:
         for mode in args.modes:
-            scene = base.model_copy(update={"mode": mode, "pieces": base.pieces[:parts]})
+            scene = base.model_copy(update={"mode": mode, "pieces": base.parts[:parts]})
             plan = pickplan.solve(scene).plan
             start = time.perf_counter()
             _, motion = render_export(plan, "rapid", timing="limits")

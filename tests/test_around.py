@@ -53,7 +53,7 @@ def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_ano
     tours = tours_of_the_first_division(prepared)
     planned, result = reference_around(task, 0, tours[0], 120, None)
     assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY  # the real planner, order free
-    by_name = {p.name: p for p in task.pieces}
+    by_name = {p.name: p for p in task.parts}
     a_stars_order = [by_name[s["left"][2]] for s in planned if s["left"][:2] == ("pick", 1)]
     swept = around_in_order(task, 0, tours[0], a_stars_order)
     alone = around_in_order(task, 0, tours[0], prioritized._order(task, tours[1]))
@@ -62,7 +62,7 @@ def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_ano
     for steps in (swept, alone, best):
         plan = checked(prepared, steps)
         right = [frame.arms["right"] for frame in plan.frames[1:]]
-        assert [(f.action, f.piece) for f in right if f.action != "stay"] == [
+        assert [(f.action, f.part) for f in right if f.action != "stay"] == [
             (k, p) for k, _, p, _ in tours[0]
         ]  # the leader follows its tour, with waits
     assert around_in_order(task, 0, tours[0], a_stars_order, shorter_than=41) is None  # none shorter
@@ -76,7 +76,7 @@ def test_in_any_order_the_search_gives_a_stars_makespan_around_every_tour(tmp_pa
     task = prepared.task
     compared = 0
     for division in candidate_divisions(task, 3, prepared.divisions):
-        parts = [[p for p in task.pieces if division.arm_of[p.name] == n] for n in (0, 1)]
+        parts = [[p for p in task.parts if division.arm_of[p.name] == n] for n in (0, 1)]
         tours = [prioritized._tour(task, n, [p.name for p in parts[n]]) for n in (0, 1)]
         for leader in (0, 1):
             planned, result = reference_around(task, leader, tours[leader], 120, None)
@@ -98,7 +98,7 @@ def test_the_searches_stop_at_a_bound_that_falls_meanwhile_and_at_their_deadline
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
     task = prepared.task
     tours = tours_of_the_first_division(prepared)
-    pieces = [p for p in task.pieces if p.name in {s[2] for s in tours[1] if s[2]}]
+    pieces = [p for p in task.parts if p.name in {s[2] for s in tours[1] if s[2]}]
     asked = []
 
     def falling():  # another division's plan of 30 steps arrives after the tenth frame
@@ -161,13 +161,13 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
             return next(
                 f.t
                 for f in plan.frames
-                if (f.arms[arm].action, f.arms[arm].piece, f.arms[arm].phase) == (kind, piece, phase)
+                if (f.arms[arm].action, f.arms[arm].part, f.arms[arm].phase) == (kind, piece, phase)
             )
 
         assert end_of("right", "drop", "a", 1) > end_of("left", "pick", "b", 3)
         assert end_of("left", "drop", "b", 1) > end_of("right", "pick", "c", 3)
     # the left arm with b and c: b's drop onto c, which it picks only later, is no plan
-    by_name = {p.name: p for p in task.pieces}
+    by_name = {p.name: p for p in task.parts}
     a_alone = prioritized._tour(task, 0, ["a"])
     assert around_in_order(task, 0, a_alone, [by_name["b"], by_name["c"]]) is None
     c_first = around_in_order(task, 0, a_alone, [by_name["c"], by_name["b"]])

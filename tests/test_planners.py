@@ -383,7 +383,7 @@ def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):
             (
                 d,
                 *(
-                    ArmStates(task, arm, [p for p, a in zip(divisions.pieces, divisions.arm_of[d]) if a == arm])
+                    ArmStates(task, arm, [p for p, a in zip(divisions.parts, divisions.arm_of[d]) if a == arm])
                     for arm in (0, 1)
                 ),
             )
@@ -510,7 +510,7 @@ def alone(task, arm: int, parts: list[str]):
     return replace(
         task,
         arms=tuple(arms),
-        pieces=tuple(p for p in task.pieces if p.name in parts),
+        parts=tuple(p for p in task.parts if p.name in parts),
         moves=task.moves[used[task.moves[:, 0]] & used[task.moves[:, 1]]],
         clear={(0, 1): np.outer(arms[0].usable, arms[1].usable)},
         clear_unless_swap={(0, 1): np.zeros((len(used), len(used)), bool)},
@@ -535,11 +535,11 @@ def test_splits_tours_are_each_arms_least_tour_alone(tmp_path, seed_db, which):
     else:  # c's place is a's pick
         path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     task = pickplan.prepare(path).task
-    pieces = {p.name: p for p in task.pieces}
+    pieces = {p.name: p for p in task.parts}
     checked = 0
     for arm, spec in enumerate(task.arms):
         moves = {tuple(m) for m in arm_moves(task.moves, spec).tolist()}
-        carried = [p.name for p in task.pieces if spec.name in p.carriers]
+        carried = [p.name for p in task.parts if spec.name in p.carriers]
         for size in range(1, len(carried) + 1):
             for parts in itertools.combinations(carried, size):
                 steps = _tour(task, arm, list(parts))

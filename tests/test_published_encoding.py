@@ -84,7 +84,7 @@ def test_through_up_and_plan_decoded(tmp_path):
     assert "stay_stay" not in names
     plan = solution.plan
     phases = [
-        (f.arms[arm].action, f.arms[arm].phase, f.arms[arm].piece) for f in plan.frames for arm in ("right", "left")
+        (f.arms[arm].action, f.arms[arm].phase, f.arms[arm].part) for f in plan.frames for arm in ("right", "left")
     ]
     for piece in ("a", "b"):
         for action in ("pick", "drop"):

@@ -37,7 +37,7 @@ def test_optimal_plan_per_mode(optimal_by_mode, mode):
     pickplan.check(pickplan.Plan.model_validate_json(plan.to_json()), scene, pickplan.load_database(scene.database))
     # every part picked and dropped, with three phases each
     for piece in ("p1", "p2"):
-        phases = [(f.arms[a].action, f.arms[a].phase) for f in plan.frames for a in f.arms if f.arms[a].piece == piece]
+        phases = [(f.arms[a].action, f.arms[a].phase) for f in plan.frames for a in f.arms if f.arms[a].part == piece]
         assert phases == [("pick", 1), ("pick", 2), ("pick", 3), ("drop", 1), ("drop", 2), ("drop", 3)]
 
 

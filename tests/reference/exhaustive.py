@@ -39,8 +39,8 @@ def optimal_makespan(scene, db, max_states=3_000_000):
     arms = [a.name for a in scene.arms]
     reach = {a: db.arms[a].reach for a in arms}
     grip = {a: db.arms[a].reach[:, :, 0] & (db.arms[a].table_reach | (not scene.strict_table_reach)) for a in arms}
-    source = [(snap(p.pick_mm[0], grid.xs_mm), snap(p.pick_mm[1], grid.ys_mm), 0) for p in scene.pieces]
-    target = [(snap(p.place_mm[0], grid.xs_mm), snap(p.place_mm[1], grid.ys_mm), 0) for p in scene.pieces]
+    source = [(snap(p.pick_mm[0], grid.xs_mm), snap(p.pick_mm[1], grid.ys_mm), 0) for p in scene.parts]
+    target = [(snap(p.place_mm[0], grid.xs_mm), snap(p.place_mm[1], grid.ys_mm), 0) for p in scene.parts]
 
     def free(a, ca, b, cb):
         d = db.distance(a, b)[grid.flat(ca), grid.flat(cb)]

@@ -33,7 +33,7 @@ import numpy as np
 import pinocchio as pin
 from tqdm import tqdm
 
-from pickplan.database.kinematics import ArmModel, load_arms
+from pickplan.database.kinematics import ArmChain, load_arms
 from pickplan.database.model import ArmData, Database, Grid
 from pickplan.errors import InputError
 from pickplan.scene.cell import LoadedCell
@@ -122,7 +122,7 @@ def build_database(loaded: LoadedCell, progress: bool = False) -> tuple[Database
     return Database(grid=grid, arms=data, distances=distances, source=f"computed:{loaded.origin}"), report
 
 
-def _solve_grid(arm: ArmModel, points: np.ndarray, rotation: np.ndarray, margin: float, bar) -> tuple:
+def _solve_grid(arm: ArmChain, points: np.ndarray, rotation: np.ndarray, margin: float, bar) -> tuple:
     shape = points.shape[:3]
     lower, upper = arm.lower + margin, arm.upper - margin
     reach = np.zeros(shape, bool)
@@ -231,7 +231,7 @@ def _shifted(offset: int, size: int) -> tuple[slice, slice]:
     )
 
 
-def _pair_distances(arm_a: ArmModel, data_a: ArmData, arm_b: ArmModel, data_b: ArmData, bar) -> np.ndarray:
+def _pair_distances(arm_a: ArmChain, data_a: ArmData, arm_b: ArmChain, data_b: ArmData, bar) -> np.ndarray:
     """[n_cells, n_cells] minimum distance in mm between the two arms' moving link shapes."""
     shapes_a = _with_bounds([arm_a.geom.geometryObjects[g].geometry for g in arm_a.moving])
     shapes_b = _with_bounds([arm_b.geom.geometryObjects[g].geometry for g in arm_b.moving])
@@ -265,7 +265,7 @@ def _pair_distances(arm_a: ArmModel, data_a: ArmData, arm_b: ArmModel, data_b: A
     return dist
 
 
-def _posed(arm: ArmModel, data: ArmData, shapes) -> tuple[np.ndarray, list, np.ndarray]:
+def _posed(arm: ArmChain, data: ArmData, shapes) -> tuple[np.ndarray, list, np.ndarray]:
     cells = np.flatnonzero(data.reach.ravel())
     qs = data.q.reshape(-1, data.q.shape[-1])[cells]
     poses = [arm.placements(q) for q in qs]

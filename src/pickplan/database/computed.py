@@ -1,4 +1,5 @@
-"""A cell's computed database: the shipped or cached file while it is up to date with the cell, its robot models and the builder; else built anew (pickplan.database.build) and cached."""
+"""A cell's computed database: the shipped or cached file while it is up to date with the cell, its
+robot models and the builder; else built anew (pickplan.database.build) and cached."""
 
 from __future__ import annotations
 

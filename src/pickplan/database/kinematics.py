@@ -10,7 +10,7 @@ Each arm is a reduced model holding only its own chain (root to tool frame),
 the other joints locked at their home posture. Its geometry objects are split
 into the arm's own moving links, the static environment (anything fixed to the
 world: torso, bases, table) and other arms' links (ignored here: arm-arm
-distances are the database's pair table, see dbbuild).
+distances are the database's pair table, see pickplan.database.build).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ _TABLE_SIZE_M = (4.0, 4.0, 0.1)
 
 
 @dataclass
-class ArmModel:
+class ArmChain:
     name: str
     robot: str  # the robot's model name (RobotSpec.name)
     controller: str
@@ -113,8 +113,8 @@ def _limit_step(step: np.ndarray, largest: float = 0.3) -> np.ndarray:
     return step if size <= largest else step * (largest / size)
 
 
-def load_arms(loaded: LoadedCell) -> dict[str, ArmModel]:
-    """Build the cell's Pinocchio/coal model and one ArmModel per arm, in cell order."""
+def load_arms(loaded: LoadedCell) -> dict[str, ArmChain]:
+    """Build the cell's Pinocchio/coal model and one ArmChain per arm, in cell order."""
     cell = loaded.cell
     model, geom = pin.Model(), pin.GeometryModel()
     disabled: set[frozenset[str]] = set()
@@ -155,10 +155,10 @@ def load_arms(loaded: LoadedCell) -> dict[str, ArmModel]:
 
     reference = _home_configuration(loaded, model, owner, chains)
     _check_robots_apart(loaded, model, geom, robot_of_object, reference)
-    return {name: _arm_model(loaded, model, geom, reference, chains, name, owner[name], disabled) for name in owner}
+    return {name: _arm_chain(loaded, model, geom, reference, chains, name, owner[name], disabled) for name in owner}
 
 
-def _arm_model(loaded, model, geom, reference, chains, name, owner, disabled) -> ArmModel:
+def _arm_chain(loaded, model, geom, reference, chains, name, owner, disabled) -> ArmChain:
     robot_name, spec = owner
     chain = chains[name]
     locked = [j for j in range(1, model.njoints) if j not in chain]
@@ -185,7 +185,7 @@ def _arm_model(loaded, model, geom, reference, chains, name, owner, disabled) ->
     for a, b in pairs:
         reduced_geom.addCollisionPair(pin.CollisionPair(a, b))
     idx = [model.joints[j].idx_q for j in chain]
-    return ArmModel(
+    return ArmChain(
         name=name,
         robot=robot_name,
         controller=spec.controller,

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pickplan.encodings.pddl import arm_decisions, parse_waypoint
 from pickplan.errors import PickplanError
-from pickplan.plan.model import Plan, PlannerInfo, plan_from_steps
 from pickplan.task.step_model import KINDS
 from pickplan.task.task import Task
 
@@ -16,7 +15,7 @@ class DecodeError(PickplanError):
 
 
 def steps_from_actions(task: Task, encoding: str, actions: list[str]):
-    """Group ground actions into steps: per arm (action, phase, piece, waypoint after the step)."""
+    """Group ground actions into steps: per arm (action, phase, part, waypoint after the step)."""
     arm_names = [a.name for a in task.arms]
     steps: list[dict] = []
     for text in actions:
@@ -26,15 +25,9 @@ def steps_from_actions(task: Task, encoding: str, actions: list[str]):
                 steps.append({})
             if not steps or arm in steps[-1]:
                 raise DecodeError(f"plan does not follow the step structure at '{text}'")
-            piece = args[0] if kind in ("pick", "drop") else None
-            steps[-1][arm] = (kind, phase, piece, parse_waypoint(args[-1]))
+            part = args[0] if kind in ("pick", "drop") else None
+            steps[-1][arm] = (kind, phase, part, parse_waypoint(args[-1]))
     if steps and len(steps[-1]) != len(arm_names):
         raise DecodeError("plan ends in the middle of a step")
     # An all-stay step changes nothing and is not a step of the model.
     return [s for s in steps if any(kind != "stay" for kind, *_ in s.values())]
-
-
-def decode(
-    task: Task, encoding: str, actions: list[str], optimal: bool, planner: PlannerInfo, lower_bound: int
-) -> Plan:
-    return plan_from_steps(task, steps_from_actions(task, encoding, actions), optimal, planner, lower_bound)

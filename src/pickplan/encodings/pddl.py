@@ -96,7 +96,7 @@ def choose_encoding(task: Task, encoding: str = "auto") -> str:
 
 def render(task: Task, encoding: str = "auto") -> PddlFiles:
     encoding = choose_encoding(task, encoding)
-    for what, names in (("arms", [a.name for a in task.arms]), ("pieces", [p.name for p in task.pieces])):
+    for what, names in (("arms", [a.name for a in task.arms]), ("pieces", [p.name for p in task.parts])):
         for n, name in enumerate(names):
             if name in _RESERVED:
                 raise InputError(f"{what}[{n}].name: '{name}' is a reserved PDDL word; choose another name")
@@ -267,14 +267,14 @@ def _published_context(task: Task) -> dict:
     rows, cols = np.nonzero(both & ~free)
     collisions = [f"(collision {a} {b} {pa} {pb})" for pa, pb in zip(positions[rows], positions[cols])]
 
-    parts, goal_parts = [], []
-    for p in task.pieces:
+    part_facts, goal_parts = [], []
+    for p in task.parts:
         status = "placed" if p.delivered_at_start else "lying"
         facts = (
             f"(status {p.name} {status}) (source {p.name} x{p.pick[0]} y{p.pick[1]}) "
             f"(target {p.name} x{p.place[0]} y{p.place[1]})"
         )
-        parts.append(
+        part_facts.append(
             {
                 "facts": facts,
                 "pick_mm": _fmt_mm(grid.cell_mm(p.pick)[:2]),
@@ -305,7 +305,7 @@ def _published_context(task: Task) -> dict:
         "arm_starts": [
             {"arm": t.name, "position": position(t.start), "mm": _fmt_mm(grid.cell_mm(t.start))} for t in task.arms
         ],
-        "part_facts": parts,
+        "part_facts": part_facts,
         "vacant": [f"(vacant x{c[0]} y{c[1]})" for c in task.initially_vacant_targets()],
         "goal_parts": goal_parts,
         "unreachable": unreachable,
@@ -333,7 +333,7 @@ def _header_context(task: Task) -> dict:
         "min_distance_mm": f"{task.scene.min_distance_mm:g}",
         "swaps": task.scene.swaps,
         "arms": [a.name for a in task.arms],
-        "parts": [p.name for p in task.pieces],
+        "parts": [p.name for p in task.parts],
     }
 
 
@@ -381,7 +381,7 @@ def _problem_context(task: Task, with_cycle: bool) -> dict:
             )
 
     part_facts, goal_parts = [], []
-    for p in task.pieces:
+    for p in task.parts:
         pick_mm = _fmt_mm(grid.cell_mm(p.pick)[:2])
         place_mm = _fmt_mm(grid.cell_mm(p.place)[:2])
         if p.delivered_at_start:

@@ -17,8 +17,9 @@ facts, and facts that others imply folded into them:
                     (ready arm) is stage none, and the part is implied: the arm stays at
                     the part's pick waypoint while picking (picks are distinct) and holds
                     it while dropping. Two variables fewer per arm and a 5-valued stage
-                    instead of 1 + 4 x parts values (SymK's times moved both ways with
-                    it, 3x either way: the variable order; docs/benchmarks.md).
+                    instead of 1 + 4 x parts values (SymK's time on one task swings about
+                    3x either way with the variable order, which such choices change:
+                    docs/performance.md).
     lying[part], delivered[part], vacant[target waypoint]   yes | no
     into            none | from w               (next-into first w' w): only when a swap is possible
     column, pillar  the first arm's X column and (X, Y) pillar (redundant with its pos; see
@@ -152,18 +153,18 @@ def joint_sas(
       per state.
     `follow`, if given, ties the second arm to those steps, in order, with waits where it
     may wait (not between the phases of a pick or drop): its position variable becomes the
-    number of steps done, and the first arm plans around it (pickplan.split.reference_around:
-    the reference for pickplan.around's searches). Not with swap guards.
+    number of steps done, and the first arm plans around it (tests/reference/around_astar.py:
+    the reference for prioritized planning's searches around a tour). Not with swap guards.
     `pickers`, if given, names for every part the only arm (index) that may pick it: the
-    task of one division of the parts between the arms (pickplan.divisions). Not with
-    `follow`."""
+    task of one allocation of the parts to the arms (allocation-fd,
+    pickplan.planners.allocation.fast_downward). Not with `follow`."""
     assert len(task.arms) == 2, "the joint encoding has two arms"
     assert follow is None or pickers is None, "follow and pickers together"
     if collisions not in COLLISION_FORMS:
         raise ValueError(f"collisions: '{collisions}' is none of {', '.join(COLLISION_FORMS)}")
     grid = task.grid
     first, second = task.arms
-    parts = [p.name for p in task.pieces]
+    part_names = [p.name for p in task.parts]
     b = _Builder()
     # Value names follow the translator's "Atom pred(args)" form: FD's landmark code parses them.
     turn = b.var("turn", ["Atom first-turn()", "Atom second-turn()"])
@@ -172,17 +173,15 @@ def joint_sas(
     others = [frozenset(p for p, n in (pickers or {}).items() if n != own) for own in range(2)]
     skips = {first.name: followed | others[0], second.name: others[1]}  # parts the arm never picks
 
-    def may_pick(arm, piece) -> bool:  # as in the PDDL: any arm that can grip at the part
-        pick = grid.flat(piece.pick)
-        return (
-            not piece.delivered_at_start and arm.grip[pick] and arm.usable[pick] and piece.name not in skips[arm.name]
-        )
+    def may_pick(arm, part) -> bool:  # as in the PDDL: any arm that can grip at the part
+        pick = grid.flat(part.pick)
+        return not part.delivered_at_start and arm.grip[pick] and arm.usable[pick] and part.name not in skips[arm.name]
 
-    def delivers(arm, piece) -> bool:  # as in the PDDL: it may pick the part and grip at its place
-        place = grid.flat(piece.place)
-        return may_pick(arm, piece) and arm.grip[place] and arm.usable[place]
+    def delivers(arm, part) -> bool:  # as in the PDDL: it may pick the part and grip at its place
+        place = grid.flat(part.place)
+        return may_pick(arm, part) and arm.grip[place] and arm.usable[place]
 
-    held = {arm.name: [p.name for p in task.pieces if may_pick(arm, p)] for arm in task.arms}
+    held = {arm.name: [p.name for p in task.parts if may_pick(arm, p)] for arm in task.arms}
     cells, pos, hand, stage = {}, {}, {}, {}
     for arm in task.arms:
         cells[arm.name] = np.flatnonzero(arm.usable)
@@ -196,8 +195,10 @@ def joint_sas(
             [f"Atom empty({arm.name})", "<none of those>", *(f"Atom holding({arm.name}, {p})" for p in held[arm.name])],
         )
         stage[arm.name] = b.var(f"stage-{arm.name}", ["<none of those>", *(f"Atom {s}({arm.name})" for s in STAGES)])
-    lying = {p: b.var(f"lying-{p}", [f"Atom lying({p})", f"NegatedAtom lying({p})"]) for p in parts}
-    delivered = {p: b.var(f"delivered-{p}", [f"Atom delivered({p})", f"NegatedAtom delivered({p})"]) for p in parts}
+    lying = {p: b.var(f"lying-{p}", [f"Atom lying({p})", f"NegatedAtom lying({p})"]) for p in part_names}
+    delivered = {
+        p: b.var(f"delivered-{p}", [f"Atom delivered({p})", f"NegatedAtom delivered({p})"]) for p in part_names
+    }
     targets = sorted({grid.flat(p.place) for p in task.pending})
     vacant = {w: b.var(f"vacant-{w}", [f"Atom vacant({names[w]})", f"NegatedAtom vacant({names[w]})"]) for w in targets}
     YES, NO = 0, 1
@@ -224,12 +225,12 @@ def joint_sas(
             yield "move", [names[f], names[t]], f, t, [(stage[name], 0)], []
         for c in cells[name]:
             yield "stay", [names[c]], c, c, [(stage[name], 0)], []
-        for piece in task.pieces:
-            p = piece.name
-            pick, place = grid.flat(piece.pick), grid.flat(piece.place)
-            if not may_pick(arm, piece):  # only an arm that could pick a part can ever drop it
+        for part in task.parts:
+            p = part.name
+            pick, place = grid.flat(part.pick), grid.flat(part.place)
+            if not may_pick(arm, part):  # only an arm that could pick a part can ever drop it
                 continue
-            at_pick, at_place = [p, waypoint_name(piece.pick)], [p, waypoint_name(piece.place)]
+            at_pick, at_place = [p, waypoint_name(part.pick)], [p, waypoint_name(part.place)]
             # the pick frees the part's source waypoint, which may be another part's target
             freed = [(vacant[pick], -1, YES)] if pick in vacant else []
             yield (
@@ -256,7 +257,7 @@ def joint_sas(
                 [],
                 [(stage[name], stage_value("pick-closed"), 0), (hand[name], 1, hold(name, p)), *freed],
             )
-            if not delivers(arm, piece):
+            if not delivers(arm, part):
                 continue
             yield (
                 "drop-descend",
@@ -432,18 +433,18 @@ def joint_sas(
     init = [0]
     for arm in task.arms:
         init += [cell_value(arm.name, grid.flat(arm.start)) if arm is first or follow is None else 0, 0, 0]
-    init += [NO if p.delivered_at_start else YES for p in task.pieces]
-    init += [YES if p.delivered_at_start else NO for p in task.pieces]
+    init += [NO if p.delivered_at_start else YES for p in task.parts]
+    init += [YES if p.delivered_at_start else NO for p in task.parts]
     init += [YES if w in vacant_at_start else NO for w in targets]
     init += [0] if guards else []
     if areas:
         init += [int(value[cell_value(a, grid.flat(first.start))]) for _, value, _ in areas.values()]
     start = cell_value(a, grid.flat(first.start))
     init += [BLOCKED if collisions == "flags" and hits[t][start] else CLEAR for t in blocked]
-    goal = [(turn, 0), *((delivered[p], YES) for p in parts), *((hand[arm.name], 0) for arm in task.arms)]
+    goal = [(turn, 0), *((delivered[p], YES) for p in part_names), *((hand[arm.name], 0) for arm in task.arms)]
     if follow is not None:  # implied by the parts delivered; said outright, it informs heuristics
         goal.append((pos[x], len(follow)))
-    carried = [{p.name for p in task.pieces if delivers(arm, p)} for arm in task.arms]
+    carried = [{p.name for p in task.parts if delivers(arm, p)} for arm in task.arms]
     if follow is not None:
         carried[1] = followed
     patterns = []
@@ -452,7 +453,7 @@ def joint_sas(
             patterns.append((turn, pos[x]))  # its tour's remaining steps
             continue
         pattern = [turn, pos[arm.name], hand[arm.name], stage[arm.name]]
-        for p in parts:
+        for p in part_names:
             size = np.prod([len(b.vars[v].values) for v in pattern], dtype=float)
             if p in carried[n] - carried[1 - n] and size * 2 <= PATTERN_MAX_SIZE:
                 pattern.append(delivered[p])
@@ -464,14 +465,14 @@ def joint_sas(
     # is vacant, or the part that lay there is still lying, or its own part is delivered.
     mutexes = [
         [(lying[p], YES), (delivered[p], YES), *((hand[arm], hold(arm, p)) for arm in hand if p in held[arm])]
-        for p in parts
+        for p in part_names
     ]
     for w in targets:
         mutexes.append(
             [
                 (vacant[w], YES),
-                *((lying[p.name], YES) for p in task.pieces if grid.flat(p.pick) == w),
-                *((delivered[p.name], YES) for p in task.pieces if grid.flat(p.place) == w),
+                *((lying[p.name], YES) for p in task.parts if grid.flat(p.pick) == w),
+                *((delivered[p.name], YES) for p in task.parts if grid.flat(p.place) == w),
             ]
         )
     return SasTask(b.text(init, goal, mutexes), len(b.ops), tuple(patterns))

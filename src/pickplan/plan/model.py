@@ -1,4 +1,4 @@
-"""plan.json (schema pickplan.plan/1), and decoding a planner's ground actions into it.
+"""plan.json (schema pickplan.plan/1), and building it from a task and its steps.
 
 Frame t is the state after step t (frame 0 is the start). Per arm and frame:
 - action: start | move | stay | pick | drop, and phase 1..3 inside a pick/drop
@@ -18,7 +18,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from pickplan.task.task import Task
+from pickplan.task.task import CellIndex, Task
 
 PLAN_SCHEMA = "pickplan.plan/1"
 
@@ -26,22 +26,19 @@ PLAN_SCHEMA = "pickplan.plan/1"
 Vec3 = tuple[float, float, float]
 
 
-Cell3 = tuple[int, int, int]
-
-
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
 
 
 class ArmFrame(_Model):
-    cell: Cell3
+    cell: CellIndex
     cell_mm: Vec3
     tcp_mm: Vec3
     action: Literal["start", "move", "stay", "pick", "drop"]
     phase: int = Field(ge=0, le=3)
     gripper: Literal["open", "closed"]
     holding: str | None
-    piece: str | None = None
+    part: str | None = Field(None, alias="piece")
     q: list[float]
 
 
@@ -73,12 +70,12 @@ class PlanArm(_Model):
     limits: JointLimits
 
 
-class PlanPiece(_Model):
+class PlanPart(_Model):
     name: str
     pick_mm: Vec3
     place_mm: Vec3
-    pick_cell: Cell3
-    place_cell: Cell3
+    pick_cell: CellIndex
+    place_cell: CellIndex
 
 
 class Plan(_Model):
@@ -88,14 +85,12 @@ class Plan(_Model):
     step_duration_s: float = Field(gt=0)
     duration_s: float
     optimal: bool
-    lower_bound: int | None = Field(None, ge=0, description="admissible lower bound on the makespan (pickplan.bounds)")
+    lower_bound: int | None = Field(None, ge=0, description="admissible lower bound on the makespan (pickplan.planners.bounds)")
     planner: PlannerInfo
     arms: list[PlanArm]
-    pieces: list[PlanPiece]
+    parts: list[PlanPart] = Field(alias="pieces")
     frames: list[Frame] = Field(min_length=1)
     warnings: list[str] = Field(default_factory=list)
-
-    model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
 
     def to_json(self) -> str:
         return self.model_dump_json(by_alias=True, indent=1) + "\n"
@@ -104,7 +99,7 @@ class Plan(_Model):
 def steps_of(plan: Plan) -> list[dict]:
     """The plan's steps as plan_from_steps takes them (its inverse)."""
     return [
-        {arm: (f.action, f.phase, f.piece, tuple(f.cell)) for arm, f in frame.arms.items()} for frame in plan.frames[1:]
+        {arm: (f.action, f.phase, f.part, tuple(f.cell)) for arm, f in frame.arms.items()} for frame in plan.frames[1:]
     ]
 
 
@@ -113,7 +108,7 @@ def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: Plann
     grid, db = task.grid, task.database
     warnings = list(task.warnings)
 
-    def arm_frame(arm: str, cell: Cell3, kind: str, phase: int, gripper: str, holding, piece) -> ArmFrame:
+    def arm_frame(arm: str, cell: CellIndex, kind: str, phase: int, gripper: str, holding, part) -> ArmFrame:
         data = db.arms[arm]
         cell_mm = grid.cell_mm(cell)
         at_table = kind in ("pick", "drop") and phase in (1, 2)
@@ -130,7 +125,7 @@ def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: Plann
             phase=phase,
             gripper=gripper,
             holding=holding,
-            piece=piece,
+            part=part,
             q=[float(v) for v in q],
         )
 
@@ -138,18 +133,18 @@ def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: Plann
     frames = [Frame(t=0, arms={a: arm_frame(a, s["cell"], "start", 0, "open", None, None) for a, s in state.items()})]
     for t, step in enumerate(steps, start=1):
         arms = {}
-        for arm, (kind, phase, piece, cell) in step.items():
+        for arm, (kind, phase, part, cell) in step.items():
             s = state[arm]
             s["cell"] = cell
             if kind == "pick" and phase == 2:
                 s["gripper"] = "closed"
             if kind == "pick" and phase == 3:
-                s["holding"] = piece
+                s["holding"] = part
             if kind == "drop" and phase == 2:
                 s["gripper"] = "open"
             if kind == "drop" and phase == 3:
                 s["holding"] = None
-            arms[arm] = arm_frame(arm, cell, kind, phase, s["gripper"], s["holding"], piece)
+            arms[arm] = arm_frame(arm, cell, kind, phase, s["gripper"], s["holding"], part)
         frames.append(Frame(t=t, arms=arms))
 
     makespan = len(steps)
@@ -162,15 +157,15 @@ def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: Plann
         lower_bound=lower_bound,
         planner=planner,
         arms=[_plan_arm(db.arms[a.name]) for a in task.arms],
-        pieces=[
-            PlanPiece(
+        parts=[
+            PlanPart(
                 name=p.name,
                 pick_mm=(*grid.cell_mm(p.pick)[:2], grid.table_z_mm),
                 place_mm=(*grid.cell_mm(p.place)[:2], grid.table_z_mm),
                 pick_cell=p.pick,
                 place_cell=p.place,
             )
-            for p in task.pieces
+            for p in task.parts
         ],
         frames=frames,
         warnings=warnings,

@@ -85,14 +85,14 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
         fail(0, None, "duration", f"duration_s {plan.duration_s} != makespan x {scene.step_duration_s} s")
 
     # --- parts: recompute where each one starts and ends from the scene ---
-    if [p.name for p in plan.pieces] != [p.name for p in scene.pieces]:
+    if [p.name for p in plan.parts] != [p.name for p in scene.parts]:
         fail(0, None, "pieces", "plan pieces differ from scene pieces")
     source, target = {}, {}
-    for spec, piece in zip(scene.pieces, plan.pieces):
+    for spec, part in zip(scene.parts, plan.parts):
         pick, place = grid.snap_xy(spec.pick_mm), grid.snap_xy(spec.place_mm)
         if pick is None or place is None:
             fail(0, None, "pieces", f"{spec.name} is off the grid")
-        if tuple(piece.pick_cell) != (*pick, 0) or tuple(piece.place_cell) != (*place, 0):
+        if tuple(part.pick_cell) != (*pick, 0) or tuple(part.place_cell) != (*place, 0):
             fail(0, None, "pieces", f"{spec.name}: cells differ from the scene's positions")
         source[spec.name], target[spec.name] = (*pick, 0), (*place, 0)
     for cells, what in ((source, "pick"), (target, "place")):
@@ -180,9 +180,7 @@ def _check_transition(t, name, before, after, scene, db, lying, delivered, targe
     grid = db.grid
     c0, c1 = tuple(before.cell), tuple(after.cell)
     busy_before = before.action in ("pick", "drop") and before.phase in (1, 2)
-    if busy_before and (
-        after.action != before.action or after.phase != before.phase + 1 or after.piece != before.piece
-    ):
+    if busy_before and (after.action != before.action or after.phase != before.phase + 1 or after.part != before.part):
         fail("phase-order", f"{before.action} phase {before.phase} must be followed by phase {before.phase + 1}")
     if after.action == "move":
         if c0 == c1 or not _is_move(scene.mode, c0, c1):
@@ -190,28 +188,28 @@ def _check_transition(t, name, before, after, scene, db, lying, delivered, targe
     elif c0 != c1:
         fail("move", f"{after.action} must stay at {list(c0)}, went to {list(c1)}")
     if after.action in ("move", "stay"):
-        if after.phase != 0 or after.piece is not None:
-            fail("phase-order", f"{after.action} has phase {after.phase} / piece {after.piece}")
+        if after.phase != 0 or after.part is not None:
+            fail("phase-order", f"{after.action} has phase {after.phase} / part {after.part}")
         if (after.gripper, after.holding) != (before.gripper, before.holding):
             fail("gripper", "gripper or holding changed without a pick or drop")
         return
 
-    piece = after.piece
-    if piece not in source:
-        fail(after.action, f"unknown piece {piece!r}")
-    if after.phase > 1 and (before.action, before.phase, before.piece) != (after.action, after.phase - 1, piece):
-        fail("phase-order", f"{after.action} phase {after.phase} of {piece} without phase {after.phase - 1} before it")
+    part = after.part
+    if part not in source:
+        fail(after.action, f"unknown part {part!r}")
+    if after.phase > 1 and (before.action, before.phase, before.part) != (after.action, after.phase - 1, part):
+        fail("phase-order", f"{after.action} phase {after.phase} of {part} without phase {after.phase - 1} before it")
     if after.phase == 1:
         if after.action == "pick":
             if before.holding is not None:
                 fail("pick", f"already holding {before.holding}")
-            if lying.get(piece) != c1:
-                fail("pick", f"{piece} does not lie below {list(grid.cell_mm(c1))}")
+            if lying.get(part) != c1:
+                fail("pick", f"{part} does not lie below {list(grid.cell_mm(c1))}")
         else:
-            if before.holding != piece:
-                fail("drop", f"drops {piece} but holds {before.holding}")
-            if target[piece] != c1:
-                fail("drop", f"{piece}'s target is {list(target[piece])}, not {list(c1)}")
+            if before.holding != part:
+                fail("drop", f"drops {part} but holds {before.holding}")
+            if target[part] != c1:
+                fail("drop", f"{part}'s target is {list(target[part])}, not {list(c1)}")
             if c1 in lying.values() or any(target[q] == c1 for q in delivered):
                 fail("drop", f"another part lies at {list(c1)}")
         if scene.strict_table_reach and not db.arms[name].table_reach[c1[:2]]:
@@ -232,11 +230,11 @@ def _check_transition(t, name, before, after, scene, db, lying, delivered, targe
         fail("gripper", f"gripper {after.gripper} in {after.action} phase {after.phase}, expected {expected_gripper}")
     if after.action == "pick":
         if after.phase == 3:  # the part leaves the table with the rising gripper
-            del lying[piece]
-        expected_holding = piece if after.phase == 3 else None
+            del lying[part]
+        expected_holding = part if after.phase == 3 else None
     else:
         if after.phase == 3:
-            delivered.add(piece)
-        expected_holding = None if after.phase == 3 else piece
+            delivered.add(part)
+        expected_holding = None if after.phase == 3 else part
     if after.holding != expected_holding:
         fail("holding", f"holding {after.holding} in {after.action} phase {after.phase}, expected {expected_holding}")

@@ -1,5 +1,6 @@
-"""One arm and its parts as the breadth-first searches see it (pickplan.around,
-pickplan.division_search): its waypoints, its loads, the columns of its states, its moves
+"""One arm and its parts as the breadth-first searches see it (prioritized planning's searches
+around a tour, pickplan.planners.prioritized.around, and the allocation searches,
+pickplan.planners.allocation.joint_search): its waypoints, its loads, the columns of its states, its moves
 and its least steps left alone.
 
 A load is the set of the arm's parts delivered and the one in its hand, if any; with the
@@ -16,30 +17,30 @@ from collections.abc import Callable
 
 import numpy as np
 
-from pickplan.task.task import Task, TaskPiece, arm_moves, move_distances
+from pickplan.task.task import Task, TaskPart, arm_moves, move_distances
 
 Bound = float | Callable[[], float]  # a plan counts if it has fewer steps (a callable is asked at every frame)
 
 
-class ArmModel:
-    """Arm `arm` of the task with `pieces` to deliver (those already at their place are dropped),
+class ArmSpace:
+    """Arm `arm` of the task with `parts` to deliver (those already at their place are dropped),
     in any order or along the order given (in_order). `possible` is False where it cannot grip at
     some pick or place; then nothing else is set."""
 
-    def __init__(self, task: Task, arm: int, pieces: list[TaskPiece], in_order: bool):
+    def __init__(self, task: Task, arm: int, parts: list[TaskPart], in_order: bool):
         grid, spec = task.grid, task.arms[arm]
         self.name = spec.name
-        self.pieces = pieces = [p for p in pieces if not p.delivered_at_start]
+        self.parts = parts = [p for p in parts if not p.delivered_at_start]
         self.cells = cells = np.flatnonzero(spec.usable)  # the arm's waypoints, numbered 0..W-1 here
         self.number = number = np.full(grid.n_cells, -1)
         number[cells] = np.arange(len(cells))
         self.start = number[grid.flat(spec.start)]
-        self.possible = all(spec.grip[grid.flat(c)] for p in pieces for c in (p.pick, p.place))
+        self.possible = all(spec.grip[grid.flat(c)] for p in parts for c in (p.pick, p.place))
         if not self.possible:
             return
-        W, m = len(cells), len(pieces)
-        self.pick_w = np.array([number[grid.flat(p.pick)] for p in pieces], dtype=np.intp)
-        self.place_w = np.array([number[grid.flat(p.place)] for p in pieces], dtype=np.intp)
+        W, m = len(cells), len(parts)
+        self.pick_w = np.array([number[grid.flat(p.pick)] for p in parts], dtype=np.intp)
+        self.place_w = np.array([number[grid.flat(p.place)] for p in parts], dtype=np.intp)
         self._number_loads(m, in_order)
         self.moves = np.zeros((W, W), np.float32)  # [from, to]: a move or a stay
         own = arm_moves(task.moves, spec)
@@ -58,7 +59,7 @@ class ArmModel:
         after_pick[load, k], the load once part k is picked (-1: it may not be picked next);
         after_drop[load], once the part in hand is dropped."""
         if in_order:
-            prefix = (1 << np.arange(m + 1)) - 1  # pieces[:n] delivered
+            prefix = (1 << np.arange(m + 1)) - 1  # parts[:n] delivered
             delivered = np.concatenate([prefix, prefix[:-1]])
             carried = np.concatenate([np.full(m + 1, -1), np.arange(m)])
         else:
@@ -90,14 +91,14 @@ class ArmModel:
         delivered); and for each of its parts, the part of another arm lying at its place
         (None: none), whose pick the drop waits for."""
         lies_at = {p.pick: p.name for p in task.pending}
-        own = {p.name: k for k, p in enumerate(self.pieces)}
+        own = {p.name: k for k, p in enumerate(self.parts)}
         may_drop = self.carried >= 0
         others: list[str | None] = []
-        for k, piece in enumerate(self.pieces):
-            part = lies_at.get(piece.place)
-            if part in own:
-                may_drop = may_drop & ((self.carried != k) | self.has(own[part]))
-            others.append(None if part in own else part)
+        for k, part in enumerate(self.parts):
+            lying = lies_at.get(part.place)
+            if lying in own:
+                may_drop = may_drop & ((self.carried != k) | self.has(own[lying]))
+            others.append(None if lying in own else lying)
         return may_drop, others
 
     def _steps_left_alone(self, task: Task, spec, in_order: bool) -> None:
@@ -108,13 +109,13 @@ class ArmModel:
         in hand (not yet dropped) to the end. With the order given the rest follows it; with
         the order free it comes from a Held-Karp table: onward[R, k], the least steps from
         k's place to deliver the set R, one part after another."""
-        m, cells = len(self.pieces), self.cells
+        m, cells = len(self.parts), self.cells
         targets = np.concatenate([cells[self.pick_w], cells[self.place_w]])
         to = move_distances(task.grid, task.moves[:, ::-1], spec, targets)[:, cells]  # (moves into the targets)
         self.to_pick, self.to_place = to[:m], to[m:]
         carry = 2 * 3 + self.to_place[np.arange(m), self.pick_w]  # the pick's three phases, the carry, the drop's
         between = self.to_pick[:, self.place_w].T  # [k, j]: from k's place to j's pick
-        if in_order:  # after the drop of pieces[n], the rest in order
+        if in_order:  # after the drop of parts[n], the rest in order
             rest = np.append(np.cumsum((between[np.arange(m - 1), np.arange(1, m)] + carry[1:])[::-1])[::-1], 0)
             onward = lambda left, k: rest[k]  # noqa: E731  (the set left is the order's tail)
         else:
@@ -143,7 +144,7 @@ class ArmModel:
         loads (at a waypoint, or in a phase of a pick or drop; inf where there is no such state)."""
         new = np.unique(loads[~self._left_known[loads]])
         if len(new):
-            W, m = len(self.cells), len(self.pieces)
+            W, m = len(self.cells), len(self.parts)
             left = np.full((len(new), self.n_columns), np.inf, np.float32)
             held = self.carried[new] >= 0
             left[held, :W] = self.to_place[self.carried[new[held]]] + self.held_left[new[held], None]

@@ -32,9 +32,9 @@ class Prepared:
     database: Database
     task: Task
     pddl: PddlFiles
-    lower_bound: int | None  # admissible, from the task alone (pickplan.bounds); None: it proves no plan exists
+    lower_bound: int | None  # admissible, from the task alone (planners.bounds); None: it proves no plan exists
     timings: dict = field(default_factory=dict)
-    divisions: Divisions | None = None  # every division's tour bound (None beyond bounds.MAX_DIVISIONS)
+    divisions: Divisions | None = None  # every allocation's tour bound (None beyond bounds.MAX_DIVISIONS)
 
 
 @dataclass

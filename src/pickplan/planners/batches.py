@@ -49,7 +49,7 @@ def solve_in_batches(prepared: Prepared, size: int, time_limit: float | None = N
         raise InputError(f"--batch-size: must be at least 1, got {size}")
     scene, task = prepared.scene, prepared.task
     order = batch_order(task)
-    specs = {p.name: p for p in scene.pieces}
+    specs = {p.name: p for p in scene.parts}
     start_mm = {a.name: a.start_mm for a in scene.arms}
     started = time.perf_counter()
     steps, makespans, searched = [], [], []
@@ -58,7 +58,7 @@ def solve_in_batches(prepared: Prepared, size: int, time_limit: float | None = N
         sub = scene.model_copy(
             update={
                 "arms": [a.model_copy(update={"start_mm": start_mm[a.name]}) for a in scene.arms],
-                "pieces": [specs[n] for n in names],
+                "parts": [specs[n] for n in names],
                 "layers": layers or scene.layers,
             }
         )

@@ -2,17 +2,17 @@
 
 Every argument ignores the other arms' obstruction (so it can only underestimate). A part
 is picked by the arm that delivers it (drops happen only at the part's place), so every
-plan divides the parts between the arms, and each arm then does by itself at least the
-work of the best tour over its parts:
+plan allocates the parts to the arms (a division of the parts between them: Divisions), and
+each arm then does by itself at least the work of the best tour over its parts:
 
-- the tour bound (at most MAX_DIVISIONS divisions, so 12 parts on two arms): an arm alone
+- the tour bound (at most MAX_DIVISIONS allocations, so 12 parts on two arms): an arm alone
   delivers its parts one after another (it holds one at a time): from its start to the
   first part's pick, 3 steps to pick it, its carry to the place, 3 steps to drop it, on
   to the next part's pick, and so on. The least such tour for every set of parts comes
   from one Held-Karp dynamic programme per arm (2^n sets x n last parts), which also
   keeps the one precedence an arm alone must obey: a part lying at another part's place
   is picked before that part is dropped. The makespan is at least the longest of the
-  arms' least tours, for the best division.
+  arms' least tours, for the best allocation.
 - beyond that, a looser one: every part p is carried by one arm a, which must reach p,
   pick it, carry it and drop it (at least min_a d_a(start_a, pick) + 3 + d_a(pick, place)
   + 3 steps); before picking p it arrives at p's pick from its start or from the place
@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pickplan.task.step_model import PHASE_STEPS
-from pickplan.task.task import Task, TaskPiece, move_distances
+from pickplan.task.task import Task, TaskPart, move_distances
 
 MAX_DIVISIONS = 4096
 
@@ -43,62 +43,61 @@ MAX_TOUR_PARTS = 16  # tour_order's Held-Karp table: 2^n sets x n parts (8 MB at
 
 @dataclass(frozen=True)
 class Divisions:
-    """Every division of the parts still to deliver between the arms, with its tour bound."""
+    """Every allocation of the parts still to deliver to the arms, with its tour bound."""
 
-    pieces: list[TaskPiece]
-    arm_of: np.ndarray  # int [division, part]: the arm that carries the part
-    tours: np.ndarray  # float [arm, division]: the arm's least tour over its parts (inf: it cannot carry one)
+    parts: list[TaskPart]
+    arm_of: np.ndarray  # int [allocation, part]: the arm that carries the part
+    tours: np.ndarray  # float [arm, allocation]: the arm's least tour over its parts (inf: it cannot carry one)
 
     @property
     def bounds(self) -> np.ndarray:
-        """float [division]: no plan that divides the parts so is shorter."""
+        """float [allocation]: no plan that allocates the parts so is shorter."""
         return self.tours.max(axis=0)
 
 
 def makespan_lower_bound(task: Task, divisions: Divisions | None = None) -> int | None:
-    """The bound; None where it proves that no plan exists: in every division some arm cannot
+    """The bound; None where it proves that no plan exists: in every allocation some arm cannot
     deliver its parts in any order (parts that must each be picked before the other's drop).
     `divisions`: division_bounds(task), if already at hand."""
     divisions = divisions if divisions is not None else division_bounds(task)
     if divisions is not None:
         bound = divisions.bounds.min()
         return int(bound) if np.isfinite(bound) else None
-    pieces, finish, busy = _work(task)
+    parts, finish, busy = _work(task)
     return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms))))
 
 
 def division_bounds(task: Task) -> Divisions | None:
-    """The tour bound of every division (None beyond MAX_DIVISIONS)."""
-    pieces = list(task.pending)
-    if (arm_of := _every_division(len(task.arms), len(pieces))) is None:
+    """The tour bound of every allocation (None beyond MAX_DIVISIONS)."""
+    parts = list(task.pending)
+    if (arm_of := _every_division(len(task.arms), len(parts))) is None:
         return None
-    bits = 1 << np.arange(len(pieces))
-    tours = np.stack([tour_steps(task, a, pieces)[(arm_of == a) @ bits] for a in range(len(task.arms))])
-    return Divisions(pieces, arm_of, tours)
+    bits = 1 << np.arange(len(parts))
+    tours = np.stack([tour_steps(task, a, parts)[(arm_of == a) @ bits] for a in range(len(task.arms))])
+    return Divisions(parts, arm_of, tours)
 
 
 @dataclass(frozen=True)
 class Candidate:
-    """A division of the parts still to deliver between the arms, worth planning."""
+    """An allocation of the parts still to deliver to the arms, worth planning."""
 
     arm_of: dict[str, int]  # part name -> the arm (index) that carries it
     work: list[float]  # each arm's approaches and carries, as in the looser bound
-    bound: float | None  # no plan that divides the parts so is shorter (None: beyond MAX_DIVISIONS)
+    bound: float | None  # no plan that allocates the parts so is shorter (None: beyond MAX_DIVISIONS)
 
 
 def candidate_divisions(task: Task, count: int = 1, divisions: Divisions | None = None) -> list[Candidate]:
-    """Up to `count` divisions worth planning. While there are at most MAX_DIVISIONS: first
+    """Up to `count` allocations worth planning. While there are at most MAX_DIVISIONS: first
     the balanced one (the busiest arm's work the least, ties to the least total), then those
-    of the least tour bounds (ties to the least busiest arm's work), only divisions in which
+    of the least tour bounds (ties to the least busiest arm's work), only allocations in which
     each arm can deliver its parts alone (not two that must trade places; where none can,
     the balanced one alone, which no plan follows). Neither measure sees the arms'
-    interference, and each misleads on some instances: split's plans from the least-tours
-    division took 1.7x the optimum on the sweep's seed-1 10-part instances, where the
-    balanced one gave 1.04x; on seed 3 the balanced one gave 1.4x, the least-tours one
-    1.0-1.03x. Beyond MAX_DIVISIONS, one division whatever `count`, greedily: parts fewer
-    arms can carry first, each to the arm whose work stays the smaller. `divisions`:
-    division_bounds(task), if at hand."""
-    pieces, _, busy = _work(task)
+    interference, and each misleads on some instances: on some, prioritized planning's plan
+    from the least-tours allocation is far above the optimum where the balanced one's is
+    close, on others the other way round; hence both. Beyond MAX_DIVISIONS, one allocation
+    whatever `count`, greedily: parts fewer arms can carry first, each to the arm whose work
+    stays the smaller. `divisions`: division_bounds(task), if at hand."""
+    parts, _, busy = _work(task)
     divisions = divisions if divisions is not None else division_bounds(task)
     if divisions is not None:
         arm_of = divisions.arm_of
@@ -109,14 +108,14 @@ def candidate_divisions(task: Task, count: int = 1, divisions: Divisions | None 
         by_bound = [d for d in np.lexsort((busiest, divisions.bounds)) if feasible[d] and d != balanced]
         chosen = [(arm_of[d], divisions.bounds[d]) for d in [balanced, *by_bound][:count]]
     else:
-        greedy, work = np.zeros(len(pieces), np.intp), np.zeros(len(task.arms))
-        for n in sorted(range(len(pieces)), key=lambda n: np.isfinite(busy[:, n]).sum()):
+        greedy, work = np.zeros(len(parts), np.intp), np.zeros(len(task.arms))
+        for n in sorted(range(len(parts)), key=lambda n: np.isfinite(busy[:, n]).sum()):
             greedy[n] = np.argmin(work + busy[:, n])
             work[greedy[n]] += busy[greedy[n], n]
         chosen = [(greedy, None)]
     return [
         Candidate(
-            {p.name: int(a) for p, a in zip(pieces, arms)},
+            {p.name: int(a) for p, a in zip(parts, arms)},
             [float(busy[a, arms == a].sum()) for a in range(len(task.arms))],
             None if bound is None else float(bound),
         )
@@ -125,7 +124,7 @@ def candidate_divisions(task: Task, count: int = 1, divisions: Divisions | None 
 
 
 def _every_division(n_arms: int, n_parts: int) -> np.ndarray | None:
-    """int [division, part] -> arm: every division; None beyond MAX_DIVISIONS."""
+    """int [allocation, part] -> arm: every allocation; None beyond MAX_DIVISIONS."""
     if n_arms**n_parts > MAX_DIVISIONS:
         return None
     return np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(
@@ -133,46 +132,46 @@ def _every_division(n_arms: int, n_parts: int) -> np.ndarray | None:
     )
 
 
-def tour_steps(task: Task, arm: int, pieces: list[TaskPiece]) -> np.ndarray:
+def tour_steps(task: Task, arm: int, parts: list[TaskPart]) -> np.ndarray:
     """float [2^n]: the least steps in which the arm alone delivers the parts of each set
-    (bit k: pieces[k]), inf where it cannot carry one of them."""
-    if not pieces:
+    (bit k: parts[k]), inf where it cannot carry one of them."""
+    if not parts:
         return np.zeros(1)
-    tours = _held_karp(task, arm, pieces)[0].min(axis=1)
+    tours = _held_karp(task, arm, parts)[0].min(axis=1)
     tours[0] = 0
     return tours
 
 
-def tour_order(task: Task, arm: int, pieces: list[TaskPiece]) -> list[int] | None:
-    """The order (indices into pieces) in which the arm alone delivers all of them in the
+def tour_order(task: Task, arm: int, parts: list[TaskPart]) -> list[int] | None:
+    """The order (indices into parts) in which the arm alone delivers all of them in the
     least steps (tour_steps' tour of the full set), None if it cannot. Followed back through
     the Held-Karp table: the last part, then a part before it whose steps add up, and so on."""
-    if not pieces:
+    if not parts:
         return []
-    last, _, carry, between = _held_karp(task, arm, pieces)
-    done = (1 << len(pieces)) - 1
+    last, _, carry, between = _held_karp(task, arm, parts)
+    done = (1 << len(parts)) - 1
     k = int(np.argmin(last[done]))
     if not np.isfinite(last[done, k]):
         return None
     order = [k]
     while (rest := done & ~(1 << k)) != 0:  # (the table's steps are whole numbers: exact sums)
         k = next(
-            j for j in range(len(pieces)) if rest >> j & 1 and last[rest, j] + between[j, k] + carry[k] == last[done, k]
+            j for j in range(len(parts)) if rest >> j & 1 and last[rest, j] + between[j, k] + carry[k] == last[done, k]
         )
         order.append(k)
         done = rest
     return order[::-1]
 
 
-def _held_karp(task: Task, arm: int, pieces: list[TaskPiece]):
+def _held_karp(task: Task, arm: int, parts: list[TaskPart]):
     """float [2^n, n]: the least steps in which the arm alone delivers each set of parts with
     part k last (inf: not at all), built up by set size; and _distances' arrays."""
-    n = len(pieces)
-    from_start, carry, between = _distances(task, arm, pieces)
+    n = len(parts)
+    from_start, carry, between = _distances(task, arm, parts)
     bits = 1 << np.arange(n)
     # a part lying at another part's place must be picked before that part is dropped there
     blocked_by = np.array(
-        [sum(int(bits[q]) for q, other in enumerate(pieces) if other.place == p.pick) for p in pieces], dtype=np.int64
+        [sum(int(bits[q]) for q, other in enumerate(parts) if other.place == p.pick) for p in parts], dtype=np.int64
     )
     last = np.full((1 << n, n), np.inf)
     last[bits, np.arange(n)] = from_start + carry
@@ -188,20 +187,20 @@ def _held_karp(task: Task, arm: int, pieces: list[TaskPiece]):
     return last, from_start, carry, between
 
 
-def _distances(task: Task, arm: int, pieces: list[TaskPiece]):
+def _distances(task: Task, arm: int, parts: list[TaskPart]):
     """Per part, for one arm: moves from its start to the pick, steps to carry it (pick, move,
     drop), and [q, n] moves from q's place to n's pick (inf on the diagonal and for parts
     it cannot carry)."""
     grid, spec = task.grid, task.arms[arm]
-    picks = np.array([grid.flat(p.pick) for p in pieces], dtype=np.intp)
-    places = np.array([grid.flat(p.place) for p in pieces], dtype=np.intp)
-    every = np.arange(len(pieces))
+    picks = np.array([grid.flat(p.pick) for p in parts], dtype=np.intp)
+    places = np.array([grid.flat(p.place) for p in parts], dtype=np.intp)
+    every = np.arange(len(parts))
     # one breadth-first search from the start, every pick and every place
     rows = move_distances(grid, task.moves, spec, np.concatenate([[grid.flat(spec.start)], picks, places]))
-    carried = np.array([spec.name in p.carriers for p in pieces], dtype=bool)
+    carried = np.array([spec.name in p.carriers for p in parts], dtype=bool)
     from_start = np.where(carried, rows[0, picks], np.inf)
     carry = 2 * PHASE_STEPS + rows[1 + every, places]
-    between = rows[1 + len(pieces) + every][:, picks]
+    between = rows[1 + len(parts) + every][:, picks]
     np.fill_diagonal(between, np.inf)
     between[~carried] = np.inf
     between[:, ~carried] = np.inf
@@ -211,12 +210,12 @@ def _distances(task: Task, arm: int, pieces: list[TaskPiece]):
 def _work(task: Task):
     """The parts still to deliver and, per arm and part, the steps to finish it alone and the
     steps the arm is busy with it (inf: it cannot carry it)."""
-    pieces = list(task.pending)
-    finish = np.full((len(task.arms), len(pieces)), np.inf)
-    busy = np.full((len(task.arms), len(pieces)), np.inf)
+    parts = list(task.pending)
+    finish = np.full((len(task.arms), len(parts)), np.inf)
+    busy = np.full((len(task.arms), len(parts)), np.inf)
     for a in range(len(task.arms)):
-        from_start, carry, between = _distances(task, a, pieces)
+        from_start, carry, between = _distances(task, a, parts)
         approach = np.minimum(from_start, between.min(axis=0, initial=np.inf))
         finish[a] = from_start + carry
         busy[a] = approach + carry
-    return pieces, finish, busy
+    return parts, finish, busy

@@ -10,9 +10,9 @@ Formats (which controller each needs, from plan.json arms[].controller):
 - csv, json (any controller): trajectory_ARM.csv per arm, trajectory.json.
 
 Before anything is rendered the plan is checked: fully against its scene and database
-when one is given (pickplan.validate.check), otherwise on what plan.json alone shows
-(frames, arms, joint counts); the joint limits always (pickplan.motion). Every file is
-rendered in memory first and written all-or-nothing (pipeline.write_files).
+when one is given (pickplan.plan.validate.check), otherwise on what plan.json alone shows
+(frames, arms, joint counts); the joint limits always (pickplan.plan.motion). Every file is
+rendered in memory first and written all-or-nothing (pickplan.files.write_files).
 """
 
 from __future__ import annotations
@@ -178,7 +178,7 @@ def describe(f: ArmFrame) -> str:
     """One step of one arm, for the comment above its instructions."""
     where = "[{:g}, {:g}, {:g}] mm".format(*f.tcp_mm)
     if f.action in ("pick", "drop"):
-        return f"{f.action} {f.piece}, phase {f.phase}/3: {PHASE_TEXT[(f.action, f.phase)]} at {where}"
+        return f"{f.action} {f.part}, phase {f.phase}/3: {PHASE_TEXT[(f.action, f.phase)]} at {where}"
     carrying = f", carrying {f.holding}" if f.holding else ""
     return f"{'move to' if f.action == 'move' else 'stay at'} {where}{carrying}"
 
@@ -211,7 +211,7 @@ def _header(motion: Motion) -> dict:
         "cycle_s": _seconds(motion.cycle_time_s),
         "timing": motion.timing,
         "optimal": plan.optimal,
-        "pieces": plan.pieces,
+        "parts": plan.parts,
     }
 
 
@@ -352,7 +352,7 @@ def _trajectory_points(motion: Motion, arm: ArmMotion) -> list[dict]:
             "action": f.action,
             "phase": f.phase,
             "gripper": f.gripper,
-            "piece": f.piece,
+            "piece": f.part,
             "q": [float(v) for v in arm.q[t]],
         }
         for t, f in enumerate(arm.frames)

@@ -1,7 +1,7 @@
 # The YuMi cell on a finer grid: 20 x 10 waypoints per layer, 50 mm apart,
 # over the published table area (X 175..625, Y -475..475), same robot model,
 # layers and table plane as yumi.cell.yaml. Built on first use into the cache
-# (600 waypoints per arm, 360,000 pairs: about a minute).
+# (600 waypoints per arm, 360,000 pairs; its build time: docs/performance.md).
 schema: pickplan.cell/1
 name: yumi_fine
 robots:

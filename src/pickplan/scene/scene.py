@@ -59,7 +59,7 @@ class Arm(Strict):
     start_mm: Point3 = Field(description="start waypoint in the database frame, mm")
 
 
-class Piece(Strict):
+class Part(Strict):
     name: Name
     pick_mm: Point2 = Field(description="where the part lies now (X, Y on the table), mm")
     place_mm: Point2 = Field(description="where it must go (X, Y on the table), mm")
@@ -81,14 +81,14 @@ class Scene(Strict):
         False, description="refuse (instead of warn) a pick/drop where the table point below is unreachable"
     )
     arms: list[Arm] = Field(min_length=2)
-    pieces: list[Piece] = Field(min_length=1)
+    parts: list[Part] = Field(alias="pieces", min_length=1, description="today's parts (the file's key is `pieces`)")
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _unique_names(self) -> Scene:
         seen: set[str] = set()  # arms and parts share one namespace (they become PDDL objects)
-        for what, items in (("arms", self.arms), ("pieces", self.pieces)):
+        for what, items in (("arms", self.arms), ("pieces", self.parts)):
             for i, item in enumerate(items):
                 if item.name in seen:
                     raise ValueError(f"{what}[{i}].name: the name '{item.name}' is already used")

@@ -19,22 +19,22 @@ from pickplan.errors import InputError
 from pickplan.scene.scene import Scene
 from pickplan.task.step_model import MOVES_BY_MODE
 
-Cell = tuple[int, int, int]
+CellIndex = tuple[int, int, int]  # (i, j, k) of a waypoint: i along X, j along Y, k the layer
 
 
 @dataclass(frozen=True)
 class TaskArm:
     name: str
-    start: Cell
+    start: CellIndex
     usable: np.ndarray  # bool [n_cells] flat: reachable and inside the travel layers used
     grip: np.ndarray  # bool [n_cells] flat: may pick/drop at the table below (bottom layer only)
 
 
 @dataclass(frozen=True)
-class TaskPiece:
+class TaskPart:
     name: str
-    pick: Cell  # bottom-layer waypoint above the part
-    place: Cell
+    pick: CellIndex  # bottom-layer waypoint above the part
+    place: CellIndex
     carriers: tuple[str, ...]  # arms that can do both the pick and the drop
 
     @property
@@ -48,7 +48,7 @@ class Task:
     database: Database
     layers: int
     arms: tuple[TaskArm, ...]
-    pieces: tuple[TaskPiece, ...]
+    parts: tuple[TaskPart, ...]
     moves: np.ndarray  # int [n_moves, 2]: directed (from, to) flat cells the mode allows
     # (index a, index b) for a < b -> bool [n_cells, n_cells], arm a on rows:
     clear: dict[tuple[int, int], np.ndarray]  # collision-free, and no swap through it possible
@@ -64,9 +64,9 @@ class Task:
         return self.scene.mode
 
     @property
-    def pending(self) -> tuple[TaskPiece, ...]:
+    def pending(self) -> tuple[TaskPart, ...]:
         """The parts still to deliver (those not already at their place)."""
-        return tuple(p for p in self.pieces if not p.delivered_at_start)
+        return tuple(p for p in self.parts if not p.delivered_at_start)
 
     def arm_pairs(self):
         return itertools.combinations(range(len(self.arms)), 2)
@@ -88,7 +88,7 @@ class Task:
             guards.append((int(frm), int(to), away))
         return guards
 
-    def initially_vacant_targets(self) -> list[Cell]:
+    def initially_vacant_targets(self) -> list[CellIndex]:
         """Target waypoints where nothing lies at the start (a drop needs its target vacant;
         a target where another part lies becomes vacant when that part's pick ends)."""
         lying = {p.pick for p in self.pending}
@@ -150,10 +150,10 @@ def build_task(scene: Scene, db: Database) -> Task:
             )
 
     components = [move_distances(grid, moves, arm, grid.flat(arm.start)) < np.inf for arm in arms]
-    pieces = []
-    picks: dict[Cell, str] = {}
-    places: dict[Cell, str] = {}
-    for n, spec in enumerate(scene.pieces):
+    parts = []
+    picks: dict[CellIndex, str] = {}
+    places: dict[CellIndex, str] = {}
+    for n, spec in enumerate(scene.parts):
         cells = []
         for field_name in ("pick_mm", "place_mm"):
             xy = getattr(spec, field_name)
@@ -172,8 +172,8 @@ def build_task(scene: Scene, db: Database) -> Task:
                 )
             seen[cell] = spec.name
         if pick == place:
-            warnings.append(f"piece {spec.name} already lies at its target; nothing to do for it")
-            pieces.append(TaskPiece(spec.name, pick, place, ()))
+            warnings.append(f"part {spec.name} already lies at its target; nothing to do for it")
+            parts.append(TaskPart(spec.name, pick, place, ()))
             continue
         fp, fq = grid.flat(pick), grid.flat(place)
         can_pick = [a.name for a, comp in zip(arms, components) if a.grip[fp] and comp[fp]]
@@ -196,12 +196,12 @@ def build_task(scene: Scene, db: Database) -> Task:
                 data = db.arms[arm_spec.name]
                 if arm_spec.name in carriers and not data.table_reach[cell[:2]]:
                     warnings.append(
-                        f"piece {spec.name}: the table point below {list(grid.cell_mm(cell)[:2])} is unreachable "
+                        f"part {spec.name}: the table point below {list(grid.cell_mm(cell)[:2])} is unreachable "
                         f"for arm {arm_spec.name} in the database; allowed (strict_table_reach: false)"
                     )
-        pieces.append(TaskPiece(spec.name, pick, place, carriers))
+        parts.append(TaskPart(spec.name, pick, place, carriers))
 
-    return Task(scene, db, layers, tuple(arms), tuple(pieces), moves, clear, risky, tuple(warnings))
+    return Task(scene, db, layers, tuple(arms), tuple(parts), moves, clear, risky, tuple(warnings))
 
 
 def _moves(grid: Grid, mode: int, usable: np.ndarray) -> np.ndarray:

@@ -1,1 +1,1 @@
-"""Task allocation: the least makespan of two arms, proven over the divisions of the parts."""
+"""Task allocation: the least makespan of two arms, proven over the allocations of the parts to the arms."""

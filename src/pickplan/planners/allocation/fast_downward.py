@@ -1,32 +1,34 @@
-"""The least makespan of two arms over the divisions of the parts, with Fast Downward's A*
-on each division's task (`--planner optimal-fd`: pickplan.divisions does the same proofs in
-numpy, about twice as fast on the sweep; this is their reference, on the task's SAS form).
+"""The least makespan of two arms over the allocations of the parts to the arms, with Fast
+Downward's A* on each allocation's task (`--engine allocation-fd`: the `allocation` engine,
+pickplan.planners.allocation.prove, does the same proofs in numpy, about twice as fast; this
+is their reference, on the task's SAS form).
 
-A division's task is the joint task in which each part may be picked only by its own arm
-(pickplan.sas.joint_sas, pickers=). On it A* with the maximum of per-arm pattern databases
-(planner config arm-pdbs: each arm's position, hand, stage and delivered parts, now all of
+An allocation's task is the joint task in which each part may be picked only by its own arm
+(pickplan.encodings.sas.joint_sas, pickers=). On it A* with the maximum of per-arm pattern databases
+(configuration fd:arm-pdbs: each arm's position, hand, stage and delivered parts, now all of
 its own parts) knows each arm's exact remaining work alone, and has only the arms'
 interference left to search.
 
-1. A plan to beat: U steps, if any (pickplan.pipeline gives fast's to fast and anytime, and
-   to optimal split's only where it is at the lower bound: then nothing is searched).
-2. Every division gets its tour bound (pickplan.bounds.division_bounds); a division whose
-   bound is U or more cannot hold a shorter plan and is never searched.
-3. The others are searched by A* with bound 2U on the division's task (its operators cost
+1. A plan to beat: U steps, if any (pickplan.planners.strategies gives fast's plan to fast
+   and anytime, and the prioritized plan to optimal only where it is at the lower bound:
+   then nothing is searched).
+2. Every allocation gets its tour bound (pickplan.planners.bounds.division_bounds); an
+   allocation whose bound is U or more cannot hold a shorter plan and is never searched.
+3. The others are searched by A* with bound 2U on the allocation's task (its operators cost
    1, one per arm and step: a plan of s steps costs 2s), one search running per core, in
-   step through the f layers, as one A* over all divisions would: a search that starts
+   step through the f layers, as one A* over all allocations would: a search that starts
    a layer above the current limit is paused (SIGSTOP) until every live search has got
    that far; then the limit rises to the next layer and the searches go on (resumed, or
-   started as the limit reaches their division's bound). So the first plan found is
-   the least, and no division is searched deeper than the least plan needs. A plan
+   started as the limit reaches their allocation's bound). So the first plan found is
+   the least, and no allocation is searched deeper than the least plan needs. A plan
    lowers U; a search whose f layer (Fast Downward prints each) reaches 2U has shown
-   that its division holds no plan shorter than U and is stopped, and so is one whose
-   division's bound the lower U rules out.
-4. When every division is settled, U is the least makespan. A search that runs out of
-   memory or time leaves its division unsettled: the best plan then is no proof.
+   that its allocation holds no plan shorter than U and is stopped, and so is one whose
+   allocation's bound the lower U rules out.
+4. When every allocation is settled, U is the least makespan. A search that runs out of
+   memory or time leaves its allocation unsettled: the best plan then is no proof.
 
 The paused searches may take PARKED_SHARE of the memory limit, the running ones share the
-rest: past their share, the paused searches deepest in f are killed, and their divisions
+rest: past their share, the paused searches deepest in f are killed, and their allocations
 start afresh once all others are settled. At most ALIVE_PER_CORE searches per core are
 alive at once.
 """
@@ -51,7 +53,7 @@ from pickplan.planners.outcome import Outcome
 from pickplan.task.task import Task
 
 SEARCH = CONFIGS["fd:arm-pdbs"]
-ALIVE_PER_CORE = 12  # searches alive (running or parked) per core; more divisions wait to start
+ALIVE_PER_CORE = 12  # searches alive (running or parked) per core; more allocations wait to start
 PARKED_SHARE = 0.5  # of the memory limit, for the parked searches (the running ones share the rest)
 
 
@@ -64,8 +66,8 @@ def prove(
     on_plan: Callable[[list[dict]], None] | None = None,
     parallel: int | None = None,
 ) -> DivisionProof:
-    """Search the divisions whose bound is below `to_beat` (steps; None: every division with
-    a finite bound) as the module text says. on_plan(steps) is called with every plan
+    """Search the allocations whose bound is below `to_beat` (steps; None: every allocation
+    with a finite bound) as the module text says. on_plan(steps) is called with every plan
     shorter than all before it."""
     started = time.perf_counter()
     best = float("inf") if to_beat is None else to_beat
@@ -84,7 +86,7 @@ def prove(
     actions, log, out_of_time = None, "", False
     running: dict[int, PlannerRun] = {}
     parked: dict[int, PlannerRun] = {}  # paused at an f layer above the limit
-    deferred: dict[int, int] = {}  # divisions whose parked search was killed to free memory -> its f layer
+    deferred: dict[int, int] = {}  # allocations whose parked search was killed to free memory -> its f layer
     first_layer: set[int] = set()  # running searches in the layer they started in
     alive_max = ALIVE_PER_CORE * parallel
     limit = COST_PER_STEP * bounds[waiting[0]] if waiting else 0  # the f layer the searches may work in
@@ -118,8 +120,8 @@ def prove(
                     resumable = [d for d, run in parked.items() if run.f_layer() <= limit]
                     startable = [d for d in waiting if COST_PER_STEP * bounds[d] <= limit] if may_start else []
                     # A plan at the limit itself ends every other search in its layer, and it may lie
-                    # in a parked search or a new one (on the sweep's 3/10/2 the one, on 4/10/2 the
-                    # other): where both wait, a core on each kind. Within a kind: of the parked
+                    # in a parked search or in a new one, which differs from task to task: where both
+                    # wait, a core on each kind. Within a kind: of the parked
                     # searches the one that has met the least heuristic value (the nearest a goal
                     # has come), of the new ones the highest bound (the least room for the arms'
                     # interference).
@@ -146,7 +148,7 @@ def prove(
                     nexts += [COST_PER_STEP * bounds[d] for d in waiting] if may_start else []
                     if nexts:
                         limit = min(nexts)
-                    elif deferred:  # all else settled: the divisions sent back start again, and go
+                    elif deferred:  # all else settled: the allocations sent back start again, and go
                         # deeper than they had got (so each time one is sent back, it has got further)
                         limit = max(limit, *deferred.values())
                         waiting, deferred = list(deferred), {}
@@ -167,7 +169,7 @@ def prove(
                         parked[d] = running.pop(d)
                         first_layer.discard(d)
                 # Over their share of the memory limit, the parked searches deepest in f go back: their
-                # divisions start afresh once all others are settled (not sooner, or they could be
+                # allocations start afresh once all others are settled (not sooner, or they could be
                 # sent back again and again).
                 while (
                     memory_limit_mb
@@ -188,14 +190,14 @@ def prove(
     )
 
 
-# A search ends settled when it found its division's least plan (below the bound) or showed
+# A search ends settled when it found its allocation's least plan (below the bound) or showed
 # that there is none below the bound (A* with a bound says so with exit 13, which
 # PlannerRun.outcome reads as unsolvable for a search that proves optimality).
 _SETTLED = (Outcome.SOLVED_OPTIMALLY, Outcome.UNSOLVABLE)
 
 
 def _start(task: Task, divisions: Divisions, d: int, best: float, folder: Path, memory_limit_mb: int | None):
-    pickers = {p.name: int(a) for p, a in zip(divisions.pieces, divisions.arm_of[d])}
+    pickers = {p.name: int(a) for p, a in zip(divisions.parts, divisions.arm_of[d])}
     sas = joint_sas(task, SEARCH.sas_collisions, pickers=pickers)
     bound = "" if best == float("inf") else f", bound={COST_PER_STEP * int(best)}"
     config = dataclasses.replace(SEARCH, search=f"astar({ARM_PDBS}{bound})")

@@ -1,14 +1,15 @@
-"""The least makespan over some divisions of the parts, both arms free: breadth first over
-sparse matrices (numpy, scipy.sparse; pickplan.divisions' searches).
+"""The least makespan over some allocations of the parts to the arms, both arms free: breadth
+first over sparse matrices (numpy, scipy.sparse; the searches of pickplan.planners.allocation.prove).
 
-In a division each part goes to one arm. A state at a step end is a state of each arm (its
-load and its column, pickplan.arm_model), numbered load * columns + column; the divisions
-searched together put their arms' states one after another (first arm's states of division
-0, of division 1, ...; the same for the second arm), so that a set of joint states of all of
-them is one sparse matrix of bits [first arm's state, second arm's state], each division's
-in its own block. One step of both arms is two sparse products, T1^T X T2, Ti holding arm
-i's moves, stays and the phases of its picks and drops (a drop onto one of its own parts
-waits for that part's delivery), then what the joint encoding (pickplan.sas) forbids on top:
+In an allocation each part goes to one arm. A state at a step end is a state of each arm
+(its load and its column, pickplan.planners.arm_space), numbered load * columns + column;
+the allocations searched together put their arms' states one after another (first arm's
+states of allocation 0, of allocation 1, ...; the same for the second arm), so that a set
+of joint states of all of them is one sparse matrix of bits [first arm's state, second
+arm's state], each allocation's in its own block. One step of both arms is two sparse
+products, T1^T X T2, Ti holding arm i's moves, stays and the phases of its picks and drops
+(a drop onto one of its own parts waits for that part's delivery), then what the joint
+encoding (pickplan.encodings.sas) forbids on top:
 
 - a drop onto a part of the other arm waits until the other arm has picked it: those drops
   are left out of Ti and made by products of their own, from the states in which the
@@ -20,9 +21,9 @@ waits for that part's delivery), then what the joint encoding (pickplan.sas) for
 Frame t holds the states t steps reach and no fewer: what may follow a state does not depend
 on when it is reached, so a state an earlier frame holds is dropped (every step costs the
 same: breadth first is exact), and so is one from which no plan can end before the bound:
-t plus the larger of the arms' least steps left alone (ArmModel.left_at, admissible). The
+t plus the larger of the arms' least steps left alone (ArmSpace.left_at, admissible). The
 first frame that holds a goal state (both arms done) gives the least makespan of all the
-divisions searched, and the steps are traced back through the frames.
+allocations searched, and the steps are traced back through the frames.
 """
 
 from __future__ import annotations
@@ -33,23 +34,23 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
-from pickplan.planners.arm_space import ArmModel, Bound
-from pickplan.task.task import Task, TaskPiece
+from pickplan.planners.arm_space import ArmSpace, Bound
+from pickplan.task.task import Task, TaskPart
 
-Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.steps_from_actions gives them
+Step = tuple  # (kind, phase, part, cell after the step), as pickplan.encodings.decode.steps_from_actions gives them
 
 
-class ArmStates(ArmModel):
+class ArmStates(ArmSpace):
     """An arm's states (load * n_columns + column) with its parts in any order, and its steps
     alone as sparse matrices [from, to]: `state_steps` all but the drops onto a part of the
     other arm, `gated_steps` those (each waits_for that part: its index in task.pending);
     picked_bits, the bits (of task.pending) of its parts it has picked."""
 
-    def __init__(self, task: Task, arm: int, pieces: list[TaskPiece]):
-        super().__init__(task, arm, pieces, in_order=False)
+    def __init__(self, task: Task, arm: int, parts: list[TaskPart]):
+        super().__init__(task, arm, parts, in_order=False)
         if not self.possible:
             return
-        self.grid, W, m, C = task.grid, len(self.cells), len(self.pieces), self.n_columns
+        self.grid, W, m, C = task.grid, len(self.cells), len(self.parts), self.n_columns
         self.n_states = n = self.n_loads * C
         loads = np.arange(self.n_loads)
         held = np.flatnonzero(self.carried >= 0)
@@ -92,22 +93,22 @@ class ArmStates(ArmModel):
         self.waits_for = np.full(n, -1)
         self.waits_for[drop_from[gated]] = waits_for[gated]
         # bits of task.pending: the parts of its own it has picked
-        bits = [self.picked(k).astype(np.int64) << pending.index(p.name) for k, p in enumerate(self.pieces)]
+        bits = [self.picked(k).astype(np.int64) << pending.index(p.name) for k, p in enumerate(self.parts)]
         self.picked_bits = np.repeat(np.sum(bits, axis=0, dtype=np.int64) if m else np.zeros(self.n_loads, np.int64), C)
 
     def step(self, frm: int, to: int) -> Step:
         """The arm's step from state `frm` to state `to`."""
-        W, m, C = len(self.cells), len(self.pieces), self.n_columns
+        W, m, C = len(self.cells), len(self.parts), self.n_columns
         (load, column), (load_to, column_to) = divmod(frm, C), divmod(to, C)
         where = self.grid.cell(int(self.cell[to]))
         if load_to == load and column < W and column_to < W:
             return ("stay" if column == column_to else "move", 0, None, where)
         if load_to != load:  # the last phase: of a pick (the part now in hand) or of a drop
             k, kind = (self.carried[load_to], "pick") if self.carried[load_to] >= 0 else (self.carried[load], "drop")
-            return (kind, 3, self.pieces[k].name, where)
+            return (kind, 3, self.parts[k].name, where)
         if column_to >= W + 2 * m:
-            return ("drop", column_to - W - 2 * m + 1, self.pieces[self.carried[load]].name, where)
-        return ("pick", (column_to - W) % 2 + 1, self.pieces[(column_to - W) // 2].name, where)
+            return ("drop", column_to - W - 2 * m + 1, self.parts[self.carried[load]].name, where)
+        return ("pick", (column_to - W) % 2 + 1, self.parts[(column_to - W) // 2].name, where)
 
 
 def _matrix(frm: np.ndarray, to: np.ndarray, n: int) -> sp.csr_matrix:
@@ -119,7 +120,7 @@ def _matrix(frm: np.ndarray, to: np.ndarray, n: int) -> sp.csr_matrix:
 
 
 class _Stack:
-    """One arm's states in several divisions, one division's after another (offset[d] on)."""
+    """One arm's states in several allocations, one allocation's after another (offset[d] on)."""
 
     def __init__(self, models: list[ArmStates]):
         self.models = models
@@ -134,7 +135,7 @@ class _Stack:
         self.cell, self.column, self.left, self.goal = (stacked(k) for k in ("cell", "column", "left", "goal"))
         self.waits_for, self.picked_bits = stacked("waits_for"), stacked("picked_bits")
         self.waypoint = np.where(self.column < np.repeat([len(m.cells) for m in models], sizes), self.column, -1)
-        self.number = np.stack([m.number for m in models])  # [division, flat cell] -> its waypoint (-1: none)
+        self.number = np.stack([m.number for m in models])  # [allocation, flat cell] -> its waypoint (-1: none)
         self.load = np.concatenate([np.arange(m.n_states) // m.n_columns for m in models])
         self.steps = sp.block_diag([m.state_steps for m in models], format="csr")
         self.gated = sp.block_diag([m.gated_steps for m in models], format="csr")
@@ -149,13 +150,13 @@ class _Stack:
 
 
 class DivisionSearch:
-    """Breadth first on the tasks of several divisions at once (the module text): run() gives
-    the least makespan among them below a bound, with its division and steps."""
+    """Breadth first on the tasks of several allocations at once (the module text): run() gives
+    the least makespan among them below a bound, with its allocation and steps."""
 
     def __init__(self, task: Task, divisions: list[tuple[ArmStates, ArmStates]], max_bytes: int | None = None):
         self.task, self.max_bytes = task, max_bytes
         self.states = 0  # searched by the last run
-        self.states_of = np.zeros(len(divisions), np.int64)  # the same per division
+        self.states_of = np.zeros(len(divisions), np.int64)  # the same per allocation
         self.cut = False  # whether the last run dropped a state for the bound (else it searched all there is)
         self.peak_bytes = 0  # the most the last run held: the arms' steps, the states searched, a step's ways
         self.divisions = [d for d, (one, other) in enumerate(divisions) if one.possible and other.possible]
@@ -177,7 +178,7 @@ class DivisionSearch:
         )
 
     def run(self, shorter_than: Bound = float("inf"), deadline: float | None = None) -> tuple[int, list[dict]] | None:
-        """(the division, its joint steps: arm name -> (kind, phase, piece, cell after the
+        """(the allocation, its joint steps: arm name -> (kind, phase, part, cell after the
         step)) of the least makespan if it is below `shorter_than` (a callable is asked at
         every frame), else None. Raises TimeoutError once time.perf_counter() has passed
         `deadline`, MemoryError once the process holds more than max_bytes (resident)."""
@@ -203,9 +204,9 @@ class DivisionSearch:
                 self.cut = True
                 return None
             if deadline is not None and time.perf_counter() > deadline:
-                raise TimeoutError("division search: past the deadline")
+                raise TimeoutError("allocation search: past the deadline")
             if self.max_bytes is not None and _resident_bytes() > self.max_bytes:
-                raise MemoryError("division search: over the memory limit")
+                raise MemoryError("allocation search: over the memory limit")
             keys, ways, cut = self._step(a, b, len(frames), limit)
             self.cut |= cut
             # (the ways a step counts, as a matrix and as arrays: about three copies of 12 bytes each)
@@ -321,7 +322,7 @@ def _resident_bytes() -> int:
 
 
 class _Seen:
-    """The joint states searched: per pair of loads (of one division) reached, a block of bits
+    """The joint states searched: per pair of loads (of one allocation) reached, a block of bits
     [the first arm's column, the second arm's]; a look-up is two gathers."""
 
     def __init__(self, first: _Stack, second: _Stack):

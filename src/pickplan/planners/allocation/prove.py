@@ -1,29 +1,30 @@
-"""The least makespan of two arms, proven over the divisions of the parts (`--planner
-optimal` on two arms, up to 12 parts).
+"""The least makespan of two arms, proven over the allocations of the parts to the arms
+(`--engine allocation`; `--planner optimal` on two arms, up to 12 parts).
 
-Every plan divides the parts between the arms: the arm that drops a part is the arm that
-picked it, as drops happen only at the part's place. So the least makespan is the least,
-over the divisions, of the least makespan of the division's task, in which each part may be
-picked only by its own arm; and no division's is below its tour bound
-(pickplan.bounds.division_bounds: each arm's least tour over its parts alone).
+Every plan allocates the parts to the arms (divides them between the arms): the arm that
+drops a part is the arm that picked it, as drops happen only at the part's place. So the
+least makespan is the least, over the allocations, of the least makespan of the
+allocation's task, in which each part may be picked only by its own arm; and no
+allocation's is below its tour bound (pickplan.planners.bounds.division_bounds: each arm's
+least tour over its parts alone).
 
-The divisions are searched together in passes (pickplan.division_search: breadth first over
-both arms' states, in numpy and scipy.sparse), each pass for a plan of fewer steps than
-`shorter`, from the least bound + 1 on, one step more each pass (more where the passes stop
-growing: SLOW_GROWTH): a pass searches every division whose bound is below `shorter`, all
-of them frame by frame in one search, so the first plan it finds is the least of them all,
-and none outside it is shorter. A pass that finds nothing shows that no plan has fewer than
-`shorter` steps; a plan to beat (U steps) is the least once the pass for U has found none. Each pass is split between the cores (threads; its divisions
-dealt out by the states each searched in the pass before), and when one finds a plan the
-others stop.
+The allocations are searched together in passes (pickplan.planners.allocation.joint_search:
+breadth first over both arms' states, in numpy and scipy.sparse), each pass for a plan of
+fewer steps than `shorter`, from the least bound + 1 on, one step more each pass (more
+where the passes stop growing: SLOW_GROWTH): a pass searches every allocation whose bound
+is below `shorter`, all of them frame by frame in one search, so the first plan it finds is
+the least of them all, and none outside it is shorter. A pass that finds nothing shows that
+no plan has fewer than `shorter` steps; a plan to beat (U steps) is the least once the pass
+for U has found none. Each pass is split between the cores (threads; its allocations dealt
+out by the states each searched in the pass before), and when one finds a plan the others
+stop.
 
 Each pass searches again what the last one did, and more: one more step of room for the
-arms' interference (on the sweep's hardest instance, 3/10/2, the last passes 2.5-2.7 times
-the states of the one before: docs/benchmarks.md, session 12). The memory limit is on
-pickplan's own process (resident), as the searches run in it. Fast Downward's A* on each
-division's task, in step through the f layers, is pickplan.divisions_fd (`--planner
-optimal-fd`): the same proofs, about twice as slow on the sweep; the tests hold the two to
-the same optima.
+arms' interference, which the bounds do not see, so the last passes hold most of the work
+(docs/performance.md). The memory limit is on pickplan's own process (resident), as the
+searches run in it. Fast Downward's A* on each allocation's task, in step through the f
+layers, is pickplan.planners.allocation.fast_downward (`--engine allocation-fd`): the same
+proofs, about twice as slow; the tests hold the two to the same optima.
 """
 
 from __future__ import annotations
@@ -44,25 +45,27 @@ from pickplan.task.task import Task
 # A pass that searched less than this times the states of the one before (the bound barely
 # holds the searches back any more: their states are running out, as where no plan exists)
 # lets the next go twice as far beyond it as the last went (a plan found is the least all the
-# same: a pass searches every division that could hold a shorter one). On the review's
-# corridor where no plan exists (7 parts) the passes went 1.9x, 1.5x, 1.2x, ... 1.0x, 47 of
-# them; on the sweep's instances every pass but the last grew 2.5x or more.
+# same: a pass searches every allocation that could hold a shorter one). While the bound holds
+# the searches back, one more step of room multiplies the states searched (2.5x or more); where
+# no plan exists the growth sinks towards 1x, and one step per pass would take dozens of passes
+# to exhaust the allocations (docs/performance.md, "Where the arms' interference dominates").
 SLOW_GROWTH = 1.25
 
 
 @dataclass
 class DivisionProof:
-    """What the division searches settled."""
+    """What the allocation searches settled."""
 
     steps: list[dict] | None  # the best plan they found (joint steps), if shorter than the one to beat
     makespan: int | None  # its steps, or the plan to beat's if they found none shorter
     proven: bool  # no plan is shorter than `makespan` (with makespan None: no plan exists)
     time_s: float
-    # divisions (those in which each arm can carry its parts), searched, unsettled, passes, states searched,
-    # search_arrays_mb (the most the searches' arrays held at once: an estimate, below the process's resident
-    # memory); divisions_fd: settled by bound, sent back, search_peak_mb (the largest search process's peak)
+    # divisions (the allocations in which each arm can carry its parts), searched, unsettled, passes, states
+    # searched, search_arrays_mb (the most the searches' arrays held at once: an estimate, below the process's
+    # resident memory); allocation-fd's: settled by bound, sent back, search_peak_mb (the largest search
+    # process's peak)
     stats: dict = field(default_factory=dict)
-    log: str = ""  # divisions_fd: the last search's Fast Downward log
+    log: str = ""  # allocation-fd: the last search's Fast Downward log
     out_of_time: bool = False  # stopped at the time limit
 
 
@@ -75,7 +78,7 @@ def prove(
     on_plan: Callable[[list[dict]], None] | None = None,
     parallel: int | None = None,
 ) -> DivisionProof:
-    """Search the divisions for a plan shorter than `to_beat` (steps; None: any plan) as the
+    """Search the allocations for a plan shorter than `to_beat` (steps; None: any plan) as the
     module text says. on_plan(steps) is called with the plan found, if any. A pass that runs
     past the time limit, or during which pickplan's process holds more than the memory limit
     (resident), leaves the proof unsettled."""
@@ -90,15 +93,15 @@ def prove(
     models: dict[tuple, ArmStates] = {}
 
     def model(arm: int, d: int) -> ArmStates:  # (the same parts on an arm: the same model)
-        parts = tuple(np.flatnonzero(divisions.arm_of[d] == arm))
-        if (arm, parts) not in models:
-            models[(arm, parts)] = ArmStates(task, arm, [divisions.pieces[k] for k in parts])
-        return models[(arm, parts)]
+        indices = tuple(np.flatnonzero(divisions.arm_of[d] == arm))
+        if (arm, indices) not in models:
+            models[(arm, indices)] = ArmStates(task, arm, [divisions.parts[k] for k in indices])
+        return models[(arm, indices)]
 
     steps, out_of_time = None, False
-    work: dict[int, int] = {}  # division -> the states its last pass searched
+    work: dict[int, int] = {}  # allocation -> the states its last pass searched
     searched_last, step = None, 1  # the states of the pass before; how far the next one goes beyond
-    floor = int(bounds[order[0]]) if order else None  # no plan is shorter (None: no division lets the arms deliver)
+    floor = int(bounds[order[0]]) if order else None  # no plan is shorter (None: no allocation lets the arms deliver)
     shorter = floor + 1 if order else None
     while shorter is not None and shorter <= best:
         in_pass = [d for d in order if bounds[d] < shorter]
@@ -124,7 +127,7 @@ def prove(
         if found is not None:
             break
         if len(in_pass) == len(order) and not any(search.cut for search in searches):
-            break  # every division searched to its end, the bound in the way of none: no plan at all
+            break  # every allocation searched to its end, the bound in the way of none: no plan at all
         if shorter >= best:
             break  # (none shorter than the plan to beat)
         searched = sum(search.states for search in searches)
@@ -144,11 +147,11 @@ def _run_pass(
     deadline: float | None,
     max_bytes: int | None,
 ):
-    """One pass: a search of each group's divisions for a plan of fewer than `shorter` steps,
+    """One pass: a search of each group's allocations for a plan of fewer than `shorter` steps,
     side by side (threads), where no plan has fewer than `floor`. A plan found lowers the
     bound of the other searches to its length (a plan of `floor` steps stops them), and an
     error in one or an interrupt stops them all. (The least plan found, of the
-    lowest-numbered division among equals; each group's search; the TimeoutError or
+    lowest-numbered allocation among equals; each group's search; the TimeoutError or
     MemoryError that stopped one, if any, where its search is None.) An interrupt is raised
     once all have stopped."""
     stop = threading.Event()
@@ -186,8 +189,8 @@ def _run_pass(
 
 
 def _groups(divisions: list[int], work: dict[int, int], parallel: int) -> list[list[int]]:
-    """The divisions dealt out to `parallel` searches of about the same work: each pass
-    searches about the same multiple of what the last did (new divisions, little), so the
+    """The allocations dealt out to `parallel` searches of about the same work: each pass
+    searches about the same multiple of what the last did (new allocations, little), so the
     largest first, each to the search with the least so far."""
     groups: list[list[int]] = [[] for _ in range(min(parallel, len(divisions)))]
     load = [0] * len(groups)

@@ -22,10 +22,10 @@ class SearchConfig:
     # SymK's own BDD variable ordering starts from) and, on tasks without axioms, adds h2
     # mutexes for the backward search and drops operators h2 proves useless.
     preprocess: bool = False
-    # The form of pickplan's own grounding it reads on the sas route (pickplan.sas.joint_sas):
+    # The form of pickplan's own grounding it reads on the sas route (pickplan.encodings.sas.joint_sas):
     # "axioms" for searches that handle derived variables well, "areas" or "flags" for the rest
-    # (flags: 5-10x faster set-up, 10-20% slower expansions: for the many short searches of
-    # pickplan.divisions and pickplan.split; docs/benchmarks.md, "Session 7").
+    # (flags: several times cheaper set-up, 10-20% slower expansions: for the many short searches
+    # of allocation-fd; docs/performance.md, "Collision forms of the SAS task").
     sas_collisions: str = "axioms"
 
     @property

@@ -30,8 +30,9 @@ def run_planner(
     on_plan: PlanCallback | None = None,
     makespan: Callable[[list[str]], int] = len,
 ) -> SearchResult:
-    """Solve the rendered task. via="sas" needs `sas`: pickplan's own grounding of it (pickplan.sas.joint_sas)
-    in the form each member reads (SearchConfig.sas_collisions -> task); `pddl` is then not read (may be None).
+    """Solve the rendered task. via="sas" needs `sas`: pickplan's own grounding of it
+    (pickplan.encodings.sas.joint_sas) in the form each member reads (SearchConfig.sas_collisions
+    -> task); `pddl` is then not read (may be None).
 
     The members run side by side; a proof (optimal plan or proven unsolvable) wins at once and
     the others are killed; without one, the shortest plan wins. `on_plan` is called in this
@@ -42,7 +43,7 @@ def run_planner(
         raise InputError(f"via: unknown route '{via}' (known: {', '.join(ROUTES)})")
     start = time.perf_counter()
     if via == "up":
-        # UP's solve() blocks and returns one final plan, so the route runs the planner's first member alone
+        # UP's solve() blocks and returns one final plan, so the route runs the engine's first member alone
         if members[0].iterated:
             raise InputError(
                 f"via: the up route returns only a final plan; {members[0].name} reports plans "
@@ -52,7 +53,9 @@ def run_planner(
     share = max(1, int(memory_limit_mb) // len(members)) if memory_limit_mb else None
     if via == "sas" and (sas is None or any(m.sas_collisions not in sas for m in members)):
         forms = ", ".join(sorted({m.sas_collisions for m in members}))
-        raise InputError(f"via: the sas route needs the task grounded by pickplan.sas.joint_sas (forms: {forms})")
+        raise InputError(
+            f"via: the sas route needs the task grounded by pickplan.encodings.sas.joint_sas (forms: {forms})"
+        )
     with tempfile.TemporaryDirectory(prefix="pickplan-") as tmp:
         # one copy of each input for all members: they only read it
         if via == "sas":

@@ -1,10 +1,11 @@
 """Run Fast Downward (the build bundled with up-fast-downward) and SymK (up-symk, a
 Fast Downward fork with symbolic search) on a rendered task.
 
-A planner (--planner) is one or more search configurations (CONFIGS, data) that run
-side by side as separate processes, one per core: the first proof wins, the others
-are killed (PlannerConfig, _race). Three routes, same planners:
-- "sas": pickplan's own grounding of the task (pickplan.sas) goes straight to
+A Fast Downward engine (--engine fd:NAME,symk:NAME) is one or more search configurations
+(configs.CONFIGS, data) that run side by side as separate processes, one per core: the first
+proof wins, the others are killed (SearchConfig; portfolio.run_planner). Three routes (--via),
+the same searches:
+- "sas": pickplan's own grounding of the task (pickplan.encodings.sas) goes straight to
   Fast Downward's search; the translator, tens of seconds in modes 3-4, is
   skipped. Only for the "joint" encoding.
 - "files": the driver runs the translator and search on the files pickplan
@@ -12,7 +13,7 @@ are killed (PlannerConfig, _race). Three routes, same planners:
   large tasks.
 - "up": the UP Problem (parsed from the rendered text) is solved by UP's Fast
   Downward or SymK engine's solve(), as a researcher would with OneshotPlanner
-  (the planner's first configuration only: solve() blocks).
+  (the engine's first configuration only: solve() blocks).
 The sas and files routes run the drivers bundled with up-fast-downward and up-symk
 directly (driver_command) and never import unified-planning, which costs 1.5 s; a
 plain search on a SAS file skips the driver too and runs the search binary
@@ -47,7 +48,7 @@ _EXIT_CODES = {
     10: Outcome.UNSOLVABLE,
     11: Outcome.UNSOLVABLE,
     12: Outcome.NO_PLAN,
-    13: Outcome.NO_PLAN,  # "provably unsolvable within the given bound" (A* with bound=, pickplan.divisions_fd)
+    13: Outcome.NO_PLAN,  # "provably unsolvable within the given bound" (A* with bound=, allocation-fd)
     20: Outcome.OUT_OF_MEMORY,
     22: Outcome.OUT_OF_MEMORY,
     24: Outcome.OUT_OF_MEMORY,
@@ -165,7 +166,7 @@ def planner_command(
 
 @dataclass
 class PlannerRun:
-    """One planner process (a portfolio member, or one of pickplan.divisions' searches), its
+    """One planner process (a portfolio member, or one of allocation-fd's searches), its
     files and the plans it has reported so far."""
 
     config: SearchConfig

@@ -1,15 +1,15 @@
 """The other arm's shortest plan around a leader's tour, by a breadth-first search in numpy
-(pickplan.split's plans around each tour; no planner process).
+(prioritized planning's plans around each tour; no planner process).
 
-The leader follows its tour (pickplan.split), waiting where it may; the follower moves,
-stays, picks and drops its parts one at a time, in a given order (around_in_order) or in
-any (around_in_any_order). A state at a step end is (the leader's steps done, the
+The leader follows its tour (pickplan.planners.prioritized.planner), waiting where it may;
+the follower moves, stays, picks and drops its parts one at a time, in a given order
+(around_in_order) or in any (around_in_any_order). A state at a step end is (the leader's steps done, the
 follower's load: the set of its parts delivered and the part in its hand, if any; where
 the follower is, or which phase of a pick or drop it is in). A step is the follower's then
 the leader's, each allowed as in the joint encoding: the follower may not stay in the
 middle of a pick or drop, nor the leader after a step it may not wait after
-(pickplan.sas.BUSY_KINDS); a drop onto the pick waypoint of a part still lying there waits
-for that part's pick to end; the step must end collision-free; and where the scene forbids
+(pickplan.task.step_model.BUSY_KINDS); a drop onto the pick waypoint of a part still lying
+there waits for that part's pick to end; the step must end collision-free; and where the scene forbids
 swaps, the follower may not move from b to a while the leader moves from a to b.
 
 Frame t of the search holds the states that t steps reach and no fewer, as rows of bits,
@@ -23,10 +23,10 @@ alone, nothing in its way: an admissible estimate, from a Held-Karp table over i
 with the order free). The first frame that holds the end of both gives the least makespan,
 and the steps are traced back through the frames.
 
-With the order free this is the task split solved with A* before (the joint SAS task in
-which the leader follows its tour, pickplan.split.reference_around); the search gives A*'s
-optimum (tests check it, and docs/benchmarks.md, session 11, on 368 tours) in a fraction
-of its time. Its rows grow as the loads do, every set of the follower's parts with one in
+With the order free this is the task that A* solves on the joint SAS task in which the
+leader follows its tour (the reference in tests/reference/around_astar.py); the search gives
+A*'s optimum (the tests check it, and docs/performance.md on 338 tours) in a fraction of
+its time. Its rows grow as the loads do, every set of the follower's parts with one in
 hand (28,672 at 12 parts), so the order-free search takes at most MAX_ANY_ORDER_PARTS.
 """
 
@@ -39,9 +39,9 @@ from contextlib import contextmanager
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from pickplan.planners.arm_space import ArmModel, Bound
+from pickplan.planners.arm_space import ArmSpace, Bound
 from pickplan.task.step_model import BUSY_KINDS, PDDL_KINDS
-from pickplan.task.task import Task, TaskPiece
+from pickplan.task.task import Task, TaskPart
 
 MAX_ANY_ORDER_PARTS = 12
 
@@ -83,11 +83,11 @@ def around_in_order(
     task: Task,
     leader: int,
     tour: list[tuple],
-    order: list[TaskPiece],
+    order: list[TaskPart],
     shorter_than: Bound = float("inf"),
     deadline: float | None = None,
 ) -> list[dict] | None:
-    """The joint steps (arm name -> (kind, phase, piece, cell after the step)) of the least
+    """The joint steps (arm name -> (kind, phase, part, cell after the step)) of the least
     makespan in which the leader follows `tour` (such steps) and the other arm delivers
     `order`, one after another; None if there is none of fewer than `shorter_than` steps.
     Raises TimeoutError once time.perf_counter() has passed `deadline`."""
@@ -98,24 +98,24 @@ def around_in_any_order(
     task: Task,
     leader: int,
     tour: list[tuple],
-    pieces: list[TaskPiece],
+    parts: list[TaskPart],
     shorter_than: Bound = float("inf"),
     deadline: float | None = None,
 ) -> list[dict] | None:
     """The same with the other arm's parts (at most MAX_ANY_ORDER_PARTS) in any order: the
     least makespan around the tour."""
-    if len(pieces) > MAX_ANY_ORDER_PARTS:
-        raise ValueError(f"around_in_any_order: {len(pieces)} parts, at most {MAX_ANY_ORDER_PARTS}")
-    return _Search(task, leader, tour, pieces, in_order=False).run(shorter_than, deadline)
+    if len(parts) > MAX_ANY_ORDER_PARTS:
+        raise ValueError(f"around_in_any_order: {len(parts)} parts, at most {MAX_ANY_ORDER_PARTS}")
+    return _Search(task, leader, tour, parts, in_order=False).run(shorter_than, deadline)
 
 
-class _Search(ArmModel):
+class _Search(ArmSpace):
     """One search's task, as arrays: the follower's model (its loads numbered: all of them with
     the order free, those along the order else) and the leader's tour."""
 
-    def __init__(self, task: Task, leader: int, tour: list[tuple], pieces: list[TaskPiece], in_order: bool):
+    def __init__(self, task: Task, leader: int, tour: list[tuple], parts: list[TaskPart], in_order: bool):
         follower, grid = 1 - leader, task.grid
-        super().__init__(task, follower, pieces, in_order)
+        super().__init__(task, follower, parts, in_order)
         self.task, self.tour = task, tour
         self.names = (task.arms[leader].name, task.arms[follower].name)
         self.along = along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
@@ -137,7 +137,7 @@ class _Search(ArmModel):
             a, b = number[along[:-1]], number[along[1:]]
             mirrored = np.flatnonzero((along[:-1] != along[1:]) & (a >= 0) & (b >= 0))
             self.mirror_a[mirrored], self.mirror_b[mirrored] = a[mirrored], b[mirrored]
-        # a state's row: the follower's columns (pickplan.arm_model); one matrix product per
+        # a state's row: the follower's columns (pickplan.planners.arm_space); one matrix product per
         # frame with self.steps makes the follower's moves, stays and the ops' second phases
         self.clear_at = np.concatenate([self.clear, np.repeat(self.clear[:, self.pick_w], 2, axis=1)], axis=1)
 
@@ -149,27 +149,27 @@ class _Search(ArmModel):
         has risen with it; onto its own: once delivered). False if a drop is onto a part no
         arm picks (or the leader picks only later)."""
         lies_at = {p.pick: p.name for p in self.task.pending}
-        own = {p.name: k for k, p in enumerate(self.pieces)}
+        own = {p.name: k for k, p in enumerate(self.parts)}
         risen = {part: i + 1 for i, (kind, phase, part, _) in enumerate(self.tour) if kind == "pick" and phase == 3}
         steps = np.arange(self.n_steps)[:, None]
 
         may_drop, others = self.drops_alone(self.task)
         self.may_drop = np.broadcast_to(may_drop, (self.n_steps, self.n_loads)).copy()
-        for k, part in enumerate(others):
-            if part is None:
+        for k, lying in enumerate(others):
+            if lying is None:
                 continue
-            if part not in risen:
+            if lying not in risen:
                 return False
-            self.may_drop[:, self.carried == k] &= steps >= risen[part]
+            self.may_drop[:, self.carried == k] &= steps >= risen[lying]
         self.may_lead = np.ones((self.n_steps, self.n_loads), bool)
         self.may_lead[-1] = False  # (the tour's end)
-        for i, (kind, phase, piece, cell) in enumerate(self.tour):
-            part = lies_at.get(cell) if kind == "drop" and phase == 1 else None
-            if part is None or part == piece or risen.get(part, self.n_steps) <= i:
+        for i, (kind, phase, part, cell) in enumerate(self.tour):
+            lying = lies_at.get(cell) if kind == "drop" and phase == 1 else None
+            if lying is None or lying == part or risen.get(lying, self.n_steps) <= i:
                 continue
-            if part not in own:
+            if lying not in own:
                 return False
-            self.may_lead[i] = self.picked(own[part])
+            self.may_lead[i] = self.picked(own[lying])
         return True
 
     def run(self, shorter_than: Bound, deadline: float | None) -> list[dict] | None:
@@ -207,7 +207,7 @@ class _Search(ArmModel):
 
     def _next_frame(self, keys, bits):
         """The states one step reaches from a frame's (collision-free; not yet pruned)."""
-        n_loads, W, m = self.n_loads, len(self.cells), len(self.pieces)
+        n_loads, W, m = self.n_loads, len(self.cells), len(self.parts)
         led, loads = np.divmod(keys, n_loads)
         carried = self.carried[loads]
         # the follower's step: moves, stays and a pick's or drop's next phase in one product; the
@@ -276,7 +276,7 @@ class _Search(ArmModel):
     def _step_back(self, state, frame):
         """A state of `frame` from which one step leads to `state` ((steps done, load, column)),
         and the follower's step."""
-        grid, n_loads, W, m = self.task.grid, self.n_loads, len(self.cells), len(self.pieces)
+        grid, n_loads, W, m = self.task.grid, self.n_loads, len(self.cells), len(self.parts)
         led, load, column = state
         delivered, carried = int(self.delivered[load]), int(self.carried[load])
 
@@ -307,7 +307,7 @@ class _Search(ArmModel):
                 ]
                 for load_b, column_b, k, op in ends:
                     if load_b >= 0 and leader_may(load_b) and holds(led_b, load_b, column_b):
-                        return (led_b, load_b, column_b), (op, 3, self.pieces[k].name, cell(w))
+                        return (led_b, load_b, column_b), (op, 3, self.parts[k].name, cell(w))
                 row = _row(frame, led_b * n_loads + load)
                 if row is not None and leader_may(load):
                     came = row[:W] & (self.moves[:, w] > 0)
@@ -324,9 +324,9 @@ class _Search(ArmModel):
             phases = (column - W) % 2 + 1  # phases done in this state
             op, w = ("drop", self.place_w[k]) if dropping else ("pick", self.pick_w[k])
             if phases == 2 and holds(led_b, load, column - 1):
-                return (led_b, load, column - 1), (op, 2, self.pieces[k].name, cell(w))
+                return (led_b, load, column - 1), (op, 2, self.parts[k].name, cell(w))
             if phases == 1 and holds(led_b, load, w) and (not dropping or self.may_drop[led_b, load]):
-                return (led_b, load, int(w)), (op, 1, self.pieces[k].name, cell(w))
+                return (led_b, load, int(w)), (op, 1, self.parts[k].name, cell(w))
         raise AssertionError("the search's frames hold no way to this state")
 
 

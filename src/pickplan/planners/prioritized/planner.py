@@ -1,31 +1,31 @@
-"""One arm at a time (`--planner split`): a good plan for up to about ten parts from small
-optimal searches, in numpy (no planner process).
+"""Prioritized planning (`--engine prioritized`), one arm at a time: a good plan for up to
+about ten parts from small optimal searches, in numpy (no planner process).
 
-1. Every part goes to one arm, in each of a few divisions (pickplan.bounds.candidate_divisions:
-   the one in which the busiest arm has the least work, its approaches and carries, and
-   those of the least tour bounds); steps 2-4 plan each (one per core at a time) and the
-   shortest plan wins.
+1. Every part goes to one arm, in each of a few allocations of the parts to the arms
+   (pickplan.planners.bounds.candidate_divisions: the one in which the busiest arm has the
+   least work, its approaches and carries, and those of the least tour bounds); steps 2-4
+   plan each (one per core at a time) and the shortest plan wins.
 2. The busier arm's least tour over its parts alone (the other arm parked, no collisions)
-   comes from the tour bound's Held-Karp table (pickplan.bounds.tour_order), between its
-   waypoints one of the ways of the least moves (pickplan.task.move_path): no search.
+   comes from the tour bound's Held-Karp table (pickplan.planners.bounds.tour_order), between
+   its waypoints one of the ways of the least moves (pickplan.task.task.move_path): no search.
 3. The other arm's plan is made around that tour, the leader following it and waiting
-   wherever it may (pickplan.around: breadth-first searches in numpy): first with the other
-   arm's parts in the order it would take alone (tens of milliseconds), then, where that
-   plan is longer than the longer of the two tours (which no plan around the tour can
-   beat), with its order free: the least makespan around the tour (up to
-   pickplan.around.MAX_ANY_ORDER_PARTS parts; about a tenth of a second on ten parts).
+   wherever it may (pickplan.planners.prioritized.around: breadth-first searches in numpy):
+   first with the other arm's parts in the order it would take alone (tens of milliseconds),
+   then, where that plan is longer than the longer of the two tours (which no plan around
+   the tour can beat), with its order free: the least makespan around the tour (up to
+   around.MAX_ANY_ORDER_PARTS parts; about a tenth of a second on ten parts).
    Neither goes on once it has shown that it cannot beat the shortest plan so far, nor
    past the time limit.
 4. If the plan is more than LEADER_SLACK times the leader's tour or the lower bound (the
-   leader was in the way), or there is none, step 3 runs again with the other arm leading;
+   leader is in the way), or there is none, step 3 runs again with the other arm leading;
    the shorter plan wins. A tour that leaves the other arm no room for one of its picks or
    drops (the leader, waits and all, never clear of that waypoint long enough: _leaves_room)
    is not planned around.
 
 The plan is checked against the full scene like every other plan. It is not optimal
-(the leader's tour is chosen blind to the other arm, the divisions are guesses), but
+(the leader's tour is chosen blind to the other arm, the allocations are guesses), but
 close on most instances: the published 10-part instance in mode 4 gets 76 steps, the
-optimum is 73 (docs/benchmarks.md). It comes with the full task's lower bound.
+optimum is 73 (docs/performance.md). It comes with the full task's lower bound.
 """
 
 from __future__ import annotations
@@ -52,13 +52,14 @@ from pickplan.planners.prioritized.around import (
 )
 from pickplan.task.task import Task, move_path
 
-Step = tuple  # (kind, phase, piece, cell after the step), as pickplan.plan.steps_from_actions gives them
+Step = tuple  # (kind, phase, part, cell after the step), as pickplan.encodings.decode.steps_from_actions gives them
 # A plan longer than this times the larger of its leader's tour and the lower bound (the leader
-# was in the way): try the other arm as the leader too.
+# is in the way): try the other arm as the leader too.
 LEADER_SLACK = 1.2
-# Divisions planned, the best plan kept (pickplan.bounds.candidate_divisions): on the sweep's
-# 10-part instances (4 seeds x 4 modes) the worst plan went from 2.2x to 1.14x the optimum
-# (docs/benchmarks.md, session 7).
+# Allocations planned, the best plan kept (candidate_divisions: the balanced one, then those of
+# the least tour bounds). Neither measure sees the arms' interference, so one allocation alone
+# can be twice the optimum where the interference decides the best one; with four, prioritized
+# planning's plans stay within 1.14x the optimum on 6-10 parts (docs/performance.md).
 DIVISIONS_TRIED = 4
 
 
@@ -70,11 +71,11 @@ def solve_prioritized(
     shorter_than: int | None = None,
     on_plan: Callable | None = None,
 ):
-    """split's plan (see the module text); with `shorter_than`, only a plan of fewer steps
-    counts: a division whose bound is no less is not planned, and a search around a tour
+    """Prioritized planning's plan (see the module text); with `shorter_than`, only a plan of
+    fewer steps counts: an allocation whose bound is no less is not planned, and a search around a tour
     stops as soon as it has shown that it holds none (no plan then). on_plan(plan), if given,
-    gets each division's plan that is shorter than all before it, checked, as soon as it is
-    made (one call at a time, from the threads planning divisions)."""
+    gets each allocation's plan that is shorter than all before it, checked, as soon as it
+    is made (one call at a time, from the threads planning allocations)."""
     task = prepared.task
     if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
         raise InputError("prioritized planning plans two arms in the joint encoding (--encoding joint)")
@@ -84,11 +85,11 @@ def solve_prioritized(
         for n, arm in enumerate(task.arms):
             if (count := sum(a == n for a in division.arm_of.values())) > MAX_TOUR_PARTS:
                 raise InputError(
-                    f"prioritized planning: at most {MAX_TOUR_PARTS} parts per arm, and its division of "
+                    f"prioritized planning: at most {MAX_TOUR_PARTS} parts per arm, and its allocation of "
                     f"the parts gives {arm.name} {count}"
                 )
-    # One division per core at a time (numpy works outside the interpreter's lock). The shortest plan
-    # so far is the one to beat: a division whose bound is no less is not planned, and a search
+    # One allocation per core at a time (numpy works outside the interpreter's lock). The shortest
+    # plan so far is the one to beat: an allocation whose bound is no less is not planned, and a search
     # around a tour stops once it has shown that it holds nothing shorter.
     workers = min(len(divisions), cores())
     deadline = None if time_limit is None else started + time_limit
@@ -98,7 +99,7 @@ def solve_prioritized(
     reported = _Shortest()  # the shortest plan given to on_plan
 
     def report(steps: list[dict], how: str, tours: list[int | None]) -> None:
-        """A division's plan as soon as it is made: the one to beat, and to on_plan if it is
+        """An allocation's plan as soon as it is made: the one to beat, and to on_plan if it is
         shorter than all before it (one report at a time)."""
         shortest.offer(len(steps))
         if on_plan is not None:
@@ -107,7 +108,7 @@ def solve_prioritized(
                     reported.steps = len(steps)
                     on_plan(
                         combined_solution(
-                            prepared, steps, "prioritized", _config("one division", how), started, {"tours": tours}
+                            prepared, steps, "prioritized", _config("one allocation", how), started, {"tours": tours}
                         ).plan
                     )
 
@@ -116,15 +117,15 @@ def solve_prioritized(
             return None
         return _split(prepared, division, deadline, shortest, report)
 
-    with one_blas_thread(), ThreadPoolExecutor(workers) as pool:  # (pickplan.around's small products)
+    with one_blas_thread(), ThreadPoolExecutor(workers) as pool:  # (the searches' small matrix products)
         try:
             tries = [t for t in pool.map(attempt, divisions) if t is not None]
         except BaseException:  # Ctrl-C: the other threads' searches stop at their next frame
             shortest.offer(-float("inf"))
             raise
     planned = [t for t in tries if t.steps is not None]
-    which = {0: "none planned: every division's bound too high", 1: "one division"}.get(
-        len(tries), f"the best of {len(tries)} divisions"
+    which = {0: "none planned: every allocation's bound too high", 1: "one allocation"}.get(
+        len(tries), f"the best of {len(tries)} allocations"
     )
     stats = {"divisions tried": len(tries)}
     if not planned:
@@ -133,7 +134,7 @@ def solve_prioritized(
                 prepared,
                 Outcome.TIMEOUT,
                 "prioritized",
-                f"parts split between the arms ({which}): out of time",
+                f"parts allocated to the arms ({which}): out of time",
                 started,
                 stats,
             )
@@ -142,7 +143,7 @@ def solve_prioritized(
             prepared,
             Outcome.NO_PLAN,
             "prioritized",
-            f"parts split between the arms ({which}): no plan{shorter}",
+            f"parts allocated to the arms ({which}): no plan{shorter}",
             started,
             stats,
         )
@@ -152,11 +153,11 @@ def solve_prioritized(
 
 
 def _config(which: str, how: str) -> str:
-    return f"parts split between the arms ({which}), each arm's tour the least alone (Held-Karp), {how}"
+    return f"parts allocated to the arms ({which}), each arm's tour the least alone (Held-Karp), {how}"
 
 
 class _Shortest:
-    """The steps of the shortest plan found so far, shared by the threads planning divisions."""
+    """The steps of the shortest plan found so far, shared by the threads planning allocations."""
 
     def __init__(self):
         self.steps = float("inf")
@@ -169,7 +170,7 @@ class _Shortest:
 
 @dataclass
 class _Split:
-    """split's plan for one division of the parts."""
+    """Prioritized planning's plan for one allocation of the parts."""
 
     steps: list[dict] | None  # None: no plan
     how: str
@@ -184,12 +185,12 @@ def _split(
     shortest: _Shortest,
     report: Callable[[list[dict], str, list], None],
 ) -> _Split:
-    """Steps 2-4 of the module text for one division (none of its searches around a tour goes
+    """Steps 2-4 of the module text for one allocation (none of its searches around a tour goes
     on once it has shown that it cannot beat `shortest`, or past the deadline);
     report(steps, how, tours) gets each plan it makes that is shorter than its plans before."""
     task = prepared.task
-    parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in range(len(task.arms))]
-    tours = [_tour(task, n, parts[n]) for n in range(len(task.arms))]
+    part_names = [[name for name, arm in division.arm_of.items() if arm == n] for n in range(len(task.arms))]
+    tours = [_tour(task, n, part_names[n]) for n in range(len(task.arms))]
     lengths = [None if t is None else len(t) for t in tours]
     steps, how = None, ""
 
@@ -208,7 +209,7 @@ def _split(
     busier = int(division.work[1] > division.work[0])
     for leader in (busier, 1 - busier):
         follower = 1 - leader
-        if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], parts[follower]):
+        if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], part_names[follower]):
             continue  # (no plan around this tour is shorter, or none follows it at all)
         around = f"{task.arms[follower].name}'s plan made around {task.arms[leader].name}'s tour"
         try:
@@ -218,10 +219,10 @@ def _split(
                 ),
                 f"{around}, its parts in the order it would take alone",
             )
-            if (steps is None or len(steps) > max(lengths)) and len(parts[follower]) <= MAX_ANY_ORDER_PARTS:
-                pieces = [p for p in task.pieces if p.name in parts[follower]]
+            if (steps is None or len(steps) > max(lengths)) and len(part_names[follower]) <= MAX_ANY_ORDER_PARTS:
+                parts = [p for p in task.parts if p.name in part_names[follower]]
                 found(
-                    around_in_any_order(task, leader, tours[leader], pieces, lambda: shortest.steps, deadline),
+                    around_in_any_order(task, leader, tours[leader], parts, lambda: shortest.steps, deadline),
                     f"{around}, its parts in the best order",
                 )
         except TimeoutError:
@@ -233,45 +234,44 @@ def _split(
 
 def _order(task: Task, tour: list[Step]) -> list:
     """The parts in the order the tour picks them."""
-    by_name = {p.name: p for p in task.pieces}
+    by_name = {p.name: p for p in task.parts}
     return [by_name[part] for kind, phase, part, _ in tour if kind == "pick" and phase == 1]
 
 
-def _tour(task: Task, arm: int, parts: list[str]) -> list[Step] | None:
+def _tour(task: Task, arm: int, part_names: list[str]) -> list[Step] | None:
     """The arm's least tour over its parts alone (the steps an optimal search on its task
     alone would find, the other arm parked and no collisions, without the search), as steps:
     to each part's pick, the pick's three phases, on to its place, the drop's. None if it
     cannot deliver them."""
-    pieces = [p for p in task.pieces if p.name in parts]
-    order = tour_order(task, arm, pieces)
+    parts = [p for p in task.parts if p.name in part_names]
+    order = tour_order(task, arm, parts)
     if order is None:
         return None
     grid, spec = task.grid, task.arms[arm]
     steps, here = [], grid.flat(spec.start)
-    for piece in (pieces[k] for k in order):
-        for kind, cell in (("pick", piece.pick), ("drop", piece.place)):
+    for part in (parts[k] for k in order):
+        for kind, cell in (("pick", part.pick), ("drop", part.place)):
             way = move_path(grid, task.moves, spec, here, grid.flat(cell))
             steps += [("move", 0, None, grid.cell(c)) for c in way]
-            steps += [(kind, phase, piece.name, cell) for phase in (1, 2, 3)]
+            steps += [(kind, phase, part.name, cell) for phase in (1, 2, 3)]
             here = grid.flat(cell)
     return steps
 
 
-def _leaves_room(task: Task, leader: int, tour: list[Step], parts: list[str]) -> bool:
+def _leaves_room(task: Task, leader: int, tour: list[Step], part_names: list[str]) -> bool:
     """Whether the leader's tour leaves the other arm room for each pick and drop of its
     parts: an arm picking or dropping at a waypoint is there at four step ends in a row (it
     arrives, then three phases), and the leader meanwhile either waits at one waypoint of
     its tour (after a step it may wait after) or goes on along it, clear of that waypoint
-    each time. Where some pick or drop has neither, no plan follows the tour: a search
-    around it would only show that (on the sweep's 4/10/2 in 0.15-0.26 s, each of the four
-    divisions' busier arms)."""
+    each time. Where some pick or drop has neither, no plan follows the tour, and a search
+    around it would take up to a few tenths of a second on ten parts only to show that."""
     grid = task.grid
     along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
     may_wait = may_wait_after(tour)
     free = task.free(0, 1) if leader == 1 else task.free(0, 1).T  # [the other arm's waypoint, the leader's]
-    for piece in task.pieces:
-        if piece.name in parts:
-            for cell in (piece.pick, piece.place):
+    for part in task.parts:
+        if part.name in part_names:
+            for cell in (part.pick, part.place):
                 clear = free[grid.flat(cell), along]
                 if not (clear & may_wait).any() and not (np.convolve(clear, np.ones(4), "valid") == 4).any():
                     return False

@@ -1,0 +1,474 @@
+"""The step model's rules, each stated once, as small cases with hand-worked optima.
+
+A case is a scene on a tiny synthetic cell (Bench), the rule of the step model it states
+(RULES, the rules src/pickplan/task/step_model.py names), the least makespan worked out by
+hand (`why` says how) or None where no plan exists, a hand-made plan of that makespan
+(`witness`), and hand-made plans that break the rule (`violations`), each with the rule name
+the validator must give (pickplan.ValidationError.rule) and the step where it must give it.
+
+Plans are written per arm as programs, one token a step unless said otherwise:
+
+    (i,j) or (i,j,k)   move to that waypoint (k = 0, the bottom layer, if left out)
+    s                  stay
+    P / D              a whole pick / drop: its 3 phases in 3 steps (descend, close/open, rise)
+    p1 p2 p3 d1 d2 d3  a single phase of a pick / drop (to write broken ones)
+
+A pick takes the part lying below the arm, a drop the part the arm holds. An arm not named
+stays where it starts; a shorter program is padded with stays.
+
+Grid cells are (i, j, k) as in the database: on a 1 x N bench the arms move along j. In
+every bench, each pair of distinct waypoints is 100 mm apart unless `distances` says
+otherwise, and min_distance_mm is 50 unless the case says otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+Cell = tuple[int, ...]  # (i, j) on the table, (i, j, k) for a waypoint
+Program = tuple[tuple[str, str], ...]  # (arm, program) pairs
+
+# The step model's rules (src/pickplan/task/step_model.py), in its own words.
+RULES = {
+    "move": "move: to a neighbouring waypoint the navigation mode allows (MOVES_BY_MODE), one it reaches",
+    "phases": "a pick or drop takes PHASE_STEPS consecutive steps over the part's cell; "
+    "an arm in the middle of one neither stays nor moves",
+    "collision": "two arms never end a step at a waypoint pair whose distance is below min_distance_mm",
+    "same waypoint": "two arms never end a step at the same waypoint (distance 0)",
+    "swap": "where the scene forbids swaps, two arms never trade waypoints within one step",
+    "place after pick": "a part is dropped at its place only once no other part lies there",
+    "table reach": "a pick or drop happens at a table point the arm reaches (strict_table_reach)",
+    "carrier": "the arm that drops a part is the arm that picked it",
+}
+
+
+@dataclass(frozen=True)
+class Bench:
+    """A synthetic cell (tests/conftest.py SyntheticDb): nx x ny waypoints per layer, nz layers,
+    100 mm apart; the table point below each bottom waypoint is reachable where the waypoint is."""
+
+    nx: int
+    ny: int
+    nz: int = 1
+    reach_only: tuple[tuple[str, tuple[Cell, ...]], ...] = ()  # (arm, the only waypoints it reaches)
+    table_off: tuple[tuple[str, tuple[Cell, ...]], ...] = ()  # (arm, (i, j) whose table point it cannot reach)
+    distances: tuple[tuple[Cell, Cell, int], ...] = ()  # (right's waypoint, left's waypoint, mm)
+    same_waypoint_mm: int = 0  # what the database says of two arms at the same waypoint
+
+
+@dataclass(frozen=True)
+class Violation:
+    """A plan that breaks a rule: the validator names `rule` at `step` (and `arm`, if given)."""
+
+    name: str
+    program: Program
+    rule: str
+    step: int
+    arm: str | None = None
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    rule: str  # a key of RULES
+    why: str  # how the optimum (or that there is none) follows from the rule
+    bench: Bench
+    mode: int
+    arms: tuple[Cell, Cell]  # start waypoints of the right and the left arm
+    parts: tuple[tuple[str, Cell, Cell], ...]  # (name, pick (i, j), place (i, j))
+    optimum: int | None  # the least makespan; None: no plan exists
+    witness: Program | None = None  # a plan of `optimum` steps
+    violations: tuple[Violation, ...] = ()
+    rejects: str | None = None  # regular expression: pickplan rejects the scene on its face (InputError)
+    swaps: str = "forbid"
+    min_distance_mm: float = 50
+    strict_table_reach: bool = False
+    layers: int | None = None
+
+    def __post_init__(self):
+        assert self.rule in RULES, self.rule
+        assert (self.witness is None) == (self.optimum is None), f"{self.name}: a witness exactly where a plan exists"
+        assert self.rejects is None or self.optimum is None, self.name
+
+
+def corridor(*js: int) -> tuple[Cell, ...]:
+    """Bottom-layer waypoints (0, j, 0) of a 1 x N bench."""
+    return tuple((0, j, 0) for j in js)
+
+
+# ---------------------------------------------------------------------------------------------
+# Benches shared by several cases
+
+# 2 x 3, the left arm parked at (1, 2) (the only waypoint it reaches).
+FLAT_2X3 = Bench(2, 3, reach_only=(("left", ((1, 2, 0),)),))
+
+# 2 x 3 x 2: the right arm reaches the whole upper layer but, in the bottom layer, only (0, 0)
+# and (1, 2), which no bottom-layer move joins; the left arm is parked at (1, 0, 0).
+LAYERED = Bench(
+    2,
+    3,
+    2,
+    reach_only=(
+        ("right", ((0, 0, 0), (1, 2, 0), *((i, j, 1) for i in range(2) for j in range(3)))),
+        ("left", ((1, 0, 0),)),
+    ),
+)
+LAYERED_WAY_UP = (("right", "P (0,0,1) (1,1,1) (1,2,1) (1,2,0) D"),)  # up, diagonal, planar, down
+
+
+def parked_2x4(mm: int) -> Bench:
+    """2 x 4, the left arm parked at (1, 3); the right arm above (0, 1) is `mm` from it."""
+    return Bench(2, 4, reach_only=(("left", ((1, 3, 0),)),), distances=(((0, 1, 0), (1, 3, 0), mm),))
+
+
+PARKED_2X4_STRAIGHT = (("right", "P (0,1) (0,2) D"),)
+PARKED_2X4_AROUND = (("right", "P (1,0) (1,1) (1,2) (0,2) D"),)
+
+# 1 x 4, the left arm parked at the far end (0, 3).
+LONE_1X4 = Bench(1, 4, reach_only=(("left", corridor(3)),))
+
+CASES: tuple[Case, ...] = (
+    # --- move: the navigation modes ------------------------------------------------------------
+    Case(
+        "mode-1-no-diagonal",
+        "move",
+        "pick at the start (3), two N/S/E/W moves to (1,1): mode 1 has no diagonal (2), drop (3)",
+        FLAT_2X3,
+        mode=1,
+        arms=((0, 0, 0), (1, 2, 0)),
+        parts=(("a", (0, 0), (1, 1)),),
+        optimum=8,
+        witness=(("right", "P (0,1) (1,1) D"),),
+        violations=(Violation("diagonal", (("right", "P (1,1) D"),), "move", 4, "right"),),
+    ),
+    Case(
+        "mode-2-diagonal",
+        "move",
+        "pick at the start (3), one diagonal move to (1,1) (1), drop (3)",
+        FLAT_2X3,
+        mode=2,
+        arms=((0, 0, 0), (1, 2, 0)),
+        parts=(("a", (0, 0), (1, 1)),),
+        optimum=7,
+        witness=(("right", "P (1,1) D"),),
+        violations=(Violation("two-cell-jump", (("right", "P (0,2) (1,1) D"),), "move", 4, "right"),),
+    ),
+    Case(
+        "mode-1-bottom-layer-only",
+        "move",
+        "mode 1 moves in the bottom layer only, where no move joins the right arm's start and the place",
+        LAYERED,
+        mode=1,
+        arms=((0, 0, 0), (1, 0, 0)),
+        parts=(("a", (0, 0), (1, 2)),),
+        optimum=None,
+        rejects=r"no arm can place a at",
+        violations=(Violation("through-the-upper-layer", LAYERED_WAY_UP, "grid", 4, "right"),),
+    ),
+    Case(
+        "mode-2-bottom-layer-only",
+        "move",
+        "mode 2 moves in the bottom layer only, where no move joins the right arm's start and the place",
+        LAYERED,
+        mode=2,
+        arms=((0, 0, 0), (1, 0, 0)),
+        parts=(("a", (0, 0), (1, 2)),),
+        optimum=None,
+        rejects=r"no arm can place a at",
+        violations=(Violation("through-the-upper-layer", LAYERED_WAY_UP, "grid", 4, "right"),),
+    ),
+    Case(
+        "mode-3-vertical",
+        "move",
+        "pick (3); straight up (0,0,1), diagonal (1,1,1) and on (1,2,1) in the upper layer, straight "
+        "down (4): mode 3 has no move changing layer and column at once; drop (3)",
+        LAYERED,
+        mode=3,
+        arms=((0, 0, 0), (1, 0, 0)),
+        parts=(("a", (0, 0), (1, 2)),),
+        optimum=10,
+        witness=LAYERED_WAY_UP,
+        violations=(
+            Violation("space-diagonal", (("right", "P (1,1,1) (1,2,0) D"),), "move", 4, "right"),
+            Violation("up-and-over", (("right", "P (0,1,1) (0,2,1) (1,2,1) (1,2,0) D"),), "move", 4, "right"),
+        ),
+    ),
+    Case(
+        "mode-4-space-diagonal",
+        "move",
+        "pick (3); (1,1,1) and (1,2,0), two moves along space diagonals (2); drop (3)",
+        LAYERED,
+        mode=4,
+        arms=((0, 0, 0), (1, 0, 0)),
+        parts=(("a", (0, 0), (1, 2)),),
+        optimum=8,
+        witness=(("right", "P (1,1,1) (1,2,0) D"),),
+        violations=(Violation("two-cell-jump", (("right", "P (1,2,0) D"),), "move", 4, "right"),),
+    ),
+    # --- collision at the end of a step --------------------------------------------------------
+    Case(
+        "collision-at-the-threshold",
+        "collision",
+        "the right arm above (0,1) is exactly min_distance_mm from the left arm: free; pick (3), "
+        "(0,1) (0,2) (2), drop (3)",
+        parked_2x4(50),
+        mode=1,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 0), (0, 2)),),
+        optimum=8,
+        witness=PARKED_2X4_STRAIGHT,
+    ),
+    Case(
+        "collision-below-the-threshold",
+        "collision",
+        "the right arm above (0,1) is 1 mm too close to the left arm: pick (3), around by (1,0) (1,1) "
+        "(1,2) (0,2) (4), drop (3)",
+        parked_2x4(49),
+        mode=1,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 0), (0, 2)),),
+        optimum=10,
+        witness=PARKED_2X4_AROUND,
+        violations=(Violation("through-the-colliding-pair", PARKED_2X4_STRAIGHT, "collision", 4, "right/left"),),
+    ),
+    Case(
+        "collision-at-the-pick",
+        "collision",
+        "the part lies below (0,1), which collides with the parked left arm: the right arm can never "
+        "pick it, although the lower bound (8) knows nothing of that",
+        parked_2x4(49),
+        mode=1,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 1), (0, 2)),),
+        optimum=None,
+        violations=(Violation("pick-in-collision", (("right", "(0,1) P (0,2) D"),), "collision", 1, "right/left"),),
+    ),
+    # --- same waypoint, distance 0 -------------------------------------------------------------
+    Case(
+        "same-waypoint",
+        "same waypoint",
+        "the place is the parked left arm's waypoint, and two arms never share one, whatever the "
+        "database says of the pair (here 100 mm)",
+        Bench(1, 3, reach_only=(("left", corridor(2)),), same_waypoint_mm=100),
+        mode=1,
+        arms=((0, 0, 0), (0, 2, 0)),
+        parts=(("a", (0, 0), (0, 2)),),
+        optimum=None,
+        violations=(
+            Violation("drop-under-the-other-arm", (("right", "P (0,1) (0,2) D"),), "collision", 5, "right/left"),
+        ),
+    ),
+    Case(
+        "follow-into-a-vacated-waypoint",
+        "same waypoint",
+        "right reaches j 0-2, left j 1-3, so only right delivers a (to j 0) and only left b (to j 3), "
+        "and right is at j 2 only while left is at j 3. Left picks b (3) and goes to j 3 (2) while "
+        "right follows it into each waypoint it leaves, in the same step (2); left drops b while right "
+        "picks a (3); right goes to j 0 (2) and drops a (3): 13 (an arm that waited for a waypoint to be vacated first: 14)",
+        Bench(1, 4, reach_only=(("right", corridor(0, 1, 2)), ("left", corridor(1, 2, 3)))),
+        mode=1,
+        arms=((0, 0, 0), (0, 1, 0)),
+        parts=(("a", (0, 2), (0, 0)), ("b", (0, 1), (0, 3))),
+        optimum=13,
+        witness=(("right", "s s s (0,1) (0,2) P (0,1) (0,0) D"), ("left", "P (0,2) (0,3) D")),
+        violations=(
+            Violation(
+                "onto-the-picking-arm",
+                (("right", "s s (0,1) s (0,2) P (0,1) (0,0) D"), ("left", "P (0,2) (0,3) D")),
+                "collision",
+                3,
+                "right/left",
+            ),
+        ),
+    ),
+    Case(
+        "distance-zero",
+        "same waypoint",
+        "min_distance_mm 0, but the right arm above (0,1) is at distance 0 from the left arm, which "
+        "always collides: pick (3), around (4), drop (3)",
+        parked_2x4(0),
+        mode=1,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 0), (0, 2)),),
+        optimum=10,
+        min_distance_mm=0,
+        witness=PARKED_2X4_AROUND,
+        violations=(Violation("through-distance-zero", PARKED_2X4_STRAIGHT, "collision", 4, "right/left"),),
+    ),
+    # --- swaps -----------------------------------------------------------------------------------
+    Case(
+        "swap-forbidden",
+        "swap",
+        "in a 1 x 4 corridor the arms cannot pass each other, so a (to j 3) is left's and b (to j 0) "
+        "right's. Right steps back as left steps onto a (1); left picks a (3); both move up twice (2); "
+        "left drops a while right picks b (3); right goes down twice (2) and drops b (3): 14",
+        Bench(1, 4),
+        mode=1,
+        arms=((0, 1, 0), (0, 2, 0)),
+        parts=(("a", (0, 1), (0, 3)), ("b", (0, 2), (0, 0))),
+        optimum=14,
+        witness=(("right", "(0,0) s s s (0,1) (0,2) P (0,1) (0,0) D"), ("left", "(0,1) P (0,2) (0,3) D")),
+        violations=(
+            Violation(
+                "swap",
+                (("right", "P (0,2) (0,3) D"), ("left", "P (0,1) (0,0) D")),
+                "swap",
+                4,
+                "right/left",
+            ),
+        ),
+    ),
+    Case(
+        "swap-allowed",
+        "swap",
+        "both pick where they stand (3), trade waypoints in one step and move on (2), drop (3)",
+        Bench(1, 4),
+        mode=1,
+        arms=((0, 1, 0), (0, 2, 0)),
+        parts=(("a", (0, 1), (0, 3)), ("b", (0, 2), (0, 0))),
+        optimum=8,
+        swaps="allow",
+        witness=(("right", "P (0,2) (0,3) D"), ("left", "P (0,1) (0,0) D")),
+    ),
+    Case(
+        "swap-forbidden-unsolvable",
+        "swap",
+        "in a 1 x 3 corridor without swaps the right arm stays below the left one: a (j 0 -> 2) can be "
+        "dropped only by left and picked only by right",
+        Bench(1, 3),
+        mode=1,
+        arms=((0, 0, 0), (0, 2, 0)),
+        parts=(("a", (0, 0), (0, 2)), ("b", (0, 2), (0, 0))),
+        optimum=None,
+        violations=(
+            Violation(
+                "swap",
+                (("right", "P (0,1) (0,2) D"), ("left", "P s (0,1) (0,0) D")),
+                "swap",
+                5,
+                "right/left",
+            ),
+        ),
+    ),
+    # --- pick and drop phases ------------------------------------------------------------------
+    Case(
+        "pick-and-drop-phases",
+        "phases",
+        "pick at the start (3 steps, in place), one move (1), drop (3 steps, in place)",
+        # the left arm moves between j 2 and 3, so that a broken plan's step is no idle step
+        Bench(1, 4, reach_only=(("right", corridor(0, 1, 2)), ("left", corridor(2, 3)))),
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", (0, 0), (0, 1)),),
+        optimum=7,
+        witness=(("right", "P (0,1) D"),),
+        violations=(
+            Violation("phase-skipped", (("right", "p1 p3 (0,1) D"),), "phase-order", 2, "right"),
+            Violation("phases-reversed", (("right", "p1 p3 p2 (0,1) D"),), "phase-order", 2, "right"),
+            Violation("stay-mid-pick", (("right", "p1 s p2 p3 (0,1) D"), ("left", "s (0,2)")), "phase-order", 2, "right"),
+            Violation("move-mid-pick", (("right", "p1 (0,1) p2 p3 D"),), "phase-order", 2, "right"),
+            Violation(
+                "stay-mid-drop", (("right", "P (0,1) d1 d2 s d3"), ("left", "s s s s s s (0,2)")), "phase-order", 7, "right"
+            ),
+            Violation("move-mid-drop", (("right", "P (0,1) d1 (0,0) d2 d3"),), "phase-order", 6, "right"),
+            Violation("drop-unfinished", (("right", "P (0,1) d1 d2"),), "goal", 6, "right"),
+        ),
+    ),
+    # --- placing where a part lies -------------------------------------------------------------
+    Case(
+        "place-where-a-part-lies",
+        "place after pick",
+        "a goes where b lies, so the right arm (the only one at work) delivers b first: (0,1) (1), "
+        "pick b (3), (0,2) (1), drop b (3), back (2), pick a (3), (0,1) (1), drop a (3): 17 (a first, "
+        "dropped onto b: 14)",
+        LONE_1X4,
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", (0, 0), (0, 1)), ("b", (0, 1), (0, 2))),
+        optimum=17,
+        witness=(("right", "(0,1) P (0,2) D (0,1) (0,0) P (0,1) D"),),
+        violations=(Violation("drop-onto-a-lying-part", (("right", "P (0,1) D P (0,2) D"),), "drop", 5, "right"),),
+    ),
+    Case(
+        "place-where-a-part-lay",
+        "place after pick",
+        "right reaches j 0-2, left j 2-4; a goes to j 2, where b lies. Left: two moves, pick b (steps "
+        "3-5), away (6-7), drop (8-10); right picks a (1-3), moves (4), waits (5), steps onto j 2 as "
+        "left leaves it (6), drops a (7-9): 10, left's own tour",
+        Bench(1, 5, reach_only=(("right", corridor(0, 1, 2)), ("left", corridor(2, 3, 4)))),
+        mode=1,
+        arms=((0, 0, 0), (0, 4, 0)),
+        parts=(("a", (0, 0), (0, 2)), ("b", (0, 2), (0, 4))),
+        optimum=10,
+        witness=(("right", "P (0,1) s (0,2) D"), ("left", "(0,3) (0,2) P (0,3) (0,4) D")),
+    ),
+    Case(
+        "parts-that-trade-places",
+        "place after pick",
+        "a goes where b lies and b where a lies, and one arm does all the work: neither can be "
+        "dropped first (the lower bound already proves it)",
+        LONE_1X4,
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", (0, 1), (0, 2)), ("b", (0, 2), (0, 1))),
+        optimum=None,
+        violations=(Violation("drop-onto-a-lying-part", (("right", "(0,1) P (0,2) D"),), "drop", 6, "right"),),
+    ),
+    # --- table points an arm cannot reach ------------------------------------------------------
+    Case(
+        "table-point-unreachable-tolerated",
+        "table reach",
+        "strict_table_reach false: the right arm picks at (0,1) all the same: (0,1) (1), pick (3), "
+        "(0,2) (1), drop (3)",
+        Bench(2, 4, table_off=(("right", ((0, 1),)),)),
+        mode=2,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 1), (0, 2)),),
+        optimum=8,
+        witness=(("right", "(0,1) P (0,2) D"),),
+    ),
+    Case(
+        "table-point-unreachable-strict",
+        "table reach",
+        "strict_table_reach: the right arm may not pick at (0,1), so the left arm carries: (0,2) (0,1) "
+        "(2), pick (3), (0,2) (1), drop (3): 9",
+        Bench(2, 4, table_off=(("right", ((0, 1),)),)),
+        mode=2,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 1), (0, 2)),),
+        optimum=9,
+        strict_table_reach=True,
+        witness=(("left", "(0,2) (0,1) P (0,2) D"),),
+        violations=(Violation("pick-out-of-reach", (("right", "(0,1) P (0,2) D"),), "pick", 2, "right"),),
+    ),
+    Case(
+        "table-point-unreachable-for-both",
+        "table reach",
+        "strict_table_reach and neither arm reaches the table point below the part",
+        Bench(2, 4, table_off=(("right", ((0, 1),)), ("left", ((0, 1),)))),
+        mode=2,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 1), (0, 2)),),
+        optimum=None,
+        strict_table_reach=True,
+        rejects=r"no arm can pick a at",
+        violations=(Violation("pick-out-of-reach", (("left", "(0,2) (0,1) P (0,2) D"),), "pick", 3, "left"),),
+    ),
+    Case(
+        "no-single-carrier",
+        "carrier",
+        "strict_table_reach: only the right arm reaches the pick's table point and only the left arm "
+        "the place's; no arm hands a part to another",
+        Bench(2, 4, table_off=(("right", ((0, 2),)), ("left", ((0, 1),)))),
+        mode=2,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 1), (0, 2)),),
+        optimum=None,
+        strict_table_reach=True,
+        rejects=r"no single arm reaches both .* of a ",
+        violations=(Violation("drop-out-of-reach", (("right", "(0,1) P (0,2) D"),), "drop", 6, "right"),),
+    ),
+)
+
+BY_NAME = {case.name: case for case in CASES}
+assert len(BY_NAME) == len(CASES), "case names are unique"
