@@ -3,9 +3,10 @@ on one instance of the sweep: its phases, and each pass of the searches over the
 of the parts to the arms (pickplan.planners.allocation.prove) with the allocations and
 states it searched.
 
-    python benchmarks/passes.py 3/10/2
+    python benchmarks/passes.py MODE/PARTS/SEED
 
-The case is mode/parts/seed of benchmarks/sweep.py's instances (--seed as there). Each pass
+The case is mode/parts/seed of benchmarks/sweep.py's instances (--seed as there), e.g. the
+sweep's slowest case for the proof, mode 3 with 10 parts and seed 2. Each pass
 runs one search per core side by side: a row per search, its bound (plans shorter than it),
 its allocations, its states and its wall time.
 """

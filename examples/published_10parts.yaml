@@ -1,7 +1,8 @@
 # The published 10-part instance (the authors' PDDL task files; the first N parts
 # give their N-part instances) on the published RobotStudio database, which ships
 # with pickplan (docs/database.md). Navigation mode 1: --planner optimal proves
-# 88 steps in about 2 s (docs/benchmarks.md); --planner fast gives 90 steps sooner.
+# 88 steps in under a second of planning (docs/performance.md); --planner fast
+# gives a few steps more, sooner.
 schema: pickplan.scene/1
 database:
   kind: published

@@ -19,7 +19,7 @@ def seed_db_dir() -> Path:
     return published_dir()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")  # (every test module's fixtures may use it; a path, the same all run long)
 def seed_db() -> Path:
     return seed_db_dir()
 

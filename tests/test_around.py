@@ -1,6 +1,7 @@
-"""pickplan.around: the other arm's shortest plan around a leader's tour, its parts in a
-given order or in any (no search), against A* on the same task with the order free
-(pickplan.split.reference_around: the real planner)."""
+"""Prioritized planning's searches around a tour (pickplan.planners.prioritized.around): the
+other arm's shortest plan around a leader's tour, its parts in a given order or in any,
+against A* on the same task with the order free (tests/reference/around_astar.py: a planner
+that proves its optimum)."""
 
 from __future__ import annotations
 
@@ -15,8 +16,8 @@ from pickplan.planners.bounds import candidate_divisions
 from pickplan.planners.prioritized import planner as prioritized
 from pickplan.planners.prioritized.around import around_in_any_order, around_in_order, one_blas_thread
 
-# The sweep's instance 2/6/1 (mode 2): in its first division, the left arm's plan around the
-# right arm's tour takes 41 steps (A*), 58 in the order it would take its parts alone.
+# Six parts in mode 2: in the first candidate allocation, the left arm's plan around the right
+# arm's tour takes 41 steps (A*), 58 in the order it would take its parts alone.
 SIX_PARTS = {
     "arms": [{"name": "right", "start_mm": [200, -450, 180]}, {"name": "left", "start_mm": [200, 450, 180]}],
     "pieces": [
@@ -35,7 +36,7 @@ SIX_PARTS = {
 }
 
 
-def tours_of_the_first_division(prepared):
+def tours_of_the_first_allocation(prepared):
     task = prepared.task
     division = candidate_divisions(task, 1, prepared.divisions)[0]
     parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in (0, 1)]
@@ -50,9 +51,9 @@ def checked(prepared, steps):
 def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_another_no_less(tmp_path, seed_db):
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
     task = prepared.task
-    tours = tours_of_the_first_division(prepared)
+    tours = tours_of_the_first_allocation(prepared)
     planned, result = reference_around(task, 0, tours[0], 120, None)
-    assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY  # the real planner, order free
+    assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY  # the reference, order free
     by_name = {p.name: p for p in task.parts}
     a_stars_order = [by_name[s["left"][2]] for s in planned if s["left"][:2] == ("pick", 1)]
     swept = around_in_order(task, 0, tours[0], a_stars_order)
@@ -70,8 +71,8 @@ def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_ano
 
 
 def test_in_any_order_the_search_gives_a_stars_makespan_around_every_tour(tmp_path, seed_db):
-    """Every candidate division's tours, both leaders, in mode 4 (the grid's three layers):
-    the same least makespan as the real planner, or no plan where it has none."""
+    """Every candidate allocation's tours, both leaders, in mode 4 (the grid's three layers):
+    the same least makespan as the reference, or no plan where it has none."""
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=4, **SIX_PARTS))
     task = prepared.task
     compared = 0
@@ -97,21 +98,21 @@ def test_the_searches_stop_at_a_bound_that_falls_meanwhile_and_at_their_deadline
 
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
     task = prepared.task
-    tours = tours_of_the_first_division(prepared)
-    pieces = [p for p in task.parts if p.name in {s[2] for s in tours[1] if s[2]}]
+    tours = tours_of_the_first_allocation(prepared)
+    parts = [p for p in task.parts if p.name in {s[2] for s in tours[1] if s[2]}]
     asked = []
 
-    def falling():  # another division's plan of 30 steps arrives after the tenth frame
+    def falling():  # another allocation's plan of 30 steps arrives after the tenth frame
         asked.append(1)
         return float("inf") if len(asked) <= 10 else 30
 
     for search in (around_in_order, around_in_any_order):
         asked.clear()
-        assert search(task, 0, tours[0], pieces, falling) is None
+        assert search(task, 0, tours[0], parts, falling) is None
         assert 10 < len(asked) < 41
         with pytest.raises(TimeoutError):
-            search(task, 0, tours[0], pieces, deadline=time.perf_counter() - 1)
-    assert len(around_in_any_order(task, 0, tours[0], pieces)) == 41
+            search(task, 0, tours[0], parts, deadline=time.perf_counter() - 1)
+    assert len(around_in_any_order(task, 0, tours[0], parts)) == 41
 
 
 def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(tmp_path):
@@ -157,11 +158,11 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
         steps = search(task, leader, tours[leader], prioritized._order(task, tours[1 - leader]))
         plan = checked(prepared, steps)  # (the check rejects a drop onto a part that still lies there)
 
-        def end_of(arm, kind, piece, phase):
+        def end_of(arm, kind, part, phase):
             return next(
                 f.t
                 for f in plan.frames
-                if (f.arms[arm].action, f.arms[arm].part, f.arms[arm].phase) == (kind, piece, phase)
+                if (f.arms[arm].action, f.arms[arm].part, f.arms[arm].phase) == (kind, part, phase)
             )
 
         assert end_of("right", "drop", "a", 1) > end_of("left", "pick", "b", 3)
@@ -183,7 +184,7 @@ def test_blas_runs_on_one_thread_while_any_user_is_inside_and_as_before_after_th
     before = blas_threads()
     first, second = one_blas_thread(), one_blas_thread()
     first.__enter__()
-    second.__enter__()  # (as two split calls from two threads of an embedding program)
+    second.__enter__()  # (as two prioritized planning calls from two threads of an embedding program)
     first.__exit__(None, None, None)
     assert set(blas_threads()) <= {1}  # the second user is still inside
     second.__exit__(None, None, None)

@@ -55,7 +55,7 @@ def test_output_equals_the_golden_files(plan_dir, case):
 
 @pytest.mark.parametrize("plan_dir", sorted(MAKESPANS), ids=lambda d: d.name)
 def test_golden_plans_are_valid_plans_of_their_scenes(tmp_path, plan_dir):
-    """The golden plans are what the real pipeline made for their scenes; they still validate."""
+    """The golden plans are what pickplan.solve made for their scenes; they still validate."""
     from pickplan import check, load_database, load_scene
 
     plan = load_plan(plan_dir / "plan.json")

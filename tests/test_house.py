@@ -38,7 +38,9 @@ def module_level_imports(path: Path, name: str) -> set[str]:
         if isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1] + ([base] if base else []))
+                base = ".".join(
+                    package.split(".")[: len(package.split(".")) - node.level + 1] + ([base] if base else [])
+                )
             if base.startswith("pickplan"):
                 imported.add(base)
                 imported.update(f"{base}.{a.name}" for a in node.names)
@@ -54,7 +56,9 @@ def stage(name: str) -> str:
 
 def import_graph() -> dict[str, set[str]]:
     mods = modules()
-    return {name: {m for m in module_level_imports(path, name) if m in mods and m != name} for name, path in mods.items()}
+    return {
+        name: {m for m in module_level_imports(path, name) if m in mods and m != name} for name, path in mods.items()
+    }
 
 
 def test_no_import_cycles():
@@ -82,7 +86,11 @@ def test_every_stage_imports_only_itself_and_earlier_stages():
         if stage(name) not in LAYERS:
             continue
         for other in imported:
-            if stage(other) in LAYERS and LAYERS.index(stage(other)) > LAYERS.index(stage(name)) and stage(name) != "core":
+            if (
+                stage(other) in LAYERS
+                and LAYERS.index(stage(other)) > LAYERS.index(stage(name))
+                and stage(name) != "core"
+            ):
                 late.append(f"{name} imports {other}")
     assert not late, "\n".join(sorted(late))
 
@@ -130,25 +138,37 @@ def test_solving_on_a_file_database_loads_no_robot_model_library(tmp_path):
 
 
 # Development history has no place in the product: numbered rounds, reviews, issue goals,
-# "used to", instance IDs of a sweep given as reasons.
+# "used to", a removed document. In the code, a benchmark instance (mode/parts/seed) is no
+# reason for a constant either: its comment says why in terms of the problem.
 HISTORY = re.compile(
-    r"\bsessions? \d|\bsession\b|\bthe review\b|\bthe issue\b|\bgoal \d|\bused to\b|"
-    r"\bdocs/benchmarks\.md|\btried and dropped\b|\b\d/\d{1,2}/\d\b"
+    r"\bsessions? \d|\bsession\b(?!\")|\bthe review\b|\bthe issue\b|\bgoal \d|\bused to\b|"
+    r"\bdocs/benchmarks\.md|\btried and dropped\b"
 )
+INSTANCE_ID = re.compile(r"\b[1-4]/\d{1,2}/\d\b")
 
 
 def product_files():
-    for pattern in ("README.md", "CHANGELOG.md", "docs/*.md", "src/**/*.py", "src/**/*.md", "tests/**/*.py",
-                    "templates/**/*.j2", "examples/*", "benchmarks/*.py", "domains/README.md"):
+    for pattern in (
+        "README.md",
+        "docs/*.md",
+        "src/**/*.py",
+        "src/**/*.md",
+        "tests/**/*.py",
+        "templates/**/*.j2",
+        "examples/*",
+        "benchmarks/*.py",
+        "domains/README.md",
+    ):
         yield from REPO.glob(pattern)
 
 
 def test_no_development_history_in_the_product():
     found = []
     for path in product_files():
-        if path.name == "test_house.py" or path.name == "CHANGELOG.md":
+        if path.name == "test_house.py":
             continue
+        code = path.suffix in (".py", ".j2") and "tests" not in path.parts and "benchmarks" not in path.parts
         for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
-            if match := HISTORY.search(line):
+            if match := HISTORY.search(line) or (code and INSTANCE_ID.search(line)):
                 found.append(f"{path.relative_to(REPO)}:{n}: {match.group(0)!r}: {line.strip()[:100]}")
     assert not found, f"{len(found)} lines:\n" + "\n".join(found[:60])

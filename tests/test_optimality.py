@@ -189,7 +189,7 @@ def test_swaps_matter_somewhere(tmp_path):
 
 
 def test_place_where_another_part_starts(tmp_path):
-    """Part a goes where b lies now: legal once b has been picked (README, bad input)."""
+    """Part a goes where b lies now: legal once b has been picked (the step model's place after pick)."""
     assert compare(open_scene(tmp_path, [((0, 0), (1, 2)), ((1, 2), (0, 3))], arms=((0, 0), (1, 3)))) is not None
 
 
@@ -215,7 +215,7 @@ def test_lower_bound_never_exceeds_the_exhaustive_optimum_with_several_parts(tmp
 
 
 def several_parts_case(tmp_path, seed):
-    """Three or four parts on a cell where both arms reach everything (many divisions): the
+    """Three or four parts on a cell where both arms reach everything (many allocations): the
     scene, its database and pickplan.prepare's result (the test skips a scene it rejects)."""
     rng = np.random.default_rng(seed)
     db = random_db(rng, nx=2, ny=4, p_reach=1.0, p_free=0.9)
@@ -229,8 +229,8 @@ def several_parts_case(tmp_path, seed):
 
 @pytest.mark.parametrize("prover", ["prove", "fast_downward"])
 @pytest.mark.parametrize("seed", range(6))
-def test_divisions_find_the_optimum_with_no_plan_to_beat(tmp_path, seed, prover):
-    """The division searches alone (no plan from fast to beat) find and prove the optimum,
+def test_the_allocation_proofs_find_the_optimum_with_no_plan_to_beat(tmp_path, seed, prover):
+    """The allocation searches alone (no plan from fast to beat) find and prove the optimum,
     in numpy and with Fast Downward."""
     from pickplan.planners.bounds import division_bounds
 
@@ -245,9 +245,9 @@ def test_divisions_find_the_optimum_with_no_plan_to_beat(tmp_path, seed, prover)
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_divisions_find_the_optimum_when_the_passes_jump(tmp_path, monkeypatch, seed):
+def test_the_allocation_proof_finds_the_optimum_when_the_passes_jump(tmp_path, monkeypatch, seed):
     """Passes that go twice as far beyond the last each time (as where the passes stop
-    growing) still give the least plan: a pass searches every division that could hold a
+    growing) still give the least plan: a pass searches every allocation that could hold a
     shorter one, and a plan one search finds only lowers the other's bound."""
     import pickplan.planners.allocation.prove
     from pickplan.planners.bounds import division_bounds
@@ -260,7 +260,7 @@ def test_divisions_find_the_optimum_when_the_passes_jump(tmp_path, monkeypatch, 
 
 
 @pytest.mark.parametrize("prover,no_memory", [("prove", 0), ("fast_downward", 1)])
-def test_divisions_left_unsettled_prove_nothing(tmp_path, prover, no_memory):
+def test_allocation_proofs_left_unsettled_prove_nothing(tmp_path, prover, no_memory):
     """A search that cannot run (no memory) or is cut off (no time) leaves no proof."""
     from pickplan.planners.bounds import division_bounds
 
@@ -313,7 +313,7 @@ def test_lower_bound_is_the_lone_arms_best_tour_in_the_order_the_parts_allow(tmp
 
 
 @pytest.mark.parametrize("prover", ["prove", "fast_downward"])
-def test_divisions_prove_that_no_plan_exists_where_the_other_arm_blocks_the_place(tmp_path, prover):
+def test_the_allocation_proofs_show_that_no_plan_exists_where_the_other_arm_blocks_the_place(tmp_path, prover):
     """Part a must go to the far end, where the left arm stands for ever (the only waypoint it
     reaches): the lower bound (the right arm's tour alone) is no proof, the searches are. The
     numpy searches end once a pass met no bound in its way."""
@@ -333,7 +333,7 @@ def test_divisions_prove_that_no_plan_exists_where_the_other_arm_blocks_the_plac
 
 
 @pytest.mark.parametrize("prover", ["prove", "fast_downward"])
-def test_divisions_with_no_division_the_arms_can_deliver_prove_that_no_plan_exists(tmp_path, prover):
+def test_the_allocation_proofs_show_that_no_plan_exists_where_no_allocation_lets_the_arms_deliver(tmp_path, prover):
     from pickplan.planners.bounds import division_bounds
 
     path = trade_places_scene(tmp_path)
@@ -344,7 +344,7 @@ def test_divisions_with_no_division_the_arms_can_deliver_prove_that_no_plan_exis
     assert proof.proven and proof.makespan is None and proof.steps is None
 
 
-def test_divisions_keep_the_plan_found_when_the_other_search_then_stops(tmp_path, monkeypatch):
+def test_the_allocation_proof_keeps_the_plan_found_when_the_other_search_then_stops(tmp_path, monkeypatch):
     """A search that finds nothing in the pass where the other finds the plan, and then runs
     out of time (or memory): the plan found is still the least, and proven so."""
     import pickplan.planners.allocation.joint_search
@@ -358,7 +358,7 @@ def test_divisions_keep_the_plan_found_when_the_other_search_then_stops(tmp_path
     def stops_late(search, shorter_than, deadline=None):
         result = run(search, shorter_than, deadline)
         if result is None and shorter_than() == 0:  # (the other search has found the plan)
-            raise TimeoutError("division search: past the deadline")
+            raise TimeoutError("allocation search: past the deadline")
         return result
 
     monkeypatch.setattr(pickplan.planners.allocation.joint_search.DivisionSearch, "run", stops_late)
@@ -396,10 +396,10 @@ def test_a_drop_onto_the_other_arms_part_waits_for_its_pick(tmp_path, prover):
     assert risen < drop
 
 
-def test_splits_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
-    """pickplan.split's first division (pickplan.bounds.candidate_divisions): parts only the right arm
-    reaches go to it; the part both reach goes to the idle left arm, which keeps the busiest
-    arm's work the least."""
+def test_the_balanced_allocation_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
+    """Prioritized planning's first allocation (pickplan.planners.bounds.candidate_divisions):
+    parts only the right arm reaches go to it; the part both reach goes to the idle left arm,
+    which keeps the busiest arm's work the least."""
     from pickplan.planners.bounds import candidate_divisions
 
     db = open_db(nx=2, ny=4)
@@ -417,8 +417,8 @@ def test_splits_division_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
         ],
     )
     task = pickplan.prepare(path).task
-    division = candidate_divisions(task)[0]
-    assert division.arm_of == {"a": 0, "b": 0, "c": 1}
+    allocation = candidate_divisions(task)[0]
+    assert allocation.arm_of == {"a": 0, "b": 0, "c": 1}
     assert (
-        max(division.work) <= pickplan.prepare(path).lower_bound
+        max(allocation.work) <= pickplan.prepare(path).lower_bound
     )  # its work is less than the tours the bound rests on

@@ -1,4 +1,5 @@
-"""Planner configurations, the two-core portfolio and --planner anytime."""
+"""The planners and engines: Fast Downward / SymK configurations and portfolios, prioritized
+planning, the allocation proofs, batches, fast's fallbacks and --planner anytime."""
 
 from __future__ import annotations
 
@@ -98,7 +99,7 @@ def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(publi
     assert times == sorted(times)
 
 
-# The sweep's instance 2/2/0 (mode 2): fast's plan takes 19 steps, the optimum 18.
+# Two parts in mode 2: prioritized planning's plan (fast's first) takes 19 steps, the optimum 18.
 FAST_SHORT_OF_OPTIMAL = {
     "arms": [{"name": "right", "start_mm": [300, -450, 180]}, {"name": "left", "start_mm": [500, 250, 180]}],
     "pieces": [
@@ -108,26 +109,28 @@ FAST_SHORT_OF_OPTIMAL = {
 }
 
 
-def test_the_divisions_find_what_split_missed_and_anytime_reports_both(tmp_path, seed_db):
+def test_the_allocation_proof_finds_what_prioritized_planning_misses_and_anytime_reports_both(tmp_path, seed_db):
     scene = write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL)
-    split = pickplan.solve(scene, engine="prioritized")
-    assert split.plan.makespan == 19 and not split.plan.optimal  # guard: split's plan is not the best here
+    prioritized = pickplan.solve(scene, engine="prioritized")
+    assert prioritized.plan.makespan == 19 and not prioritized.plan.optimal  # guard: not the best plan here
     reported = []
     solution = pickplan.solve(scene, planner="anytime", time_limit=120, on_plan=reported.append)
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and solution.plan.makespan == 18
-    # split's plans as its divisions come (which comes first depends on timing), then the optimum
+    # prioritized planning's plans as its allocations come (which comes first depends on timing), then the optimum
     makespans = [p.makespan for p in reported]
     assert makespans == sorted(set(makespans), reverse=True) and makespans[-2:] == [19, 18]
     assert [p.planner.engine for p in reported] == ["prioritized"] * (len(reported) - 1) + ["allocation"]
     optimal = pickplan.solve(scene, planner="optimal", time_limit=120)
     assert optimal.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and optimal.plan.makespan == 18
-    # optimal wants split's plan only at the lower bound: asked for one that short, split lets the
-    # other arm lead too (split alone stops at 19, close enough to the busier arm's tour) and finds it
+    # optimal wants the prioritized plan only at the lower bound: asked for one that short, prioritized
+    # planning lets the other arm lead too (alone it stops at 19, close enough to the busier arm's tour)
+    # and finds it
     assert optimal.plan.lower_bound == 18 and optimal.search.stats == {"plan to beat": 18}
     assert optimal.search.config == "prioritized's plan, as short as the lower bound"
 
 
-# The sweep's instance 3/10/2 (mode 3): optimal proves its 65 steps in 7-10 s (docs/benchmarks.md).
+# Ten parts in mode 3, among the longest proofs of ten parts: optimal proves 65 steps in
+# seconds (docs/performance.md).
 TEN_PARTS = {
     "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [600, 150, 180]}],
     "pieces": [
@@ -150,7 +153,7 @@ TEN_PARTS = {
 }
 
 
-# A random instance of 11 parts (mode 3): optimal proves 65 steps in about 0.5 s (optimal-fd,
+# A random instance of 11 parts (mode 3): optimal proves 65 steps in about 0.5 s (allocation-fd,
 # with Fast Downward, in about 3 s); fast's batches (beyond 10 parts) give 77.
 ELEVEN_PARTS = {
     "arms": [{"name": "right", "start_mm": [300, 250, 180]}, {"name": "left", "start_mm": [500, 350, 180]}],
@@ -177,7 +180,7 @@ ELEVEN_PARTS = {
 
 @pytest.mark.parametrize("parts", [TEN_PARTS, ELEVEN_PARTS])
 def test_optimal_cut_short_ends_without_a_plan_and_names_what_keeps_one(tmp_path, seed_db, capsys, parts):
-    """optimal makes no plan the proof does not need (split's counts only at the lower bound,
+    """optimal makes no plan the proof does not need (the prioritized plan counts only at the lower bound,
     whatever the number of parts): stopped by its time limit long before the proof, it ends
     without a plan (exit 4) and says which planner keeps the best plan found within a limit."""
     path = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **parts)
@@ -186,9 +189,9 @@ def test_optimal_cut_short_ends_without_a_plan_and_names_what_keeps_one(tmp_path
     assert not (tmp_path / "out").exists()
 
 
-# The sweep's instance 3/10/3 (mode 3): split on its balanced division alone gives 88 steps
-# (the other arm's tour there admits no plan at all), over its divisions 61-62; optimum 61.
-SPLIT_NEEDS_DIVISIONS = {
+# Ten parts in mode 3: prioritized planning on the balanced allocation alone gives 88 steps
+# (the other arm's tour there admits no plan at all), over its allocations 61-62; optimum 61.
+NEEDS_SEVERAL_ALLOCATIONS = {
     "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [500, -150, 180]}],
     "pieces": [
         {"name": f"p{n}", "pick_mm": pick, "place_mm": place}
@@ -210,24 +213,25 @@ SPLIT_NEEDS_DIVISIONS = {
 }
 
 
-def test_anytime_reports_splits_plans_division_by_division(tmp_path, seed_db):
-    """anytime's first plans are fast's: split over its divisions, each division's plan
-    reported as soon as it is shorter than all before (not only once all are planned)."""
+def test_anytime_reports_prioritized_plans_allocation_by_allocation(tmp_path, seed_db):
+    """anytime's first plans are fast's: prioritized planning over its allocations, each
+    allocation's plan reported as soon as it is shorter than all before (not only once all
+    are planned)."""
     from pickplan.planners.prioritized.planner import solve_prioritized
 
-    scene = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **SPLIT_NEEDS_DIVISIONS)
+    scene = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **NEEDS_SEVERAL_ALLOCATIONS)
     several = solve_prioritized(pickplan.prepare(scene))
-    one_division = solve_prioritized(pickplan.prepare(scene), divisions_tried=1)
-    assert one_division.plan.makespan > 1.2 * several.plan.makespan  # guard: one division is far off here
+    one_allocation = solve_prioritized(pickplan.prepare(scene), divisions_tried=1)
+    assert one_allocation.plan.makespan > 1.2 * several.plan.makespan  # guard: one allocation is far off here
     callers = []
     solve_prioritized(pickplan.prepare(scene), on_plan=lambda plan: callers.append(threading.current_thread()))
-    assert callers and threading.main_thread() not in callers  # from split's threads, as each division ends
+    assert callers and threading.main_thread() not in callers  # from its threads, as each allocation ends
     reported = []
     solution = pickplan.solve(scene, planner="anytime", time_limit=120, on_plan=reported.append)
-    split_plans = [p for p in reported if p.planner.engine == "prioritized"]
-    assert split_plans and reported[: len(split_plans)] == split_plans  # split's come first
-    assert all("(one division)" in p.planner.config for p in split_plans)
-    assert split_plans[-1].makespan <= 1.1 * solution.plan.makespan and solution.plan.optimal
+    prioritized_plans = [p for p in reported if p.planner.engine == "prioritized"]
+    assert prioritized_plans and reported[: len(prioritized_plans)] == prioritized_plans  # they come first
+    assert all("(one allocation)" in p.planner.config for p in prioritized_plans)
+    assert prioritized_plans[-1].makespan <= 1.1 * solution.plan.makespan and solution.plan.optimal
     makespans = [p.makespan for p in reported]
     assert makespans == sorted(set(makespans), reverse=True)  # each shorter than all before
     loaded = pickplan.load_scene(scene)
@@ -235,7 +239,7 @@ def test_anytime_reports_splits_plans_division_by_division(tmp_path, seed_db):
         pickplan.check(plan, loaded, pickplan.load_database(loaded.database))
 
 
-# The sweep's instance 2/2/2 (mode 2): p1 goes where the right arm starts, p0 beside it.
+# Two parts in mode 2: p1 goes where the right arm starts, p0 beside it.
 PLACES_AT_A_START = {
     "arms": [{"name": "right", "start_mm": [300, -150, 180]}, {"name": "left", "start_mm": [400, 150, 180]}],
     "pieces": [
@@ -245,10 +249,11 @@ PLACES_AT_A_START = {
 }
 
 
-def test_split_skips_only_tours_that_no_plan_can_follow(tmp_path, seed_db):
+def test_prioritized_planning_skips_only_tours_that_no_plan_can_follow(tmp_path, seed_db):
     """Where the leader's tour, waits and all, is never clear of a waypoint the other arm must
-    pick or drop at for four step ends in a row, split does not plan around it: here A* (the
-    sweeps' reference) finds no plan around every such tour, and one around the others."""
+    pick or drop at for four step ends in a row, prioritized planning does not plan around it:
+    here A* (the reference for the searches around a tour) finds no plan around every such
+    tour, and one around the others."""
     from reference.around_astar import reference_around
 
     from pickplan.planners.prioritized.planner import _leaves_room, _tour
@@ -269,9 +274,9 @@ def test_split_skips_only_tours_that_no_plan_can_follow(tmp_path, seed_db):
     assert skipped >= 3 and followed >= 1  # guard: both kinds occur
 
 
-def test_split_stops_where_it_cannot_beat_a_given_length(tmp_path, seed_db):
-    """solve_prioritized(shorter_than=N): only a plan of fewer than N steps counts (optimal's head
-    asks for one at the lower bound): the sweeps around a tour stop at that layer."""
+def test_prioritized_planning_stops_where_it_cannot_beat_a_given_length(tmp_path, seed_db):
+    """solve_prioritized(shorter_than=N): only a plan of fewer than N steps counts (optimal's plan
+    to beat must be at the lower bound): the searches around a tour stop at that layer."""
     from test_around import SIX_PARTS
 
     from pickplan.planners.prioritized.planner import solve_prioritized
@@ -283,11 +288,11 @@ def test_split_stops_where_it_cannot_beat_a_given_length(tmp_path, seed_db):
     assert refused.plan is None and refused.outcome == pickplan.Outcome.NO_PLAN
     assert refused.search.config.endswith("no plan shorter than 41 steps"), refused.search.config
     assert refused.search.stats["divisions tried"] == 1
-    skipped = solve_prioritized(prepared, shorter_than=prepared.lower_bound)  # no division's bound is below it
+    skipped = solve_prioritized(prepared, shorter_than=prepared.lower_bound)  # no allocation's bound is below it
     assert skipped.plan is None and skipped.search.stats["divisions tried"] == 0
 
 
-def test_split_says_it_ran_out_of_time_when_its_searches_stopped_at_the_limit(tmp_path, seed_db):
+def test_prioritized_planning_says_it_ran_out_of_time_when_its_searches_stop_at_the_limit(tmp_path, seed_db):
     from test_around import SIX_PARTS
 
     from pickplan.planners.prioritized.planner import solve_prioritized
@@ -300,9 +305,9 @@ def test_split_says_it_ran_out_of_time_when_its_searches_stopped_at_the_limit(tm
 
 
 def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed_db, monkeypatch):
-    """Up to FAST_PROOF_PARTS parts fast gives the division proof FAST_PROOF_S after split's
-    plan: here it finds the optimum split missed; with no time for it, or too many parts,
-    split's plan stands, unproven (and says why)."""
+    """Up to FAST_PROOF_PARTS parts fast gives the allocation proof FAST_PROOF_S after the
+    prioritized plan: here it finds the optimum prioritized planning misses; with no time for
+    it, or too many parts, the prioritized plan stands, unproven (and says why)."""
     scene = write_scene(tmp_path / "s.yaml", seed_db, mode=2, **FAST_SHORT_OF_OPTIMAL)
     fast = pickplan.solve(scene, planner="fast", time_limit=120)
     assert fast.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and fast.plan.makespan == 18
@@ -314,14 +319,14 @@ def test_fast_proves_the_optimum_of_a_few_parts_within_its_budget(tmp_path, seed
     assert not unproven.plan.optimal and unproven.search.config.endswith("unfinished after 0 s")
     monkeypatch.setattr(pickplan.planners.strategies, "FAST_PROOF_PARTS", 1)
     many = pickplan.solve(scene, planner="fast", time_limit=120)
-    assert many.plan.makespan == 19 and many.search.config.startswith("parts split between the arms")
+    assert many.plan.makespan == 19 and many.search.config.startswith("parts allocated to the arms")
     loaded = pickplan.load_scene(scene)
     for solution in (fast, unproven, many):
         pickplan.check(solution.plan, loaded, pickplan.load_database(loaded.database))
 
 
 def test_a_search_reports_its_f_layer_and_the_least_heuristic_value_it_met(tmp_path, seed_db):
-    """What the division scheduler reads from a running search's log (pickplan.planner.PlannerRun):
+    """What allocation-fd's scheduler reads from a running search's log (process.PlannerRun):
     the f layers climb to the plan's cost, and the least heuristic value met falls to 0 at the
     goal."""
     import time
@@ -347,7 +352,7 @@ def test_a_search_reports_its_f_layer_and_the_least_heuristic_value_it_met(tmp_p
     run.kill()
 
 
-# The sweep's instance 2/6/1 (mode 2): optimum 41 steps, lower bound 36, four divisions.
+# Six parts in mode 2: optimum 41 steps, lower bound 36, four candidate allocations.
 SIX_PARTS = {
     "arms": [{"name": "right", "start_mm": [200, -450, 180]}, {"name": "left", "start_mm": [200, 450, 180]}],
     "pieces": [
@@ -367,7 +372,7 @@ SIX_PARTS = {
 
 
 def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):
-    """Two searches side by side in one pass for a plan shorter than 50: the division whose
+    """Two searches side by side in one pass for a plan shorter than 50: the allocation whose
     bound is 49 holds a plan of 49 steps, found almost at once; the other (bound 36) holds
     the optimum, 41, found later. The first plan only lowers the other search's bound."""
     from pickplan.planners.allocation.joint_search import ArmStates
@@ -394,9 +399,9 @@ def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):
 
 
 @pytest.mark.parametrize("knob,value", [("ALIVE_PER_CORE", 1), ("PARKED_SHARE", 0.0001)])
-def test_divisions_still_prove_the_optimum_with_few_searches_alive(tmp_path, seed_db, monkeypatch, knob, value):
+def test_allocation_fd_still_proves_the_optimum_with_few_searches_alive(tmp_path, seed_db, monkeypatch, knob, value):
     """One search alive per core (the others wait to start), or no memory for paused searches
-    (each is killed, and its division starts again, deeper, once the others are settled)."""
+    (each is killed, and its allocation starts again, deeper, once the others are settled)."""
     import pickplan.planners.allocation.fast_downward
     from pickplan.planners.bounds import division_bounds
 
@@ -454,7 +459,7 @@ def test_a_route_never_changes_the_strategy(tmp_path, capsys, planner):
     assert not (tmp_path / "out").exists()
 
 
-def test_batched_chains_valid_batches_in_an_order_that_keeps_places_free(tmp_path):
+def test_batches_chain_valid_batches_in_an_order_that_keeps_places_free(tmp_path):
     # c's place is a's pick: a must be moved before c, whatever the scene order says
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     scene = pickplan.load_scene(path)
@@ -473,14 +478,14 @@ def test_batched_chains_valid_batches_in_an_order_that_keeps_places_free(tmp_pat
     assert makespans[3] == best  # one batch holding every part is the optimum
 
 
-def test_batched_refuses_parts_waiting_for_each_other(tmp_path, capsys):
+def test_batches_refuse_parts_waiting_for_each_other(tmp_path, capsys):
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 2), (0, 1))])  # each lies where the other must go
     code = main(["solve", str(path), "-o", str(tmp_path / "out"), "--engine", "batches"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "cycle" in err and len(err.splitlines()) == 1, err
 
 
-def test_split_plans_the_other_arm_around_the_busier_arms_tour(tmp_path, seed_db):
+def test_prioritized_planning_plans_the_other_arm_around_the_busier_arms_tour(tmp_path, seed_db):
     path = write_scene(tmp_path / "published4.yaml", seed_db, mode=4, **PUBLISHED_4_PARTS)
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
@@ -518,8 +523,8 @@ def alone(task, arm: int, parts: list[str]):
 
 
 @pytest.mark.parametrize("which", ["published 4 parts, mode 4", "a part lies at another's place"])
-def test_splits_tours_are_each_arms_least_tour_alone(tmp_path, seed_db, which):
-    """split takes each arm's tour from the tour bound's Held-Karp table instead of searching:
+def test_prioritized_planning_tours_are_each_arms_least_tour_alone(tmp_path, seed_db, which):
+    """Prioritized planning takes each arm's tour from the tour bound's Held-Karp table instead of searching:
     for every set of parts an arm can carry, the tour is a tour (moves the mode allows, every
     part picked and dropped at its waypoints in three phases, a part lying at another's place
     picked before that one is dropped) and as short as A*'s optimum on the arm's task alone."""
@@ -572,7 +577,7 @@ def test_splits_tours_are_each_arms_least_tour_alone(tmp_path, seed_db, which):
     assert checked >= 6
 
 
-def test_split_refuses_more_parts_per_arm_than_its_tours_take(tmp_path, monkeypatch, capsys):
+def test_prioritized_planning_refuses_more_parts_per_arm_than_its_tours_take(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(
         pickplan.planners.prioritized.planner, "MAX_TOUR_PARTS", 1
     )  # a small cell: 3 parts are too many for one arm
@@ -587,7 +592,7 @@ def test_split_refuses_more_parts_per_arm_than_its_tours_take(tmp_path, monkeypa
 def sas_structure_errors(text: str) -> list[str]:
     """What Fast Downward's search assumes of a SAS task and does not check itself: every value
     within its variable's domain, and no operator naming a variable both as a prevail
-    condition and in an effect (its pattern databases crashed on that)."""
+    condition and in an effect (its pattern databases crash on that)."""
     lines, errors, domains, n = text.split("\n"), [], [], 0
     while n < len(lines):
         if lines[n] == "begin_variable":
@@ -609,10 +614,11 @@ def sas_structure_errors(text: str) -> list[str]:
 
 
 def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_path, seed_db):
-    """pickplan.split's task (joint_sas with follow=): one arm tied to its steps of an optimal
-    plan, the other planned around it. That plan is still possible and nothing shorter is (a
-    plan of the tied task is one of the full task), so both blind A* and A* on the per-arm
-    pattern databases must prove the same optimum; the task is well formed in every form."""
+    """The task of the reference search around a tour (joint_sas with follow=): one arm tied to
+    its steps of an optimal plan, the other planned around it. That plan is still possible and
+    nothing shorter is (a plan of the tied task is one of the full task), so both blind A* and
+    A* on the per-arm pattern databases must prove the same optimum; the task is well formed in
+    every form."""
     from pickplan.encodings.decode import steps_from_actions
     from pickplan.encodings.sas import COLLISION_FORMS, joint_sas
     from pickplan.planners.fast_downward.portfolio import ground_forms, run_planner
@@ -671,7 +677,7 @@ def test_prioritized_planning_waits_where_the_tours_would_collide(tmp_path, seed
 @pytest.mark.parametrize(
     "cells", [[((0, 1), (1, 2)), ((1, 0), (0, 3))], [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))]]
 )
-def test_split_never_beats_the_exhaustive_optimum(tmp_path, cells):
+def test_prioritized_planning_never_beats_the_exhaustive_optimum(tmp_path, cells):
     # the second cell: c's place is a's pick, so c's drop must wait for a's pick (carried by either arm)
     path = open_scene(tmp_path, cells)
     scene = pickplan.load_scene(path)
@@ -701,7 +707,7 @@ def corridor_scene(folder, left_reach=((0, 2), (0, 3), (1, 3))):
     )
 
 
-def test_split_says_no_plan_where_none_follows_its_tours(tmp_path, capsys):
+def test_prioritized_planning_says_no_plan_where_none_follows_its_tours(tmp_path, capsys):
     path = corridor_scene(tmp_path)
     scene = pickplan.load_scene(path)
     assert optimal_makespan(scene, pickplan.load_database(scene.database)) is not None  # a plan exists
@@ -712,9 +718,9 @@ def test_split_says_no_plan_where_none_follows_its_tours(tmp_path, capsys):
     assert not (out / "plan.json").exists()
 
 
-def test_split_plans_another_division_where_the_first_ones_tours_never_fit(tmp_path):
+def test_prioritized_planning_plans_another_allocation_where_the_first_ones_tours_never_fit(tmp_path):
     # the left arm may also carry the part (its column reaches the pick), but the right arm's
-    # work is less: that division comes first, and no plan follows its tour (the test above)
+    # work is less: that allocation comes first, and no plan follows its tour (the test above)
     path = corridor_scene(tmp_path, left_reach=((0, 1), (0, 2), (0, 3), (1, 3)))
     solution = pickplan.solve(path, engine="prioritized", time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED
@@ -723,7 +729,7 @@ def test_split_plans_another_division_where_the_first_ones_tours_never_fit(tmp_p
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 
 
-def test_split_gives_no_plan_for_a_division_an_arm_cannot_deliver(tmp_path):
+def test_prioritized_planning_gives_no_plan_for_an_allocation_an_arm_cannot_deliver(tmp_path):
     from pickplan.planners.bounds import Candidate
     from pickplan.planners.prioritized.planner import _Shortest, _split
 
@@ -732,10 +738,10 @@ def test_split_gives_no_plan_for_a_division_an_arm_cannot_deliver(tmp_path):
     assert tried.steps is None and tried.tours == [0, None] and not tried.timed_out
 
 
-def test_fast_falls_back_to_lama_where_split_refuses_the_parts(tmp_path, monkeypatch):
+def test_fast_falls_back_to_lama_where_prioritized_planning_refuses_the_parts(tmp_path, monkeypatch):
     monkeypatch.setattr(
         pickplan.planners.prioritized.planner, "MAX_TOUR_PARTS", 1
-    )  # every division gives some arm two parts
+    )  # every allocation gives some arm two parts
     monkeypatch.setattr(pickplan.planners.strategies, "FAST_PROOF_PARTS", 0)  # as with the many parts this happens with
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     solution = pickplan.solve(path, planner="fast", time_limit=120)
@@ -744,9 +750,9 @@ def test_fast_falls_back_to_lama_where_split_refuses_the_parts(tmp_path, monkeyp
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 
 
-def test_fast_falls_back_to_lama_where_split_finds_no_plan(tmp_path, monkeypatch):
-    path = corridor_scene(tmp_path)  # no plan follows split's tours (the test above)
-    proven = pickplan.solve(path, planner="fast", time_limit=120)  # a few parts: the division searches plan
+def test_fast_falls_back_to_lama_where_prioritized_planning_finds_no_plan(tmp_path, monkeypatch):
+    path = corridor_scene(tmp_path)  # no plan follows prioritized planning's tours (the test above)
+    proven = pickplan.solve(path, planner="fast", time_limit=120)  # a few parts: the allocation searches plan
     assert proven.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
     assert proven.search.config.startswith("no plan to beat, then breadth first"), proven.search.config
     scene = pickplan.load_scene(path)
@@ -759,7 +765,7 @@ def test_fast_falls_back_to_lama_where_split_finds_no_plan(tmp_path, monkeypatch
         pickplan.check(plan, scene, pickplan.load_database(scene.database))
 
 
-def test_fast_solves_many_parts_in_split_batches(tmp_path, monkeypatch):
+def test_fast_solves_many_parts_in_batches_by_prioritized_planning(tmp_path, monkeypatch):
     monkeypatch.setattr(pickplan.planners.strategies, "FAST_PRIORITIZED_PARTS", 2)  # "many" for a small cell
     monkeypatch.setattr(pickplan.planners.strategies, "FAST_BATCH", 2)
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
@@ -821,7 +827,7 @@ def test_fast_batches_take_every_layer_where_the_bottom_one_cuts_a_part_off(tmp_
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 
 
-def test_batched_with_split_batches_is_valid_for_the_full_scene(tmp_path):
+def test_batches_by_prioritized_planning_are_valid_for_the_full_scene(tmp_path):
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     scene = pickplan.load_scene(path)
     db = pickplan.load_database(scene.database)
@@ -833,7 +839,7 @@ def test_batched_with_split_batches_is_valid_for_the_full_scene(tmp_path):
 
 
 def test_a_plan_that_meets_the_lower_bound_is_reported_optimal(tmp_path, capsys):
-    # one part, nothing in the way: split's plan is as short as the bound, which proves it optimal
+    # one part, nothing in the way: the prioritized plan is as short as the bound, which proves it optimal
     path = open_scene(tmp_path, [((0, 1), (0, 2))], arms=((0, 0), (1, 3)))
     scene = pickplan.load_scene(path)
     solution = pickplan.solve(scene, engine="prioritized")
@@ -843,7 +849,7 @@ def test_a_plan_that_meets_the_lower_bound_is_reported_optimal(tmp_path, capsys)
         == optimal_makespan(scene, pickplan.load_database(scene.database))
     )
     assert solution.plan.optimal and solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
-    reported = []  # optimal's plan to beat is split's at the bound: reported, and nothing is searched
+    reported = []  # optimal's plan to beat is the prioritized one at the bound: reported, and nothing is searched
     optimal = pickplan.solve(scene, planner="optimal", on_plan=reported.append)
     assert [p.makespan for p in reported] == [optimal.plan.makespan] == [solution.plan.makespan]
     assert optimal.search.config == "prioritized's plan, as short as the lower bound", optimal.search.config

@@ -25,7 +25,7 @@ PARTS = [
 
 # (mode, parts) -> published optimal makespan (steps). Modes 2-3 are not published;
 # their values come from an exhaustive search over the same model written outside the
-# repository (docs/benchmarks.md), and pickplan proves the same optima.
+# repository (docs/performance.md, "The published instance"), and pickplan proves the same optima.
 PUBLISHED = {(1, 2): 28, (4, 2): 24, (1, 4): 46, (4, 4): 35}
 EXHAUSTIVE = {(2, 2): 25, (3, 2): 25, (2, 4): 37}
 

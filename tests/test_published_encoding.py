@@ -26,7 +26,7 @@ def test_one_schema_per_pair_of_kinds(mode, kinds):
 
 # (seed, mode, layers, pieces): swaps allowed, so no pair is swap-capable and the
 # published encoding (which has no swap check) applies. Mode 4 is left out: its 840
-# schemas cost the translator ~30 s even on a 2 x 2 x 2 grid (docs/benchmarks.md).
+# schemas cost the translator about 15 s of CPU even on a 2 x 2 x 2 grid (docs/performance.md).
 CASES = [(2, 1, 1, 2), (1, 2, 1, 2), (3, 3, 2, 1)]
 
 

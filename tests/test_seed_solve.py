@@ -1,5 +1,6 @@
-"""End to end on the published YuMi database with the real Fast Downward: every
-navigation mode with 2 parts, both planners, both routes (files and UP)."""
+"""End to end on the published YuMi database, with the real Fast Downward and SymK: every
+navigation mode with 2 parts; --planner optimal and fast; pickplan's own proof against Fast
+Downward's and SymK's, the joint and substep encodings, and every route (sas, files, up)."""
 
 from __future__ import annotations
 
@@ -83,7 +84,7 @@ def test_fast_planner_gives_a_valid_plan(optimal_by_mode, seed_db, tmp_path):
     loaded = pickplan.load_scene(scene)
     pickplan.check(fast.plan, loaded, pickplan.load_database(loaded.database))
     assert fast.plan.makespan >= optimal_by_mode[2][1].plan.makespan
-    # a few parts: proven by the bound, or by the division searches within fast's budget
+    # a few parts: proven by the bound, or by the allocation searches within fast's budget
     assert not fast.plan.optimal or fast.plan.makespan == optimal_by_mode[2][1].plan.makespan
     assert fast.plan.optimal or fast.plan.makespan > fast.plan.lower_bound
 

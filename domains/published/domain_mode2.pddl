@@ -3,7 +3,7 @@
 ;; The published design (Mateu-Gomez, Martinez-Peral, Perez-Vidal, "Multi-Arm Trajectory
 ;; Planning for Optimal Collision-Free Pick-and-Place Operations", Technologies 12(1):12,
 ;; 2024), generated for pickplan's step model. It is the baseline the other encodings are
-;; measured against (docs/benchmarks.md), not the fast way to plan:
+;; measured against (docs/performance.md), not the fast way to plan:
 ;;   - one plan action is one synchronous step of both arms, and every combination of
 ;;     the two arms' action kinds is its own action schema: 11 kinds in mode 2
 ;;     (8 move directions, stay, pick, drop), 120 schemas (all pairs but stay + stay, which is

@@ -1,6 +1,6 @@
 """Regenerate the export golden files: python tests/golden/make_golden.py [--solve]
 
-Two plans, each made by the real pipeline and stored as tests/golden/PLAN/plan.json:
+Two plans, each made by pickplan.solve and stored as tests/golden/PLAN/plan.json:
 - yumi_2parts_mode1: the published 2-part instance (examples/yumi_2parts_published_db.yaml,
   on the published database) in navigation mode 1, 28 steps;
 - ur5e_pair_3parts: examples/ur5e_pair_3parts.yaml (the UR cell, mode 3), 20 steps.

@@ -19,7 +19,7 @@ def reference_around(
 ) -> tuple[list[dict] | None, SearchResult]:
     """The reference for the searches around a tour: the other arm's optimal plan around the leader's
     tour (with waits), its order free, by A* on the joint SAS task in which the leader
-    follows the tour (pickplan.sas.joint_sas, follow=), as plan steps (None if the planner
+    follows the tour (pickplan.encodings.sas.joint_sas, follow=), as plan steps (None if the planner
     found none), and the planner's result. The tests and benchmarks/around.py check the searches in numpy
     against it. Raises ValueError where the scene needs swap guards (the SAS task cannot
     tie an arm to a tour there)."""

@@ -1,5 +1,5 @@
 """An exhaustive breadth-first search over joint states, written from the step model
-(README, "The step model") and nothing else of pickplan: it reads the scene and
+(README.md, "The step model"; pickplan.task.step_model) and nothing else of pickplan: it reads the scene and
 the raw database, never the task compiler, the PDDL or the planner. Only for
 small synthetic grids."""
 

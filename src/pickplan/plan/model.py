@@ -85,7 +85,9 @@ class Plan(_Model):
     step_duration_s: float = Field(gt=0)
     duration_s: float
     optimal: bool
-    lower_bound: int | None = Field(None, ge=0, description="admissible lower bound on the makespan (pickplan.planners.bounds)")
+    lower_bound: int | None = Field(
+        None, ge=0, description="admissible lower bound on the makespan (pickplan.planners.bounds)"
+    )
     planner: PlannerInfo
     arms: list[PlanArm]
     parts: list[PlanPart] = Field(alias="pieces")
