@@ -158,7 +158,7 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
         steps = search(task, leader, tours[leader], prioritized._order(task, tours[1 - leader]))
         plan = checked(prepared, steps)  # (the check rejects a drop onto a part that still lies there)
 
-        def end_of(arm, kind, part, phase):
+        def end_of(arm, kind, part, phase, plan=plan):
             return next(
                 f.t
                 for f in plan.frames

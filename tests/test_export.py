@@ -120,7 +120,7 @@ def test_rapid_modules_are_well_formed_and_in_step(plan):
     modules = rapid_modules(plan)
     assert sorted(modules) == ["T_ROB_L.mod", "T_ROB_R.mod"]
     parsed = {arm: rapid_structure(modules[f"T_ROB_{arm[0].upper()}.mod"]) for arm in ("right", "left")}
-    for arm, s in parsed.items():
+    for s in parsed.values():
         synced = [m for m in s["moves"] if m["id"] is not None]
         # one synchronised move per step, \ID 1..n in order, each with its step's time
         assert [m["id"] for m in synced] == list(range(1, plan.makespan + 1))

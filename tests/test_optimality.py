@@ -108,6 +108,7 @@ ROUTES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("encoding,swaps,via,engine", ROUTES)
 @pytest.mark.parametrize("seed,mode,layers,pieces", CASES)
 def test_random_cells_match_exhaustive_search(tmp_path, seed, mode, layers, pieces, encoding, swaps, via, engine):
@@ -116,6 +117,7 @@ def test_random_cells_match_exhaustive_search(tmp_path, seed, mode, layers, piec
     compare(random_scene(tmp_path, rng, db, mode, pieces, swaps), encoding, via, engine)
 
 
+@pytest.mark.slow
 def test_joint_without_swap_capable_pairs(tmp_path):
     """joint with swaps forbidden, on a cell where no swap can happen (collisions one-sided)."""
     rng = np.random.default_rng(11)
@@ -136,6 +138,7 @@ def corridor_db() -> SyntheticDb:
     return db
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "encoding,via,engine",
     [
@@ -206,6 +209,7 @@ def test_lower_bound_is_tight_for_one_unhindered_part(tmp_path):
     assert compare(scene) == 8
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(6))
 def test_lower_bound_never_exceeds_the_exhaustive_optimum_with_several_parts(tmp_path, seed):
     """Three or four parts, where the bound divides the parts between the arms."""
@@ -227,6 +231,7 @@ def several_parts_case(tmp_path, seed):
         pytest.skip("a random scene pickplan rejects on its face")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("prover", ["prove", "fast_downward"])
 @pytest.mark.parametrize("seed", range(6))
 def test_the_allocation_proofs_find_the_optimum_with_no_plan_to_beat(tmp_path, seed, prover):
@@ -244,6 +249,7 @@ def test_the_allocation_proofs_find_the_optimum_with_no_plan_to_beat(tmp_path, s
         assert len(proof.steps) == proof.makespan
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(6))
 def test_the_allocation_proof_finds_the_optimum_when_the_passes_jump(tmp_path, monkeypatch, seed):
     """Passes that go twice as far beyond the last each time (as where the passes stop

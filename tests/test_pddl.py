@@ -56,6 +56,7 @@ def test_blocks_are_named(rendered):
     assert pddl.problem.count("\n") > 100  # one fact group per line, not one huge line
 
 
+@pytest.mark.slow
 def test_up_reader_parses(rendered):
     mode, _, pddl = rendered
     problem = pddl.up_problem
@@ -69,6 +70,7 @@ def test_up_reader_parses(rendered):
     assert {o.name for o in problem.all_objects} >= {"right", "left", "p1", "p2", "wp-0-1-0"}
 
 
+@pytest.mark.slow
 def test_translator_parses(rendered, tmp_path):
     _, _, pddl = rendered
     (tmp_path / "d.pddl").write_text(pddl.domain)
@@ -103,6 +105,7 @@ def test_reference_domains_are_fresh(relative, text):
     assert checked_in == text, "run: pickplan domains -o domains"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", [1, 2])
 def test_own_grounding_has_the_translators_actions(seed_db, tmp_path, mode):
     """pickplan's SAS task (route sas) has exactly the ground actions Fast Downward's

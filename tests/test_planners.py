@@ -70,6 +70,7 @@ def test_the_memory_limit_holds_with_and_without_the_driver(tmp_path, engine):
     assert solution.outcome == pickplan.Outcome.OUT_OF_MEMORY and solution.plan is None, solution.search.log[-2000:]
 
 
+@pytest.mark.slow
 def test_portfolio_reports_the_winner_and_the_other_members(tmp_path):
     solution = pickplan.solve(small_scene(tmp_path), engine="symk:bd,symk:bd-pre", via="files", time_limit=120)
     members = solution.search.stats["members"]
@@ -78,6 +79,7 @@ def test_portfolio_reports_the_winner_and_the_other_members(tmp_path):
     assert solution.search.config == CONFIGS[solution.search.stats["winner"]].label
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("engine", ["anytime-allocation", "anytime-two-arms"])  # the proof, or LAMA and SymK
 def test_anytime_reports_ever_better_valid_plans_and_ends_with_the_optimum(published_4_parts, engine):
     scene = pickplan.load_scene(published_4_parts)
@@ -613,6 +615,7 @@ def sas_structure_errors(text: str) -> list[str]:
     return errors
 
 
+@pytest.mark.slow
 def test_the_arm_following_its_optimal_tour_leaves_the_optimum_to_the_other(tmp_path, seed_db):
     """The task of the reference search around a tour (joint_sas with follow=): one arm tied to
     its steps of an optimal plan, the other planned around it. That plan is still possible and

@@ -15,6 +15,8 @@ from test_optimality import compare, random_scene
 import pickplan
 from pickplan.encodings.pddl import choose_encoding, render_domain
 
+pytestmark = pytest.mark.slow  # real planners on the published database, translator included
+
 
 @pytest.mark.parametrize("mode,kinds", [(1, 7), (2, 11), (3, 13), (4, 29)])
 def test_one_schema_per_pair_of_kinds(mode, kinds):

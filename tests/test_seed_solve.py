@@ -9,6 +9,8 @@ from conftest import write_scene
 
 import pickplan
 
+pytestmark = pytest.mark.slow  # real planners on the published database, translator included
+
 PIECES = [
     {"name": "p1", "pick_mm": [400, -250], "place_mm": [300, -150]},
     {"name": "p2", "pick_mm": [500, 250], "place_mm": [300, 150]},

@@ -139,7 +139,7 @@ def load_arms(loaded: LoadedCell) -> dict[str, ArmChain]:
     _add_table(geom, cell.table_top_mm / 1000)
 
     chains = {}
-    for name, (robot_name, spec) in owner.items():
+    for name, (_, spec) in owner.items():
         if not model.existFrame(spec.tool_frame):
             raise InputError(
                 f"{loaded.origin}: arm {name}: tool_frame '{spec.tool_frame}' is not a link or frame "

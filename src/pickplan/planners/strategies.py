@@ -132,7 +132,7 @@ def portfolio(
         timings["ground_s"] = time.perf_counter() - start
     if via == "up":
         start = time.perf_counter()
-        prepared.pddl.up_problem  # parse now, so the time shows as its own phase
+        _ = prepared.pddl.up_problem  # parse now, so the time shows as its own phase
         timings["up_parse_s"] = time.perf_counter() - start
 
     def makespan(actions: list[str]) -> int:  # idle steps are actions, but no steps of the plan

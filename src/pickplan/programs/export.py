@@ -22,9 +22,9 @@ import io
 import json
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 from pickplan.errors import InputError, ValidationError
 from pickplan.plan.model import ArmFrame, Plan

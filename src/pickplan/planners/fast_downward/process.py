@@ -183,7 +183,7 @@ class PlannerRun:
     @classmethod
     def start(
         cls, config: SearchConfig, paths: list[Path], folder: Path, memory_limit_mb: int | None, sas: SasTask | None
-    ) -> "PlannerRun":
+    ) -> PlannerRun:
         folder.mkdir(parents=True)
         with open(folder / "log.txt", "w") as log:
             process = planner_command(config, paths, folder / "plan.txt", memory_limit_mb, sas).popen(log, folder)

@@ -289,7 +289,7 @@ class _Search(ArmSpace):
 
         for led_b in ([led] if self.may_wait[led] else []) + ([led - 1] if led > 0 else []):
 
-            def leader_may(load_b):
+            def leader_may(load_b, led_b=led_b):
                 return led_b == led or self.may_lead[led_b, load_b]
 
             if column < W:
