@@ -172,3 +172,15 @@ def test_no_development_history_in_the_product():
             if match := HISTORY.search(line) or (code and INSTANCE_ID.search(line)):
                 found.append(f"{path.relative_to(REPO)}:{n}: {match.group(0)!r}: {line.strip()[:100]}")
     assert not found, f"{len(found)} lines:\n" + "\n".join(found[:60])
+
+
+def test_the_planners_doc_lists_every_choice_and_engine():
+    from pickplan.planners.fast_downward.configs import CONFIGS
+    from pickplan.planners.registry import CHOICES, STRATEGIES
+
+    doc = (REPO / "docs" / "planners.md").read_text()
+    rows = [line for line in doc.splitlines() if line.startswith("| ")]
+    for choice in CHOICES:
+        assert any(row.startswith(f"| {choice.planner} |") and f"`{choice.engine}`" in row for row in rows), choice
+    for name in [*STRATEGIES, *CONFIGS]:
+        assert any(row.startswith(f"| `{name}` |") for row in rows), f"docs/planners.md: no row for `{name}`"

@@ -102,16 +102,17 @@ class Choice:
     planner: str
     when: Callable[[Prepared], bool]
     engine: str  # a STRATEGIES name or a Fast Downward / SymK portfolio
+    why: str
 
 
 CHOICES = (
-    Choice("optimal", allocatable, "allocation"),
-    Choice("optimal", any_task, "symk:bd,symk:bd-pre"),
-    Choice("fast", two_arms, "fast-two-arms"),
-    Choice("fast", any_task, "fd:lama-first"),
-    Choice("anytime", allocatable, "anytime-allocation"),
-    Choice("anytime", two_arms, "anytime-two-arms"),
-    Choice("anytime", any_task, "fd:lama,symk:bd"),
+    Choice("optimal", allocatable, "allocation", "exact, and fastest by far: no planner process, numpy searches"),
+    Choice("optimal", any_task, "symk:bd,symk:bd-pre", "proves the most; two variable orders, as either can be slow"),
+    Choice("fast", two_arms, "fast-two-arms", "prioritized plans are near-optimal within a second; LAMA's are not"),
+    Choice("fast", any_task, "fd:lama-first", "a satisficing search that takes any task"),
+    Choice("anytime", allocatable, "anytime-allocation", "fast's plans at once, then the proof's optimum"),
+    Choice("anytime", two_arms, "anytime-two-arms", "fast's plans at once, then LAMA's better ones and SymK's proof"),
+    Choice("anytime", any_task, "fd:lama,symk:bd", "LAMA's ever better plans beside SymK's proof"),
 )
 
 
