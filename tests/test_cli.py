@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import pytest
 from conftest import REPO, open_scene
 
 from pickplan.cli import main
@@ -75,3 +76,21 @@ def test_installed_entry_point(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert "makespan" in proc.stdout
+
+
+RENAMED = [("split", "--engine prioritized"), ("optimal-fd", "--engine allocation-fd"), ("fd:blind", "--engine")]
+
+
+@pytest.mark.parametrize("planner,now", RENAMED)
+def test_a_planner_name_that_is_an_engine_says_how_to_call_it(tmp_path, capsys, planner, now):
+    with pytest.raises(SystemExit) as stop:
+        main(["solve", str(tmp_path / "scene.yaml"), "-o", str(tmp_path / "out"), "--planner", planner])
+    assert stop.value.code == 2 and now in capsys.readouterr().err
+
+
+def test_an_unknown_engine_lists_strategies_and_configurations(tmp_path, capsys):
+    scene = open_scene(tmp_path, [((0, 0), (1, 3))], mode=1)
+    assert main(["solve", str(scene), "-o", str(tmp_path / "out"), "--engine", "blind"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "did you mean fd:blind?" in err and "prioritized" in err and "\n" not in err
+    assert not (tmp_path / "out").exists()

@@ -37,6 +37,26 @@ OUTCOME_TEXT = {
 }
 
 
+# What scripts written for the earlier --planner names call now (docs/planners.md, "Old names").
+RENAMED_PLANNERS = {
+    "split": "--engine prioritized",
+    "batched": "--engine batches",
+    "optimal-fd": "--engine allocation-fd",
+    "optimal-symk": "--engine symk:bd,symk:bd-pre",
+    "optimal-small": "--engine symk:bd,fd:blind",
+}
+
+
+def _planner(text: str) -> str:
+    if text in PLANNERS:
+        return text
+    if text in RENAMED_PLANNERS:
+        raise argparse.ArgumentTypeError(f"'{text}' is now {RENAMED_PLANNERS[text]}")
+    raise argparse.ArgumentTypeError(
+        f"'{text}' is none of {', '.join(PLANNERS)} (a strategy or configuration by name: --engine {text})"
+    )
+
+
 def _positive(kind):
     def parse(text: str):
         value = kind(text)
@@ -56,7 +76,8 @@ def _parser() -> argparse.ArgumentParser:
     solve.add_argument("-o", "--out", required=True, help="output folder")
     solve.add_argument(
         "--planner",
-        choices=PLANNERS,
+        type=_planner,
+        metavar="{" + ",".join(PLANNERS) + "}",
         default="optimal",
         help="what you want: optimal (the least makespan, proven), fast (a good plan quickly, no "
         "guarantee), anytime (every better plan as it is found, until the proof or the time limit); "

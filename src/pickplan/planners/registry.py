@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pickplan.errors import InputError
 from pickplan.planners import PLANNERS, ROUTES, strategies
 from pickplan.planners.base import Prepared, Request, Solution
-from pickplan.planners.fast_downward.configs import portfolio_configs
+from pickplan.planners.fast_downward.configs import CONFIGS, SearchConfig, portfolio_configs
 from pickplan.planners.outcome import Outcome, SearchResult
 
 
@@ -132,7 +132,7 @@ def solve_prepared(
         raise InputError(f"--via: unknown route '{request.via}' (known: auto, {', '.join(ROUTES)})")
     name = engine or choose(prepared, planner)
     strategy = STRATEGIES.get(name)
-    members = None if strategy else portfolio_configs(name)
+    members = None if strategy else _portfolio(name)
     if strategy is not None:
         if not strategy.needs(prepared):
             raise InputError(f"--engine {name}: plans {strategy.needs.__doc__} only")
@@ -154,3 +154,16 @@ def solve_prepared(
     if strategy is not None:
         return strategy.run(prepared, request)
     return strategies.portfolio(prepared, request, members)
+
+
+def _portfolio(name: str) -> list[SearchConfig]:
+    """The configurations an --engine that is no strategy names; an unknown name lists both kinds."""
+    unknown = [n.strip() for n in name.split(",") if n.strip() not in CONFIGS]
+    if unknown:
+        close = [c for c in CONFIGS if c.split(":")[1] == unknown[0].removeprefix("symk-")]
+        hint = f"; did you mean {close[0]}?" if close else ""
+        raise InputError(
+            f"--engine: unknown engine '{unknown[0]}'{hint} (strategies: {', '.join(STRATEGIES)}; "
+            f"Fast Downward / SymK configurations, comma-separated to run side by side: {', '.join(CONFIGS)})"
+        )
+    return portfolio_configs(name)
