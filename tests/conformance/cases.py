@@ -18,7 +18,9 @@ stays where it starts; a shorter program is padded with stays.
 
 Grid cells are (i, j, k) as in the database: on a 1 x N bench the arms move along j. In
 every bench, each pair of distinct waypoints is 100 mm apart unless `distances` says
-otherwise, and min_distance_mm is 50 unless the case says otherwise.
+otherwise, and min_distance_mm is 50 unless the case says otherwise. Swaps are forbidden
+unless the case says otherwise; a case allows them where its optimum is one arm's own tour
+(which no swap shortens), so that the published encoding, which has no swap check, applies.
 """
 
 from __future__ import annotations
@@ -264,7 +266,8 @@ CASES: tuple[Case, ...] = (
         "right reaches j 0-2, left j 1-3, so only right delivers a (to j 0) and only left b (to j 3), "
         "and right is at j 2 only while left is at j 3. Left picks b (3) and goes to j 3 (2) while "
         "right follows it into each waypoint it leaves, in the same step (2); left drops b while right "
-        "picks a (3); right goes to j 0 (2) and drops a (3): 13 (an arm that waited for a waypoint to be vacated first: 14)",
+        "picks a (3); right goes to j 0 (2) and drops a (3): 13 (an arm that waited for a waypoint to "
+        "be vacated first: 14)",
         Bench(1, 4, reach_only=(("right", corridor(0, 1, 2)), ("left", corridor(1, 2, 3)))),
         mode=1,
         arms=((0, 0, 0), (0, 1, 0)),
@@ -300,8 +303,10 @@ CASES: tuple[Case, ...] = (
         "swap-forbidden",
         "swap",
         "in a 1 x 4 corridor the arms cannot pass each other, so a (to j 3) is left's and b (to j 0) "
-        "right's. Right steps back as left steps onto a (1); left picks a (3); both move up twice (2); "
-        "left drops a while right picks b (3); right goes down twice (2) and drops b (3): 14",
+        "right's; left picks a (j 1) only while right is at j 0, right picks b (j 2) only while left "
+        "is at j 3, so one pick waits for the other arm's carry. Right steps back as left steps onto "
+        "a (1); left picks a (3); both move up twice (2); left drops a while right picks b (3); right "
+        "goes down twice (2) and drops b (3): 14, and as many the other way round",
         Bench(1, 4),
         mode=1,
         arms=((0, 1, 0), (0, 2, 0)),
@@ -365,10 +370,16 @@ CASES: tuple[Case, ...] = (
         violations=(
             Violation("phase-skipped", (("right", "p1 p3 (0,1) D"),), "phase-order", 2, "right"),
             Violation("phases-reversed", (("right", "p1 p3 p2 (0,1) D"),), "phase-order", 2, "right"),
-            Violation("stay-mid-pick", (("right", "p1 s p2 p3 (0,1) D"), ("left", "s (0,2)")), "phase-order", 2, "right"),
+            Violation(
+                "stay-mid-pick", (("right", "p1 s p2 p3 (0,1) D"), ("left", "s (0,2)")), "phase-order", 2, "right"
+            ),
             Violation("move-mid-pick", (("right", "p1 (0,1) p2 p3 D"),), "phase-order", 2, "right"),
             Violation(
-                "stay-mid-drop", (("right", "P (0,1) d1 d2 s d3"), ("left", "s s s s s s (0,2)")), "phase-order", 7, "right"
+                "stay-mid-drop",
+                (("right", "P (0,1) d1 d2 s d3"), ("left", "s s s s s s (0,2)")),
+                "phase-order",
+                7,
+                "right",
             ),
             Violation("move-mid-drop", (("right", "P (0,1) d1 (0,0) d2 d3"),), "phase-order", 6, "right"),
             Violation("drop-unfinished", (("right", "P (0,1) d1 d2"),), "goal", 6, "right"),
@@ -403,6 +414,32 @@ CASES: tuple[Case, ...] = (
         witness=(("right", "P (0,1) s (0,2) D"), ("left", "(0,3) (0,2) P (0,3) (0,4) D")),
     ),
     Case(
+        "place-where-the-other-arms-part-lies",
+        "place after pick",
+        "right reaches j 0-2, left j 2-5. Right delivers a (j 0 -> 2, where left's b lies), then d (j 1 "
+        "-> 0, where a lay): 16 alone. Left alone: e (j 3 -> 4) then b (j 2 -> 5) in 18, b first in "
+        "19. With e first, b's pick ends at step 12 at the earliest, and right's drop of a waits for "
+        "it: right ends at step 24. So left takes b first: 19 (dropping a onto b before its pick: 18)",
+        Bench(1, 6, reach_only=(("right", corridor(0, 1, 2)), ("left", corridor(2, 3, 4, 5)))),
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", (0, 0), (0, 2)), ("d", (0, 1), (0, 0)), ("b", (0, 2), (0, 5)), ("e", (0, 3), (0, 4))),
+        optimum=19,
+        witness=(
+            ("right", "P (0,1) (0,2) D (0,1) P (0,0) D"),
+            ("left", "(0,2) P (0,3) (0,4) (0,5) D (0,4) (0,3) P (0,4) D"),
+        ),
+        violations=(
+            Violation(
+                "drop-onto-the-other-arms-part",
+                (("right", "P (0,1) (0,2) D (0,1) P (0,0) D"), ("left", "P (0,4) D (0,3) (0,2) P (0,3) (0,4) (0,5) D")),
+                "drop",
+                6,
+                "right",
+            ),
+        ),
+    ),
+    Case(
         "parts-that-trade-places",
         "place after pick",
         "a goes where b lies and b where a lies, and one arm does all the work: neither can be "
@@ -418,10 +455,10 @@ CASES: tuple[Case, ...] = (
     Case(
         "table-point-unreachable-tolerated",
         "table reach",
-        "strict_table_reach false: the right arm picks at (0,1) all the same: (0,1) (1), pick (3), "
-        "(0,2) (1), drop (3)",
+        "strict_table_reach false: the right arm picks at (0,1) all the same: (0,1) (1), pick (3), (0,2) (1), drop (3)",
         Bench(2, 4, table_off=(("right", ((0, 1),)),)),
         mode=2,
+        swaps="allow",  # the optimum is the carrier's own tour, which no swap shortens (see the top)
         arms=((0, 0, 0), (1, 3, 0)),
         parts=(("a", (0, 1), (0, 2)),),
         optimum=8,
@@ -434,6 +471,7 @@ CASES: tuple[Case, ...] = (
         "(2), pick (3), (0,2) (1), drop (3): 9",
         Bench(2, 4, table_off=(("right", ((0, 1),)),)),
         mode=2,
+        swaps="allow",  # the optimum is the carrier's own tour, which no swap shortens (see the top)
         arms=((0, 0, 0), (1, 3, 0)),
         parts=(("a", (0, 1), (0, 2)),),
         optimum=9,
@@ -453,6 +491,20 @@ CASES: tuple[Case, ...] = (
         strict_table_reach=True,
         rejects=r"no arm can pick a at",
         violations=(Violation("pick-out-of-reach", (("left", "(0,2) (0,1) P (0,2) D"),), "pick", 3, "left"),),
+    ),
+    Case(
+        "carrier-reaches-both",
+        "carrier",
+        "the left arm is one move from the part but cannot reach its place (0,1), so the right arm "
+        "carries it: (1,1) (1,2) (2), pick (3), diagonal to (0,1) (1), drop (3): 9 (left alone: 8)",
+        Bench(2, 4, reach_only=(("left", tuple((i, j, 0) for i in range(2) for j in range(4) if (i, j) != (0, 1))),)),
+        mode=2,
+        swaps="allow",  # the optimum is the carrier's own tour, which no swap shortens (see the top)
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (1, 2), (0, 1)),),
+        optimum=9,
+        witness=(("right", "(1,1) (1,2) P (0,1) D"),),
+        violations=(Violation("placed-by-a-non-carrier", (("left", "(1,2) P (0,1) D"),), "reach", 5, "left"),),
     ),
     Case(
         "no-single-carrier",

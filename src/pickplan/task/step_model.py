@@ -3,7 +3,7 @@
 Time is discrete. In one step every arm does exactly one thing, and all arms step together:
 
 - move: to a neighbouring waypoint the navigation mode allows (MOVES_BY_MODE), one it reaches;
-- stay: where it is (not in the middle of a pick or drop: WAITING_FORBIDDEN_AFTER);
+- stay: where it is (not in the middle of a pick or drop: after BUSY_KINDS);
 - a phase of a pick or drop (PHASE_STEPS of them: descend to the table, close or open the
   gripper, rise), over the part's cell of the bottom layer, at a table point the arm
   reaches. A pick or drop, once begun, runs its phases in consecutive steps.

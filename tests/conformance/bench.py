@@ -1,0 +1,233 @@
+"""A case's scene and database on disk, its plans as steps, and hand-made plan.json files.
+
+Nothing here asks pickplan how to plan: the database is written in the published CSV layout
+(tests/conftest.py SyntheticDb), the scene as YAML, and plan.json frame by frame from the
+steps (the way the README's plan.json section describes it), so that the validator judges
+plans no part of pickplan has made.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from conftest import SyntheticDb, write_scene
+
+import pickplan
+from conformance.cases import Bench, Case, Program
+
+ARMS = ("right", "left")
+STEP_DURATION_S = 0.5
+
+Step = dict[str, tuple[str, int, str | None, tuple[int, int, int]]]  # arm -> (action, phase, part, cell after)
+
+
+def synthetic_db(bench: Bench) -> SyntheticDb:
+    shape = (bench.nx, bench.ny, bench.nz)
+    reach = {arm: np.ones(shape, bool) for arm in ARMS}
+    for arm, cells in bench.reach_only:
+        reach[arm][:] = False
+        for cell in cells:
+            reach[arm][cell] = True
+    n = bench.nx * bench.ny * bench.nz
+    dist = np.full((n, n), 100)
+    np.fill_diagonal(dist, bench.same_waypoint_mm)
+    for right, left, mm in bench.distances:
+        dist[np.ravel_multi_index(right, shape), np.ravel_multi_index(left, shape)] = mm
+    return SyntheticDb(bench.nx, bench.ny, bench.nz, reach, dist)
+
+
+def write_bench(bench: Bench, folder: Path) -> SyntheticDb:
+    """The database files in `folder`; table points `table_off` lists are written unreachable."""
+    db = synthetic_db(bench)
+    db.write(folder)
+    if bench.table_off:
+        path = folder / "db_joint_cfg.csv"
+        lines = path.read_text().splitlines()
+        off = {(db.xy(i, j)[0], db.xy(i, j)[1], arm) for arm, cells in bench.table_off for i, j in cells}
+        for n, line in enumerate(lines[3:], start=3):
+            values = line.split(",")
+            for block, arm in enumerate(ARMS):
+                x, y, z = (int(float(v)) for v in values[11 * block : 11 * block + 3])
+                if z == 110 and (x, y, arm) in off:  # the table plane
+                    values[11 * block + 3 : 11 * block + 11] = ["0"] * 8
+            lines[n] = ",".join(values)
+        path.write_text("\n".join(lines) + "\n")
+    return db
+
+
+def write_case(case: Case, folder: Path) -> Path:
+    """The case's scene file (and its database beside it)."""
+    db = write_bench(case.bench, folder / "db")
+    fields = dict(
+        mode=case.mode,
+        swaps=case.swaps,
+        min_distance_mm=case.min_distance_mm,
+        strict_table_reach=case.strict_table_reach,
+        step_duration_s=STEP_DURATION_S,
+        arms=[{"name": arm, "start_mm": db.xyz(*cell)} for arm, cell in zip(ARMS, case.arms, strict=True)],
+        pieces=[{"name": name, "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)} for name, pick, place in case.parts],
+    )
+    if case.layers is not None:
+        fields["layers"] = case.layers
+    return write_scene(folder / "scene.yaml", folder / "db", **fields)
+
+
+@dataclass
+class Loaded:
+    """A case on disk and loaded: its scene file, the Scene and the Database."""
+
+    case: Case
+    path: Path
+    scene: object
+    db: object
+
+
+def load_case(case: Case, folder: Path) -> Loaded:
+    path = write_case(case, folder)
+    scene = pickplan.load_scene(path)
+    return Loaded(case, path, scene, pickplan.load_database(scene.database))
+
+
+# --- programs -> steps ----------------------------------------------------------------------------
+
+_TOKEN = re.compile(r"\(\s*\d+\s*,\s*\d+\s*(?:,\s*\d+\s*)?\)|\S+")
+
+
+def steps(case: Case, program: Program) -> list[Step]:
+    """The steps of a hand-written plan (cases.py says how programs are written)."""
+    per_arm = dict(program)
+    assert set(per_arm) <= set(ARMS), program
+    actions = {
+        arm: _actions(case, arm, start, per_arm.get(arm, "")) for arm, start in zip(ARMS, case.arms, strict=True)
+    }
+    n = max(len(a) for a in actions.values())
+    for arm, acts in actions.items():  # pad with stays where the arm ends
+        last = acts[-1][3] if acts else tuple(case.arms[ARMS.index(arm)])
+        acts += [("stay", 0, None, last)] * (n - len(acts))
+    return [{arm: actions[arm][t] for arm in ARMS} for t in range(n)]
+
+
+def _actions(case: Case, arm: str, start, program: str) -> list:
+    cell, holding, out = tuple(start), None, []
+    for token in _TOKEN.findall(program):
+        if token.startswith("("):
+            values = tuple(int(v) for v in token.strip("()").split(","))
+            cell = values if len(values) == 3 else (*values, 0)
+            out.append(("move", 0, None, cell))
+        elif token == "s":
+            out.append(("stay", 0, None, cell))
+        elif token in ("P", "D"):
+            for phase in (1, 2, 3):
+                holding = _phase(case, token.lower(), phase, cell, holding, out)
+        elif re.fullmatch(r"[pd][123]", token):
+            holding = _phase(case, token[0], int(token[1]), cell, holding, out)
+        else:
+            raise ValueError(f"{case.name}: unknown token {token!r} in {program!r}")
+    return out
+
+
+def _phase(case: Case, kind: str, phase: int, cell, holding, out) -> str | None:
+    if kind == "p":
+        part = next((name for name, pick, _ in case.parts if (*pick, 0) == cell), None)
+        out.append(("pick", phase, part, cell))
+        return part if phase == 3 else holding
+    part = holding or next((name for name, _, place in case.parts if (*place, 0) == cell), None)
+    out.append(("drop", phase, part, cell))
+    return None if phase == 3 else holding
+
+
+# --- steps -> plan.json ---------------------------------------------------------------------------
+
+
+def plan_json(loaded: Loaded, plan_steps: list[Step]) -> dict:
+    """plan.json (schema pickplan.plan/1) of these steps, frame by frame, with no lower bound
+    (a broken plan may be shorter than the true one)."""
+    case, db = loaded.case, loaded.db
+    grid = db.grid
+
+    def mm(cell) -> list[float]:
+        return [float(v) for v in grid.cell_mm(cell)]
+
+    def table_mm(ij) -> list[float]:
+        return [*mm((*ij, 0))[:2], float(grid.table_z_mm)]
+
+    state = {arm: {"gripper": "open", "holding": None} for arm in ARMS}
+
+    def arm_frame(arm, action, phase, part, cell):
+        data = db.arms[arm]
+        s = state[arm]
+        if (action, phase) == ("pick", 2):
+            s["gripper"] = "closed"
+        if (action, phase) == ("pick", 3):
+            s["holding"] = part
+        if (action, phase) == ("drop", 2):
+            s["gripper"] = "open"
+        if (action, phase) == ("drop", 3):
+            s["holding"] = None
+        at_table = action in ("pick", "drop") and phase in (1, 2)
+        ij = tuple(cell[:2])
+        q = data.table_q[ij] if at_table and data.table_reach[ij] else data.q[tuple(cell)]
+        return {
+            "cell": [int(c) for c in cell],
+            "cell_mm": mm(cell),
+            "tcp_mm": table_mm(ij) if at_table else mm(cell),
+            "action": action,
+            "phase": phase,
+            "gripper": s["gripper"],
+            "holding": s["holding"],
+            "piece": part,
+            "q": [float(v) for v in q],
+        }
+
+    frames = [
+        {
+            "t": 0,
+            "arms": {arm: arm_frame(arm, "start", 0, None, cell) for arm, cell in zip(ARMS, case.arms, strict=True)},
+        }
+    ]
+    for t, step in enumerate(plan_steps, start=1):
+        frames.append({"t": t, "arms": {arm: arm_frame(arm, *step[arm]) for arm in ARMS}})
+    makespan = len(plan_steps)
+    return {
+        "schema": "pickplan.plan/1",
+        "mode": case.mode,
+        "makespan": makespan,
+        "step_duration_s": STEP_DURATION_S,
+        "duration_s": makespan * STEP_DURATION_S,
+        "optimal": False,
+        "lower_bound": None,
+        "planner": {"engine": "hand-made", "config": "tests/conformance", "time_s": 0.0, "stats": {}},
+        "arms": [
+            {
+                "name": arm,
+                "joint_names": list(db.arms[arm].joint_names),
+                "robot": db.arms[arm].robot,
+                "controller": db.arms[arm].controller,
+                "limits": {
+                    "lower": db.arms[arm].lower.tolist(),
+                    "upper": db.arms[arm].upper.tolist(),
+                    "velocity": db.arms[arm].velocity.tolist(),
+                },
+            }
+            for arm in ARMS
+        ],
+        "pieces": [
+            {
+                "name": name,
+                "pick_mm": table_mm(pick),
+                "place_mm": table_mm(place),
+                "pick_cell": [*pick, 0],
+                "place_cell": [*place, 0],
+            }
+            for name, pick, place in case.parts
+        ],
+        "frames": frames,
+        "warnings": [],
+    }
+
+
+def plan_of(loaded: Loaded, plan_steps: list[Step]):
+    return pickplan.Plan.model_validate(plan_json(loaded, plan_steps))
