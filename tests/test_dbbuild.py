@@ -19,7 +19,7 @@ from pickplan.database.kinematics import IK_POSITION_TOL_M, IK_ROTATION_TOL_RAD,
 from pickplan.database.npz import load_npz, npz_meta
 from pickplan.database.seed_csv import export_seed_csv, load_seed_csv
 from pickplan.plan.validate import check
-from pickplan.scene.cell import load_cell
+from pickplan.scene.cell import SHIPPED_CELLS, load_cell
 
 ROBOTS = Path(__file__).resolve().parents[1] / "src/pickplan/robots"
 
@@ -286,3 +286,20 @@ def test_inline_cell_errors_name_the_cells_own_field(tmp_path, capsys):
         )
     )
     _one_line_exit_2(capsys, ["pddl", str(scene), "-o", str(tmp_path / "out")], "robots.0.colour: unknown field")
+
+
+@pytest.mark.parametrize("cell", SHIPPED_CELLS)
+def test_joint_limits_read_from_the_urdf_are_the_robot_models(cell):
+    """A database loaded from files takes its arms' joint names and limits from the URDF
+    directly (no Pinocchio): the same chain, order and values as the robot model's."""
+    from pickplan.database.kinematics import load_arms
+    from pickplan.database.urdf_limits import arm_limits
+
+    loaded = load_cell(cell)
+    read, model = arm_limits(loaded), load_arms(loaded)
+    assert list(read) == list(model)
+    for name, arm in model.items():
+        assert read[name].joint_names == arm.joint_names
+        assert (read[name].robot, read[name].controller) == (arm.robot, arm.controller)
+        for limit in ("lower", "upper", "velocity"):
+            np.testing.assert_array_equal(getattr(read[name], limit), getattr(arm, limit))

@@ -187,7 +187,7 @@ class DivisionSearch:
         bound = shorter_than if callable(shorter_than) else lambda: shorter_than
         first, second = self.arms
         keys = self.starts
-        seen = _Seen(first, second)
+        seen = _ClosedBlocks(first, second)
         seen.add(keys)
         frames = [keys]  # frame t: the states t steps reach and no fewer
         self.states, self.cut, self.peak_bytes = len(keys), False, 0
@@ -321,7 +321,7 @@ def _resident_bytes() -> int:
         return 0
 
 
-class _Seen:
+class _ClosedBlocks:
     """The joint states searched: per pair of loads (of one allocation) reached, a block of bits
     [the first arm's column, the second arm's]; a look-up is two gathers."""
 

@@ -183,7 +183,7 @@ class _Search(ArmSpace):
         bits = np.zeros((1, self.n_columns), bool)
         bits[0, self.start] = True
         frames = [(keys, bits)]
-        seen = _Seen(self.n_steps * n_loads, self.n_columns)
+        seen = _ClosedRows(self.n_steps * n_loads, self.n_columns)
         seen.first_reaches(keys, bits)
         goal = (self.n_steps - 1) * n_loads + self.done
         while (reached := _row(frames[-1], goal)) is None or not reached[: len(self.cells)].any():
@@ -337,7 +337,7 @@ def _row(frame, key: int) -> np.ndarray | None:
     return bits[n] if n < len(keys) and keys[n] == key else None
 
 
-class _Seen:
+class _ClosedRows:
     """The states earlier frames hold: by key (steps done * n_loads + load), their columns."""
 
     def __init__(self, n_keys: int, n_columns: int):
