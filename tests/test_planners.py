@@ -858,3 +858,34 @@ def test_a_plan_that_meets_the_lower_bound_is_reported_optimal(tmp_path, capsys)
     assert optimal.search.config == "prioritized's plan, as short as the lower bound", optimal.search.config
     assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--engine", "prioritized"]) == 0
     assert "optimal (proven: it meets the lower bound)" in capsys.readouterr().out
+
+
+def test_plan_json_names_the_strategy_and_the_engine_whose_plan_it_is(tmp_path):
+    scene = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3))])
+    fast = pickplan.solve(scene, planner="fast", time_limit=60)
+    assert fast.plan.planner.strategy == "fast-two-arms"
+    assert fast.plan.planner.engine in ("prioritized", "allocation")
+    race = pickplan.solve(scene, engine="symk:bd,fd:blind", time_limit=60)
+    assert race.plan.planner.strategy == "symk:bd,fd:blind" and race.plan.planner.engine == "symk:bd,fd:blind (sas)"
+    # a plan at the lower bound needs no search: it is the engine's that made it
+    one = pickplan.solve(open_scene(tmp_path / "one", [((0, 1), (1, 2))]), planner="anytime", time_limit=60)
+    assert one.plan.optimal and one.search.stats["plan to beat"] == one.plan.lower_bound
+    assert one.plan.planner.engine == "prioritized" and one.plan.planner.strategy == "anytime-allocation"
+    reported = []
+    pickplan.solve(scene, planner="anytime", time_limit=60, on_plan=reported.append)
+    assert reported and all(p.planner.strategy == "anytime-allocation" for p in reported)
+
+
+@pytest.mark.parametrize(
+    "options,message",
+    [
+        ({"time_limit": -1}, "--time-limit: must be greater than 0"),
+        ({"memory_limit_mb": 0}, "--memory-limit: must be greater than 0"),
+        ({"batch_size": 3}, "--batch-size: only --engine batches"),
+        ({"planner": "split"}, "'split' is now --engine prioritized"),
+        ({"engine": "allocation-fd", "via": "files"}, "takes --via sas only"),
+    ],
+)
+def test_the_api_refuses_what_the_command_line_refuses(tmp_path, options, message):
+    with pytest.raises(pickplan.InputError, match=message):
+        pickplan.solve(open_scene(tmp_path, [((0, 1), (1, 2))]), **options)

@@ -60,7 +60,7 @@ def test_own_grounding_matches_the_translator(optimal_by_mode, seed_db, tmp_path
         other = pickplan.solve(scene, engine=engine, via=via)
         assert other.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
         assert other.plan.makespan == optimal_by_mode[mode][1].plan.makespan
-        assert via == "files" or other.plan.planner.engine == engine
+        assert other.plan.planner.strategy == engine
 
 
 def test_encodings_agree(optimal_by_mode, seed_db, tmp_path):
@@ -75,7 +75,7 @@ def test_up_route_agrees(optimal_by_mode, seed_db, tmp_path):
     through_up = pickplan.solve(scene, engine="symk:bd", via="up")
     assert through_up.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
     assert through_up.plan.makespan == optimal_by_mode[1][1].plan.makespan
-    assert "unified-planning" in through_up.plan.planner.engine
+    assert through_up.plan.planner.engine == "symk:bd (up)" and through_up.plan.planner.strategy == "symk:bd"
 
 
 def test_fast_planner_gives_a_valid_plan(optimal_by_mode, seed_db, tmp_path):

@@ -1,6 +1,6 @@
 """pickplan: minimum-time, collision-free pick-and-place for several robot arms.
 
-The flow: scene -> database -> task -> encodings -> planners -> plan -> export, one
+The flow: scene -> database -> task -> encodings -> planners -> plan -> programs, one
 subpackage each. The user's API is pickplan.api, re-exported here:
 
     solution = pickplan.solve("examples/yumi_2parts.yaml")   # plans, decodes, validates

@@ -15,7 +15,7 @@ import sys
 from pickplan.encodings import ENCODING_CHOICES
 from pickplan.errors import PickplanError
 from pickplan.plan import TIMINGS
-from pickplan.planners import PLANNERS, ROUTES
+from pickplan.planners import PLANNERS, RENAMED_PLANNERS, ROUTES
 from pickplan.planners.outcome import Outcome
 from pickplan.programs import FORMATS as EXPORT_FORMATS
 
@@ -37,24 +37,24 @@ OUTCOME_TEXT = {
 }
 
 
-# What scripts written for the earlier --planner names call now (docs/planners.md, "Old names").
-RENAMED_PLANNERS = {
-    "split": "--engine prioritized",
-    "batched": "--engine batches",
-    "optimal-fd": "--engine allocation-fd",
-    "optimal-symk": "--engine symk:bd,symk:bd-pre",
-    "optimal-small": "--engine symk:bd,fd:blind",
-}
-
-
 def _planner(text: str) -> str:
+    """--planner: what the user wants; an earlier planner name or an engine's says what to call now."""
     if text in PLANNERS:
         return text
     if text in RENAMED_PLANNERS:
-        raise argparse.ArgumentTypeError(f"'{text}' is now {RENAMED_PLANNERS[text]}")
-    raise argparse.ArgumentTypeError(
-        f"'{text}' is none of {', '.join(PLANNERS)} (a strategy or configuration by name: --engine {text})"
-    )
+        raise argparse.ArgumentTypeError(f"'{text}' is now --engine {RENAMED_PLANNERS[text]}")
+    from pickplan.planners.fast_downward.configs import CONFIGS  # (only to name the engine meant)
+
+    engine = next((c for c in CONFIGS if text in (c, c.split(":")[1], c.replace(":", "-"))), None)
+    hint = f"; the configuration is --engine {engine}" if engine else "; a strategy or configuration: --engine NAME"
+    raise argparse.ArgumentTypeError(f"'{text}' is none of {', '.join(PLANNERS)}{hint}")
+
+
+class _Parser(argparse.ArgumentParser):
+    """Bad arguments: one line (the usage is in --help), exit code 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def _positive(kind):
@@ -68,7 +68,7 @@ def _positive(kind):
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pickplan", description=__doc__.splitlines()[0])
+    p = _Parser(prog="pickplan", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
     solve = sub.add_parser("solve", help="plan, validate and write plan.json, domain.pddl, problem.pddl")
@@ -263,7 +263,7 @@ def _solve(args) -> int:
             # optimal makes no plan its proof does not need
             hint = (
                 "; --planner anytime keeps the best plan found within the limit"
-                if solution.outcome == Outcome.TIMEOUT and args.planner == "optimal"
+                if solution.outcome == Outcome.TIMEOUT and args.planner == "optimal" and not args.engine
                 else ""
             )
             print(f"pickplan: {OUTCOME_TEXT[solution.outcome]} ({solution.search.time_s:.1f} s){hint}", file=sys.stderr)
@@ -284,11 +284,17 @@ def _solve(args) -> int:
             print(f"warning: {w}", file=sys.stderr)
         print(
             f"makespan {plan.makespan} steps = {plan.duration_s:g} s of motion, {_distance(plan)}; "
-            f"{args.engine or args.planner}: {solution.search.engine} ({solution.pddl.encoding} encoding) "
+            f"{_ran(args, plan)} ({solution.pddl.encoding} encoding) "
             f"{sum(solution.timings.values()):.1f} s; "
             f"wrote {', '.join(p.name for p in written)} to {args.out}"
         )
     return 0
+
+
+def _ran(args, plan) -> str:
+    """What ran: the planner asked for and the engine whose plan it is (once where they agree)."""
+    asked = args.engine or args.planner
+    return plan.planner.engine if plan.planner.engine.startswith(asked) else f"{asked}: {plan.planner.engine}"
 
 
 def _distance(plan) -> str:

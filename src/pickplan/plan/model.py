@@ -48,7 +48,8 @@ class Frame(_Model):
 
 
 class PlannerInfo(_Model):
-    engine: str
+    strategy: str | None = Field(None, description="what ran: the registry's choice for the planner, or --engine")
+    engine: str = Field(description="the engine whose plan this is (within the strategy), and its route")
     config: str
     time_s: float
     stats: dict = Field(default_factory=dict)

@@ -11,10 +11,10 @@ read the task (sas, files, up); it never changes the strategy.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from pickplan.errors import InputError
-from pickplan.planners import PLANNERS, ROUTES, strategies
+from pickplan.planners import PLANNERS, RENAMED_PLANNERS, ROUTES, strategies
 from pickplan.planners.base import Prepared, Request, Solution
 from pickplan.planners.fast_downward.configs import CONFIGS, SearchConfig, portfolio_configs
 from pickplan.planners.outcome import Outcome, SearchResult
@@ -118,6 +118,8 @@ CHOICES = (
 
 def choose(prepared: Prepared, planner: str) -> str:
     """The engine CHOICES gives this planner on this task."""
+    if planner in RENAMED_PLANNERS:
+        raise InputError(f"--planner: '{planner}' is now --engine {RENAMED_PLANNERS[planner]}")
     if planner not in PLANNERS:
         raise InputError(f"--planner: unknown planner '{planner}' (known: {', '.join(PLANNERS)}; see --engine)")
     return next(c.engine for c in CHOICES if c.planner == planner and c.when(prepared))
@@ -128,9 +130,10 @@ def solve_prepared(
 ) -> Solution:
     """Run the engine named (or the one CHOICES gives the planner) on the prepared task."""
     request = request or Request()
-    if request.via not in ("auto", *ROUTES):
-        raise InputError(f"--via: unknown route '{request.via}' (known: auto, {', '.join(ROUTES)})")
+    _check(request)
     name = engine or choose(prepared, planner)
+    if request.batch_size is not None and name != "batches":
+        raise InputError(f"--batch-size: only --engine batches plans in batches ({name} runs here)")
     strategy = STRATEGIES.get(name)
     members = None if strategy else _portfolio(name)
     if strategy is not None:
@@ -138,6 +141,8 @@ def solve_prepared(
             raise InputError(f"--engine {name}: plans {strategy.needs.__doc__} only")
         if request.via != "auto" and request.via not in strategy.routes:
             chosen = f"--engine {name}" if engine else f"--planner {planner} on this task runs {name}, which"
+            if strategy.routes:
+                raise InputError(f"--via {request.via}: {chosen} takes --via {' or '.join(strategy.routes)} only")
             raise InputError(
                 f"--via {request.via}: {chosen} reads no planner input by that route; choose a Fast Downward / "
                 "SymK engine to run by it (e.g. --engine symk:bd,symk:bd-pre)"
@@ -151,9 +156,36 @@ def solve_prepared(
             0.0,
         )
         return Solution(Outcome.UNSOLVABLE, None, prepared, search, dict(prepared.timings))
-    if strategy is not None:
-        return strategy.run(prepared, request)
-    return strategies.portfolio(prepared, request, members)
+    labelled = _labelled(name, request)
+    solution = strategy.run(prepared, labelled) if strategy else strategies.portfolio(prepared, labelled, members)
+    if solution.plan is not None:
+        solution.plan = _with_strategy(solution.plan, name)
+    return solution
+
+
+def _check(request: Request) -> None:
+    if request.via not in ("auto", *ROUTES):
+        raise InputError(f"--via: unknown route '{request.via}' (known: auto, {', '.join(ROUTES)})")
+    for option, value in (
+        ("--time-limit", request.time_limit),
+        ("--memory-limit", request.memory_limit_mb),
+        ("--batch-size", request.batch_size),
+    ):
+        if value is not None and not value > 0:
+            raise InputError(f"{option}: must be greater than 0, got {value}")
+
+
+def _with_strategy(plan, name: str):
+    """The plan as plan.json records it: planner.strategy names what ran (the registry's choice or --engine)."""
+    return plan.model_copy(update={"planner": plan.planner.model_copy(update={"strategy": name})})
+
+
+def _labelled(name: str, request: Request) -> Request:
+    """The request whose on_plan gets each plan labelled with the strategy, as the final one is."""
+    if request.on_plan is None:
+        return request
+    on_plan = request.on_plan
+    return replace(request, on_plan=lambda plan: on_plan(_with_strategy(plan, name)))
 
 
 def _portfolio(name: str) -> list[SearchConfig]:

@@ -2,10 +2,11 @@
 checked Solution, by pickplan's own searches, Fast Downward / SymK portfolios, or both in turn.
 
 - allocation: a plan at the lower bound if prioritized planning finds one, else the proof over
-  the task allocations (pickplan.planners.allocation);
+  the allocations of the parts to the arms (pickplan.planners.allocation);
 - fast_two_arms: prioritized planning (batches beyond FAST_PRIORITIZED_PARTS parts), then on
   small tasks a short allocation proof; LAMA where neither finds a plan;
-- anytime: fast_two_arms' plans as they come, then the allocation proof, or a portfolio;
+- anytime_allocation, anytime_two_arms: fast's plans as they come, then the allocation proof,
+  or a portfolio;
 - portfolio: Fast Downward / SymK configurations side by side on the whole task.
 """
 
@@ -315,6 +316,8 @@ def _allocation_proof(
     stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # the plan to beat's and the proof's
     elapsed = time.perf_counter() - started
     timings["planner_s"] = elapsed
+    if proof is None:  # the plan to beat is the proof: its engine's plan
+        engine = head.search.engine
     if proof is not None and proof.steps is not None:
         plan = checked_steps(prepared, proof.steps, info(config, stats), timings, proof.proven)
     elif head.plan is not None:  # already checked: it only gains the proof

@@ -23,7 +23,7 @@ import json
 import math
 import re
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from pickplan.errors import InputError, ValidationError
@@ -51,7 +51,7 @@ class Format:
 @dataclass(frozen=True)
 class Exported:
     files: list[Path]
-    motion: Motion
+    motion: Motion = field(repr=False)  # (arrays: too long to print)
 
 
 def export(

@@ -81,7 +81,7 @@ def run_planner(
                         sas[m.sas_collisions] if via == "sas" else None,
                     )
                 )
-            return _race(runs, start, time_limit, on_plan, f"{'+'.join(m.name for m in members)} ({via})", makespan)
+            return _race(runs, start, time_limit, on_plan, f"{','.join(m.name for m in members)} ({via})", makespan)
         finally:
             for run in runs:
                 run.kill()

@@ -54,4 +54,4 @@ def run_through_up(engine, pddl, config, time_limit) -> SearchResult:
         outcome = Outcome.SOLVED_OPTIMALLY
     log = "".join(m.message for m in result.log_messages or [])
     stats = log_stats(log) | {"winner": config.name}
-    return SearchResult(outcome, actions, f"{config.engine} (unified-planning)", config.label, elapsed, stats, log)
+    return SearchResult(outcome, actions, f"{config.name} (up)", config.label, elapsed, stats, log)
