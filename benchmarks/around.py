@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import pickplan
-from pickplan.planners.bounds import candidate_divisions
+from pickplan.planners.bounds import candidate_allocations
 from pickplan.planners.fast_downward.configs import CONFIGS
 from pickplan.planners.prioritized import planner as prioritized
 from pickplan.planners.prioritized.around import around_in_any_order, around_in_order, one_blas_thread
@@ -41,11 +41,11 @@ from reference.around_astar import reference_around  # noqa: E402  (the tests' r
 COLUMNS = ("case", "allocation", "leader", "tour", "in order", "in order s", "any order", "any order s", "A*", "A* s")
 
 
-def tours_of(prepared, divisions: int):
+def tours_of(prepared, allocations: int):
     """(allocation number, leader, the leader's tour, the other arm's tour) where a plan can follow."""
     task = prepared.task
-    for n, division in enumerate(candidate_divisions(task, divisions, prepared.divisions)):
-        parts = [[name for name, arm in division.arm_of.items() if arm == a] for a in (0, 1)]
+    for n, allocation in enumerate(candidate_allocations(task, allocations, prepared.allocations)):
+        parts = [[name for name, arm in allocation.arm_of.items() if arm == a] for a in (0, 1)]
         tours = [prioritized._tour(task, a, parts[a]) for a in (0, 1)]
         if None in tours:
             continue
@@ -69,7 +69,7 @@ def main() -> None:
     parser.add_argument("--markdown", type=Path)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    machine = machine_info(allocations=prioritized.DIVISIONS_TRIED, reference=CONFIGS["fd:arm-pdbs"].label)
+    machine = machine_info(allocations=prioritized.ALLOCATIONS_TRIED, reference=CONFIGS["fd:arm-pdbs"].label)
     db = pickplan.load_database(DATABASE)
 
     rows = []
@@ -94,10 +94,10 @@ def measure(args, db, rows: list[dict]) -> None:
             for mode in args.modes:
                 prepared = pickplan.prepare(scene.model_copy(update={"mode": mode}), database=db)
                 task = prepared.task
-                for division, leader, tour, own in tours_of(prepared, prioritized.DIVISIONS_TRIED):
+                for allocation, leader, tour, own in tours_of(prepared, prioritized.ALLOCATIONS_TRIED):
                     row = {
                         "case": f"{mode}/{parts}/{seed}",
-                        "allocation": division,
+                        "allocation": allocation,
                         "leader": leader,
                         "tour": len(tour),
                     }

@@ -70,7 +70,7 @@ def main() -> None:
                 print(
                     f"| {parts} | {run.name} | {solution.search.engine} | {solution.outcome.value} | "
                     f"{solution.plan.makespan if solution.plan else '-'} | {solution.prepared.lower_bound} | "
-                    f"{stats.get('searched', '-')} of {stats.get('divisions', '-')} | {stats.get('passes', '-')} | "
+                    f"{stats.get('searched', '-')} of {stats.get('allocations', '-')} | {stats.get('passes', '-')} | "
                     f"{time.perf_counter() - start:.1f} |",
                     flush=True,
                 )

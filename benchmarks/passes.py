@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import pickplan
-from pickplan.planners.allocation.joint_search import DivisionSearch
+from pickplan.planners.allocation.joint_search import AllocationSearch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from core import DATABASE, random_scene  # noqa: E402  (the sweep's instances)
@@ -37,16 +37,16 @@ def main() -> None:
     scene = random_scene(db, parts, np.random.default_rng([args.seed, parts, seed])).model_copy(update={"mode": mode})
 
     searches = []
-    run = DivisionSearch.run
+    run = AllocationSearch.run
 
     def timed(search, shorter_than, deadline=None):  # each search of a pass, as it ends
         start, bound = time.perf_counter(), shorter_than()
         try:
             return run(search, shorter_than, deadline)
         finally:
-            searches.append((bound, len(search.divisions), search.states, time.perf_counter() - start))
+            searches.append((bound, len(search.allocations), search.states, time.perf_counter() - start))
 
-    DivisionSearch.run = timed
+    AllocationSearch.run = timed
     start = time.perf_counter()
     prepared = pickplan.prepare(scene, db)
     prepare_s = time.perf_counter() - start

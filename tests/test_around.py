@@ -12,7 +12,7 @@ from reference.around_astar import reference_around
 
 import pickplan
 from pickplan.planners.base import combined_solution
-from pickplan.planners.bounds import candidate_divisions
+from pickplan.planners.bounds import candidate_allocations
 from pickplan.planners.prioritized import planner as prioritized
 from pickplan.planners.prioritized.around import around_in_any_order, around_in_order, one_blas_thread
 
@@ -38,8 +38,8 @@ SIX_PARTS = {
 
 def tours_of_the_first_allocation(prepared):
     task = prepared.task
-    division = candidate_divisions(task, 1, prepared.divisions)[0]
-    parts = [[name for name, arm in division.arm_of.items() if arm == n] for n in (0, 1)]
+    allocation = candidate_allocations(task, 1, prepared.allocations)[0]
+    parts = [[name for name, arm in allocation.arm_of.items() if arm == n] for n in (0, 1)]
     return [prioritized._tour(task, n, parts[n]) for n in (0, 1)]
 
 
@@ -76,16 +76,16 @@ def test_in_any_order_the_search_gives_a_stars_makespan_around_every_tour(tmp_pa
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=4, **SIX_PARTS))
     task = prepared.task
     compared = 0
-    for division in candidate_divisions(task, 3, prepared.divisions):
-        parts = [[p for p in task.parts if division.arm_of[p.name] == n] for n in (0, 1)]
+    for allocation in candidate_allocations(task, 3, prepared.allocations):
+        parts = [[p for p in task.parts if allocation.arm_of[p.name] == n] for n in (0, 1)]
         tours = [prioritized._tour(task, n, [p.name for p in parts[n]]) for n in (0, 1)]
         for leader in (0, 1):
             planned, result = reference_around(task, leader, tours[leader], 120, None)
             assert result.outcome in (pickplan.Outcome.SOLVED_OPTIMALLY, pickplan.Outcome.UNSOLVABLE)
             best = around_in_any_order(task, leader, tours[leader], parts[1 - leader])
-            assert (best is None) == (planned is None), (division.arm_of, leader)
+            assert (best is None) == (planned is None), (allocation.arm_of, leader)
             if best is not None:
-                assert len(best) == len(planned), (division.arm_of, leader)
+                assert len(best) == len(planned), (allocation.arm_of, leader)
                 checked(prepared, best)
                 compared += 1
     assert compared >= 4  # guard: tours with plans were compared

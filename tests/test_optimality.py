@@ -237,12 +237,12 @@ def several_parts_case(tmp_path, seed):
 def test_the_allocation_proofs_find_the_optimum_with_no_plan_to_beat(tmp_path, seed, prover):
     """The allocation searches alone (no plan from fast to beat) find and prove the optimum,
     in numpy and with Fast Downward."""
-    from pickplan.planners.bounds import division_bounds
+    from pickplan.planners.bounds import allocation_bounds
 
     prove = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove
     scene, database, prepared = several_parts_case(tmp_path, seed)
     task = prepared.task
-    proof = prove(task, division_bounds(task), None)
+    proof = prove(task, allocation_bounds(task), None)
     assert proof.proven
     assert proof.makespan == optimal_makespan(scene, database)
     if proof.makespan is not None:
@@ -256,11 +256,11 @@ def test_the_allocation_proof_finds_the_optimum_when_the_passes_jump(tmp_path, m
     growing) still give the least plan: a pass searches every allocation that could hold a
     shorter one, and a plan one search finds only lowers the other's bound."""
     import pickplan.planners.allocation.prove
-    from pickplan.planners.bounds import division_bounds
+    from pickplan.planners.bounds import allocation_bounds
 
     monkeypatch.setattr(pickplan.planners.allocation.prove, "SLOW_GROWTH", float("inf"))  # (every pass "grew slowly")
     scene, database, prepared = several_parts_case(tmp_path, seed)
-    proof = pickplan.planners.allocation.prove.prove(prepared.task, division_bounds(prepared.task), None, parallel=2)
+    proof = pickplan.planners.allocation.prove.prove(prepared.task, allocation_bounds(prepared.task), None, parallel=2)
     assert proof.proven and proof.makespan == optimal_makespan(scene, database)
     assert proof.makespan is None or len(proof.steps) == proof.makespan
 
@@ -268,14 +268,14 @@ def test_the_allocation_proof_finds_the_optimum_when_the_passes_jump(tmp_path, m
 @pytest.mark.parametrize("prover,no_memory", [("prove", 0), ("fast_downward", 1)])
 def test_allocation_proofs_left_unsettled_prove_nothing(tmp_path, prover, no_memory):
     """A search that cannot run (no memory) or is cut off (no time) leaves no proof."""
-    from pickplan.planners.bounds import division_bounds
+    from pickplan.planners.bounds import allocation_bounds
 
     prove = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove
     task = several_parts_case(tmp_path, 0)[2].task
     for limits in ({"memory_limit_mb": no_memory}, {"time_limit": 0}):
-        proof = prove(task, division_bounds(task), None, **limits)
+        proof = prove(task, allocation_bounds(task), None, **limits)
         assert not proof.proven and proof.stats["unsettled"] > 0, limits
-    assert prove(task, division_bounds(task), None).proven  # (with both)
+    assert prove(task, allocation_bounds(task), None).proven  # (with both)
 
 
 def lone_arm_corridor(tmp_path, length: int, pieces: dict[str, tuple[int, int]]):
@@ -323,30 +323,30 @@ def test_the_allocation_proofs_show_that_no_plan_exists_where_the_other_arm_bloc
     """Part a must go to the far end, where the left arm stands for ever (the only waypoint it
     reaches): the lower bound (the right arm's tour alone) is no proof, the searches are. The
     numpy searches end once a pass met no bound in its way."""
-    from pickplan.planners.bounds import division_bounds
+    from pickplan.planners.bounds import allocation_bounds
 
     scene, database = lone_arm_corridor(tmp_path, 3, {"a": (0, 2)})
     prepared = pickplan.prepare(scene, database)
     assert prepared.lower_bound == 8 and optimal_makespan(scene, database) is None
     prove = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove
-    proof = prove(prepared.task, division_bounds(prepared.task), None)
+    proof = prove(prepared.task, allocation_bounds(prepared.task), None)
     assert proof.proven and proof.makespan is None and proof.steps is None
     # with a plan to beat, the searches have a bound (Fast Downward's A* ends "unsolvable
     # within the bound", exit 13): nothing shorter, proven
-    proof = prove(prepared.task, division_bounds(prepared.task), 12)
+    proof = prove(prepared.task, allocation_bounds(prepared.task), 12)
     assert proof.proven and proof.makespan == 12 and proof.steps is None
     assert pickplan.solve(prepared).outcome == pickplan.Outcome.UNSOLVABLE
 
 
 @pytest.mark.parametrize("prover", ["prove", "fast_downward"])
 def test_the_allocation_proofs_show_that_no_plan_exists_where_no_allocation_lets_the_arms_deliver(tmp_path, prover):
-    from pickplan.planners.bounds import division_bounds
+    from pickplan.planners.bounds import allocation_bounds
 
     path = trade_places_scene(tmp_path)
     scene = pickplan.load_scene(path)
     task = pickplan.build_task(scene, pickplan.load_database(scene.database))
-    assert not np.isfinite(division_bounds(task).bounds).any()
-    proof = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove(task, division_bounds(task), None)
+    assert not np.isfinite(allocation_bounds(task).bounds).any()
+    proof = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove(task, allocation_bounds(task), None)
     assert proof.proven and proof.makespan is None and proof.steps is None
 
 
@@ -355,11 +355,11 @@ def test_the_allocation_proof_keeps_the_plan_found_when_the_other_search_then_st
     out of time (or memory): the plan found is still the least, and proven so."""
     import pickplan.planners.allocation.joint_search
     from pickplan.planners.allocation.prove import prove
-    from pickplan.planners.bounds import division_bounds
+    from pickplan.planners.bounds import allocation_bounds
 
     task = several_parts_case(tmp_path, 0)[2].task
-    honest = prove(task, division_bounds(task), None)
-    run = pickplan.planners.allocation.joint_search.DivisionSearch.run
+    honest = prove(task, allocation_bounds(task), None)
+    run = pickplan.planners.allocation.joint_search.AllocationSearch.run
 
     def stops_late(search, shorter_than, deadline=None):
         result = run(search, shorter_than, deadline)
@@ -367,8 +367,8 @@ def test_the_allocation_proof_keeps_the_plan_found_when_the_other_search_then_st
             raise TimeoutError("allocation search: past the deadline")
         return result
 
-    monkeypatch.setattr(pickplan.planners.allocation.joint_search.DivisionSearch, "run", stops_late)
-    proof = prove(task, division_bounds(task), None, parallel=2)
+    monkeypatch.setattr(pickplan.planners.allocation.joint_search.AllocationSearch, "run", stops_late)
+    proof = prove(task, allocation_bounds(task), None, parallel=2)
     assert proof.proven and proof.makespan == honest.makespan and len(proof.steps) == honest.makespan
 
 
@@ -377,7 +377,7 @@ def test_a_drop_onto_the_other_arms_part_waits_for_its_pick(tmp_path, prover):
     """A 1 x 5 corridor: only the right arm reaches a (j = 0 -> 2), only the left arm b, which
     lies at a's place (j = 2 -> 4): the right arm's drop starts once the left arm has risen
     with b, in the least plan of both searches."""
-    from pickplan.planners.bounds import division_bounds
+    from pickplan.planners.bounds import allocation_bounds
 
     db = open_db(nx=1, ny=5)
     db.reach["right"][0, 3:, 0] = False
@@ -395,7 +395,7 @@ def test_a_drop_onto_the_other_arms_part_waits_for_its_pick(tmp_path, prover):
     )
     optimum = compare(path)
     task = pickplan.prepare(path).task
-    proof = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove(task, division_bounds(task), None)
+    proof = importlib.import_module(f"pickplan.planners.allocation.{prover}").prove(task, allocation_bounds(task), None)
     assert proof.proven and proof.makespan == optimum
     risen = next(n for n, step in enumerate(proof.steps) if step["left"][:3] == ("pick", 3, "b"))
     drop = next(n for n, step in enumerate(proof.steps) if step["right"][:3] == ("drop", 1, "a"))
@@ -403,10 +403,10 @@ def test_a_drop_onto_the_other_arms_part_waits_for_its_pick(tmp_path, prover):
 
 
 def test_the_balanced_allocation_gives_each_part_to_an_arm_that_can_carry_it(tmp_path):
-    """Prioritized planning's first allocation (pickplan.planners.bounds.candidate_divisions):
+    """Prioritized planning's first allocation (pickplan.planners.bounds.candidate_allocations):
     parts only the right arm reaches go to it; the part both reach goes to the idle left arm,
     which keeps the busiest arm's work the least."""
-    from pickplan.planners.bounds import candidate_divisions
+    from pickplan.planners.bounds import candidate_allocations
 
     db = open_db(nx=2, ny=4)
     db.reach["left"][0] = False  # the left arm reaches only the i = 1 row
@@ -423,7 +423,7 @@ def test_the_balanced_allocation_gives_each_part_to_an_arm_that_can_carry_it(tmp
         ],
     )
     task = pickplan.prepare(path).task
-    allocation = candidate_divisions(task)[0]
+    allocation = candidate_allocations(task)[0]
     assert allocation.arm_of == {"a": 0, "b": 0, "c": 1}
     assert (
         max(allocation.work) <= pickplan.prepare(path).lower_bound

@@ -223,7 +223,7 @@ def test_anytime_reports_prioritized_plans_allocation_by_allocation(tmp_path, se
 
     scene = write_scene(tmp_path / "s.yaml", seed_db, mode=3, **NEEDS_SEVERAL_ALLOCATIONS)
     several = solve_prioritized(pickplan.prepare(scene))
-    one_allocation = solve_prioritized(pickplan.prepare(scene), divisions_tried=1)
+    one_allocation = solve_prioritized(pickplan.prepare(scene), allocations_tried=1)
     assert one_allocation.plan.makespan > 1.2 * several.plan.makespan  # guard: one allocation is far off here
     callers = []
     solve_prioritized(pickplan.prepare(scene), on_plan=lambda plan: callers.append(threading.current_thread()))
@@ -289,9 +289,9 @@ def test_prioritized_planning_stops_where_it_cannot_beat_a_given_length(tmp_path
     refused = solve_prioritized(prepared, shorter_than=41)
     assert refused.plan is None and refused.outcome == pickplan.Outcome.NO_PLAN
     assert refused.search.config.endswith("no plan shorter than 41 steps"), refused.search.config
-    assert refused.search.stats["divisions tried"] == 1
+    assert refused.search.stats["allocations tried"] == 1
     skipped = solve_prioritized(prepared, shorter_than=prepared.lower_bound)  # no allocation's bound is below it
-    assert skipped.plan is None and skipped.search.stats["divisions tried"] == 0
+    assert skipped.plan is None and skipped.search.stats["allocations tried"] == 0
 
 
 def test_prioritized_planning_says_it_ran_out_of_time_when_its_searches_stop_at_the_limit(tmp_path, seed_db):
@@ -379,18 +379,18 @@ def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):
     the optimum, 41, found later. The first plan only lowers the other search's bound."""
     from pickplan.planners.allocation.joint_search import ArmStates
     from pickplan.planners.allocation.prove import _run_pass
-    from pickplan.planners.bounds import division_bounds
+    from pickplan.planners.bounds import allocation_bounds
 
     task = pickplan.prepare(write_scene(tmp_path / "six.yaml", seed_db, mode=2, **SIX_PARTS)).task
-    divisions = division_bounds(task)
-    quick, least = (int(np.flatnonzero(divisions.bounds == bound)[0]) for bound in (49, 36))
+    allocations = allocation_bounds(task)
+    quick, least = (int(np.flatnonzero(allocations.bounds == bound)[0]) for bound in (49, 36))
 
     def group(d):
         return [
             (
                 d,
                 *(
-                    ArmStates(task, arm, [p for p, a in zip(divisions.parts, divisions.arm_of[d]) if a == arm])
+                    ArmStates(task, arm, [p for p, a in zip(allocations.parts, allocations.arm_of[d]) if a == arm])
                     for arm in (0, 1)
                 ),
             )
@@ -405,11 +405,11 @@ def test_allocation_fd_still_proves_the_optimum_with_few_searches_alive(tmp_path
     """One search alive per core (the others wait to start), or no memory for paused searches
     (each is killed, and its allocation starts again, deeper, once the others are settled)."""
     import pickplan.planners.allocation.fast_downward
-    from pickplan.planners.bounds import division_bounds
+    from pickplan.planners.bounds import allocation_bounds
 
     monkeypatch.setattr(pickplan.planners.allocation.fast_downward, knob, value)
     task = pickplan.prepare(write_scene(tmp_path / "six.yaml", seed_db, mode=2, **SIX_PARTS)).task
-    proof = pickplan.planners.allocation.fast_downward.prove(task, division_bounds(task), None, memory_limit_mb=2000)
+    proof = pickplan.planners.allocation.fast_downward.prove(task, allocation_bounds(task), None, memory_limit_mb=2000)
     assert proof.proven and proof.makespan == 41, proof.stats
     if knob == "PARKED_SHARE":
         assert proof.stats["sent back"] > 0, proof.stats
@@ -727,17 +727,17 @@ def test_prioritized_planning_plans_another_allocation_where_the_first_ones_tour
     path = corridor_scene(tmp_path, left_reach=((0, 1), (0, 2), (0, 3), (1, 3)))
     solution = pickplan.solve(path, engine="prioritized", time_limit=120)
     assert solution.outcome == pickplan.Outcome.SOLVED
-    assert solution.search.stats["divisions tried"] == 2 and solution.search.stats["tours"] == [0, 12]
+    assert solution.search.stats["allocations tried"] == 2 and solution.search.stats["tours"] == [0, 12]
     scene = pickplan.load_scene(path)
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 
 
 def test_prioritized_planning_gives_no_plan_for_an_allocation_an_arm_cannot_deliver(tmp_path):
     from pickplan.planners.bounds import Candidate
-    from pickplan.planners.prioritized.planner import _Shortest, _split
+    from pickplan.planners.prioritized.planner import _Shortest, _plan_allocation
 
     prepared = pickplan.prepare(corridor_scene(tmp_path))  # only the right arm reaches part a
-    tried = _split(prepared, Candidate({"a": 1}, [0.0, 0.0], None), None, _Shortest(), lambda *plan: None)
+    tried = _plan_allocation(prepared, Candidate({"a": 1}, [0.0, 0.0], None), None, _Shortest(), lambda *plan: None)
     assert tried.steps is None and tried.tours == [0, None] and not tried.timed_out
 
 

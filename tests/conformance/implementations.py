@@ -20,7 +20,7 @@ from reference.exhaustive import optimal_makespan
 
 import pickplan
 from conformance.bench import Loaded, plan_of
-from pickplan.planners.bounds import division_bounds
+from pickplan.planners.bounds import allocation_bounds
 from pickplan.planners.fast_downward.configs import CONFIGS
 from pickplan.planners.fast_downward.portfolio import ground_forms, run_planner
 
@@ -103,14 +103,14 @@ def _strategy(optimal: bool, **options) -> Callable[[Loaded], None]:
     return run
 
 
-def _division_proof(module: str) -> Callable[[Loaded], None]:
+def _allocation_proof(module: str) -> Callable[[Loaded], None]:
     """The proof over the divisions of the parts between the arms, run alone (the allocation
     strategies skip it where prioritized planning meets the lower bound)."""
 
     def run(loaded: Loaded) -> None:
         prove = importlib.import_module(module).prove
         task = _prepared(loaded).task
-        proof = prove(task, division_bounds(task), None, TIME_LIMIT_S)
+        proof = prove(task, allocation_bounds(task), None, TIME_LIMIT_S)
         assert proof.proven, proof.stats
         assert proof.makespan == loaded.case.optimum
         if proof.makespan is None:
@@ -171,12 +171,12 @@ IMPLEMENTATIONS = {
         Implementation("allocation-fd", _strategy(True, engine="allocation-fd"), "--engine allocation-fd"),
         Implementation(
             "allocation-proof",
-            _division_proof("pickplan.planners.allocation.prove"),
+            _allocation_proof("pickplan.planners.allocation.prove"),
             "the division searches in numpy, alone",
         ),
         Implementation(
             "allocation-fd-proof",
-            _division_proof("pickplan.planners.allocation.fast_downward"),
+            _allocation_proof("pickplan.planners.allocation.fast_downward"),
             "Fast Downward's A* per division, alone",
         ),
         Implementation("prioritized", _strategy(False, engine="prioritized"), "--engine prioritized (not optimal)"),

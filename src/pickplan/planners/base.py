@@ -14,7 +14,7 @@ from pickplan.encodings.pddl import PddlFiles, render
 from pickplan.errors import PickplanError
 from pickplan.plan.model import Plan, PlannerInfo, plan_from_steps
 from pickplan.plan.validate import check
-from pickplan.planners.bounds import Divisions, division_bounds, makespan_lower_bound
+from pickplan.planners.bounds import Allocations, allocation_bounds, makespan_lower_bound
 from pickplan.planners.outcome import Outcome, SearchResult
 from pickplan.scene.scene import Scene, load_scene
 from pickplan.task.task import Task, build_task
@@ -34,7 +34,7 @@ class Prepared:
     pddl: PddlFiles
     lower_bound: int | None  # admissible, from the task alone (planners.bounds); None: it proves no plan exists
     timings: dict = field(default_factory=dict)
-    divisions: Divisions | None = None  # every allocation's tour bound (None beyond bounds.MAX_DIVISIONS)
+    allocations: Allocations | None = None  # every allocation's tour bound (None beyond bounds.MAX_ALLOCATIONS)
 
 
 @dataclass
@@ -83,10 +83,10 @@ def prepare(scene: Scene | str | Path, database: Database | None = None, encodin
     pddl = render(task, encoding)
     timings["render_s"] = time.perf_counter() - start
     start = time.perf_counter()
-    divisions = division_bounds(task)
-    bound = makespan_lower_bound(task, divisions)
+    allocations = allocation_bounds(task)
+    bound = makespan_lower_bound(task, allocations)
     timings["bound_s"] = time.perf_counter() - start
-    return Prepared(scene, db, task, pddl, bound, timings, divisions)
+    return Prepared(scene, db, task, pddl, bound, timings, allocations)
 
 
 def solved(plan: Plan | None) -> Outcome | None:

@@ -2,10 +2,10 @@
 
 Every argument ignores the other arms' obstruction (so it can only underestimate). A part
 is picked by the arm that delivers it (drops happen only at the part's place), so every
-plan allocates the parts to the arms (a division of the parts between them: Divisions), and
+plan allocates the parts to the arms (a division of the parts between them: Allocations), and
 each arm then does by itself at least the work of the best tour over its parts:
 
-- the tour bound (at most MAX_DIVISIONS allocations, so 12 parts on two arms): an arm alone
+- the tour bound (at most MAX_ALLOCATIONS allocations, so 12 parts on two arms): an arm alone
   delivers its parts one after another (it holds one at a time): from its start to the
   first part's pick, 3 steps to pick it, its carry to the place, 3 steps to drop it, on
   to the next part's pick, and so on. The least such tour for every set of parts comes
@@ -35,14 +35,14 @@ import numpy as np
 from pickplan.task.step_model import PHASE_STEPS
 from pickplan.task.task import Task, TaskPart, move_distances
 
-MAX_DIVISIONS = 4096
+MAX_ALLOCATIONS = 4096
 
 
 MAX_TOUR_PARTS = 16  # tour_order's Held-Karp table: 2^n sets x n parts (8 MB at 16, ~40 MB while built)
 
 
 @dataclass(frozen=True)
-class Divisions:
+class Allocations:
     """Every allocation of the parts still to deliver to the arms, with its tour bound."""
 
     parts: list[TaskPart]
@@ -55,26 +55,26 @@ class Divisions:
         return self.tours.max(axis=0)
 
 
-def makespan_lower_bound(task: Task, divisions: Divisions | None = None) -> int | None:
+def makespan_lower_bound(task: Task, allocations: Allocations | None = None) -> int | None:
     """The bound; None where it proves that no plan exists: in every allocation some arm cannot
     deliver its parts in any order (parts that must each be picked before the other's drop).
-    `divisions`: division_bounds(task), if already at hand."""
-    divisions = divisions if divisions is not None else division_bounds(task)
-    if divisions is not None:
-        bound = divisions.bounds.min()
+    `allocations`: allocation_bounds(task), if already at hand."""
+    allocations = allocations if allocations is not None else allocation_bounds(task)
+    if allocations is not None:
+        bound = allocations.bounds.min()
         return int(bound) if np.isfinite(bound) else None
     parts, finish, busy = _work(task)
     return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms))))
 
 
-def division_bounds(task: Task) -> Divisions | None:
-    """The tour bound of every allocation (None beyond MAX_DIVISIONS)."""
+def allocation_bounds(task: Task) -> Allocations | None:
+    """The tour bound of every allocation (None beyond MAX_ALLOCATIONS)."""
     parts = list(task.pending)
-    if (arm_of := _every_division(len(task.arms), len(parts))) is None:
+    if (arm_of := _every_allocation(len(task.arms), len(parts))) is None:
         return None
     bits = 1 << np.arange(len(parts))
     tours = np.stack([tour_steps(task, a, parts)[(arm_of == a) @ bits] for a in range(len(task.arms))])
-    return Divisions(parts, arm_of, tours)
+    return Allocations(parts, arm_of, tours)
 
 
 @dataclass(frozen=True)
@@ -83,30 +83,30 @@ class Candidate:
 
     arm_of: dict[str, int]  # part name -> the arm (index) that carries it
     work: list[float]  # each arm's approaches and carries, as in the looser bound
-    bound: float | None  # no plan that allocates the parts so is shorter (None: beyond MAX_DIVISIONS)
+    bound: float | None  # no plan that allocates the parts so is shorter (None: beyond MAX_ALLOCATIONS)
 
 
-def candidate_divisions(task: Task, count: int = 1, divisions: Divisions | None = None) -> list[Candidate]:
-    """Up to `count` allocations worth planning. While there are at most MAX_DIVISIONS: first
+def candidate_allocations(task: Task, count: int = 1, allocations: Allocations | None = None) -> list[Candidate]:
+    """Up to `count` allocations worth planning. While there are at most MAX_ALLOCATIONS: first
     the balanced one (the busiest arm's work the least, ties to the least total), then those
     of the least tour bounds (ties to the least busiest arm's work), only allocations in which
     each arm can deliver its parts alone (not two that must trade places; where none can,
     the balanced one alone, which no plan follows). Neither measure sees the arms'
     interference, and each misleads on some instances: on some, prioritized planning's plan
     from the least-tours allocation is far above the optimum where the balanced one's is
-    close, on others the other way round; hence both. Beyond MAX_DIVISIONS, one allocation
+    close, on others the other way round; hence both. Beyond MAX_ALLOCATIONS, one allocation
     whatever `count`, greedily: parts fewer arms can carry first, each to the arm whose work
-    stays the smaller. `divisions`: division_bounds(task), if at hand."""
+    stays the smaller. `allocations`: allocation_bounds(task), if at hand."""
     parts, _, busy = _work(task)
-    divisions = divisions if divisions is not None else division_bounds(task)
-    if divisions is not None:
-        arm_of = divisions.arm_of
+    allocations = allocations if allocations is not None else allocation_bounds(task)
+    if allocations is not None:
+        arm_of = allocations.arm_of
         per_arm = np.stack([np.where(arm_of == a, busy[a], 0).sum(axis=1) for a in range(len(task.arms))])
-        feasible = np.isfinite(divisions.bounds)
+        feasible = np.isfinite(allocations.bounds)
         busiest = np.where(feasible, per_arm.max(axis=0), np.inf)
         balanced = np.lexsort((per_arm.sum(axis=0), busiest))[0]
-        by_bound = [d for d in np.lexsort((busiest, divisions.bounds)) if feasible[d] and d != balanced]
-        chosen = [(arm_of[d], divisions.bounds[d]) for d in [balanced, *by_bound][:count]]
+        by_bound = [d for d in np.lexsort((busiest, allocations.bounds)) if feasible[d] and d != balanced]
+        chosen = [(arm_of[d], allocations.bounds[d]) for d in [balanced, *by_bound][:count]]
     else:
         greedy, work = np.zeros(len(parts), np.intp), np.zeros(len(task.arms))
         for n in sorted(range(len(parts)), key=lambda n: np.isfinite(busy[:, n]).sum()):
@@ -123,9 +123,9 @@ def candidate_divisions(task: Task, count: int = 1, divisions: Divisions | None 
     ]
 
 
-def _every_division(n_arms: int, n_parts: int) -> np.ndarray | None:
-    """int [allocation, part] -> arm: every allocation; None beyond MAX_DIVISIONS."""
-    if n_arms**n_parts > MAX_DIVISIONS:
+def _every_allocation(n_arms: int, n_parts: int) -> np.ndarray | None:
+    """int [allocation, part] -> arm: every allocation; None beyond MAX_ALLOCATIONS."""
+    if n_arms**n_parts > MAX_ALLOCATIONS:
         return None
     return np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(
         n_arms**n_parts, n_parts

@@ -26,8 +26,8 @@ def two_arms(p: Prepared) -> bool:
 
 
 def allocatable(p: Prepared) -> bool:
-    """two arms in the joint encoding, and few enough parts to bound every allocation (bounds.MAX_DIVISIONS)"""
-    return two_arms(p) and p.divisions is not None
+    """two arms in the joint encoding, and few enough parts to bound every allocation (bounds.MAX_ALLOCATIONS)"""
+    return two_arms(p) and p.allocations is not None
 
 
 def any_task(p: Prepared) -> bool:

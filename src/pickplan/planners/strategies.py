@@ -49,7 +49,7 @@ FAST_PROOF_S = 1.0
 # optimal's plan to beat comes from prioritized planning over this many allocations, and counts
 # only at the lower bound (then nothing is searched). Two: the balanced allocation and the one of
 # the least tour bound, which is where a plan at the bound lies when there is one.
-OPTIMAL_HEAD_DIVISIONS = 2
+OPTIMAL_HEAD_ALLOCATIONS = 2
 
 
 def allocation(prepared: Prepared, request: Request) -> Solution:
@@ -214,7 +214,7 @@ def _fast_proves(prepared: Prepared, solution: Solution, time_limit: float | Non
     return (
         few
         and (solution.plan is None or not solution.plan.optimal)
-        and prepared.divisions is not None
+        and prepared.allocations is not None
         and (time_limit is None or time.perf_counter() - started < time_limit)
     )
 
@@ -222,7 +222,7 @@ def _fast_proves(prepared: Prepared, solution: Solution, time_limit: float | Non
 def _prioritized_or_none(
     prepared: Prepared,
     time_limit: float | None,
-    divisions_tried: int | None = None,
+    allocations_tried: int | None = None,
     shorter_than: int | None = None,
     on_plan=None,
 ) -> Solution:
@@ -231,7 +231,11 @@ def _prioritized_or_none(
     started = time.perf_counter()
     try:
         return solve_prioritized(
-            prepared, time_limit=time_limit, divisions_tried=divisions_tried, shorter_than=shorter_than, on_plan=on_plan
+            prepared,
+            time_limit=time_limit,
+            allocations_tried=allocations_tried,
+            shorter_than=shorter_than,
+            on_plan=on_plan,
         )
     except InputError as refused:
         return combined_failure(prepared, Outcome.NO_PLAN, "prioritized", str(refused), started, {})
@@ -268,7 +272,7 @@ def _allocation_proof(
     if own and any_head:  # (its plans go to on_plan as they come)
         head = _prioritized_or_batches(prepared, half, on_plan)
     elif own:
-        head = _prioritized_or_none(prepared, half, OPTIMAL_HEAD_DIVISIONS, prepared.lower_bound + 1, on_plan)
+        head = _prioritized_or_none(prepared, half, OPTIMAL_HEAD_ALLOCATIONS, prepared.lower_bound + 1, on_plan)
     elif head.plan is not None and on_plan is not None:
         on_plan(head.plan)
     to_beat = head.plan.makespan if head.plan is not None else None
@@ -296,7 +300,7 @@ def _allocation_proof(
         limit = proof_limit if limit is None else limit if proof_limit is None else min(limit, proof_limit)
         proof = prove(
             prepared.task,
-            prepared.divisions,
+            prepared.allocations,
             to_beat,
             limit,
             request.memory_limit_mb,
@@ -305,7 +309,7 @@ def _allocation_proof(
         unfinished = (
             f", unfinished after {limit:.3g} s" if proof.out_of_time else "" if proof.proven else ", unfinished"
         )
-        searched = f"{proof.stats['searched']} of {proof.stats['divisions']} allocations of the parts"
+        searched = f"{proof.stats['searched']} of {proof.stats['allocations']} allocations of the parts"
         if fast_downward:
             how = "A* on per-arm pattern databases"
         else:

@@ -12,7 +12,7 @@ interference left to search.
 1. A plan to beat: U steps, if any (pickplan.planners.strategies gives fast's plan to fast
    and anytime, and the prioritized plan to optimal only where it is at the lower bound:
    then nothing is searched).
-2. Every allocation gets its tour bound (pickplan.planners.bounds.division_bounds); an
+2. Every allocation gets its tour bound (pickplan.planners.bounds.allocation_bounds); an
    allocation whose bound is U or more cannot hold a shorter plan and is never searched.
 3. The others are searched by A* with bound 2U on the allocation's task (its operators cost
    1, one per arm and step: a plan of s steps costs 2s), one search running per core, in
@@ -45,8 +45,8 @@ import numpy as np
 
 from pickplan.encodings.decode import steps_from_actions
 from pickplan.encodings.sas import COST_PER_STEP, joint_sas
-from pickplan.planners.allocation.prove import DivisionProof
-from pickplan.planners.bounds import Divisions
+from pickplan.planners.allocation.prove import AllocationProof
+from pickplan.planners.bounds import Allocations
 from pickplan.planners.fast_downward.configs import ARM_PDBS, CONFIGS
 from pickplan.planners.fast_downward.process import PlannerRun, cores
 from pickplan.planners.outcome import Outcome
@@ -59,25 +59,25 @@ PARKED_SHARE = 0.5  # of the memory limit, for the parked searches (the running 
 
 def prove(
     task: Task,
-    divisions: Divisions,
+    allocations: Allocations,
     to_beat: int | None,
     time_limit: float | None = None,
     memory_limit_mb: int | None = None,
     on_plan: Callable[[list[dict]], None] | None = None,
     parallel: int | None = None,
-) -> DivisionProof:
+) -> AllocationProof:
     """Search the allocations whose bound is below `to_beat` (steps; None: every allocation
     with a finite bound) as the module text says. on_plan(steps) is called with every plan
     shorter than all before it."""
     started = time.perf_counter()
     best = float("inf") if to_beat is None else to_beat
-    bounds = divisions.bounds
-    order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], divisions.tours[:, d].sum()))
+    bounds = allocations.bounds
+    order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], allocations.tours[:, d].sum()))
     waiting = [d for d in order if bounds[d] < best]
     parallel = min(parallel or cores(), max(len(waiting), 1))
     share = max(1, int(memory_limit_mb * (1 - PARKED_SHARE) / parallel)) if memory_limit_mb else None
     stats = {
-        "divisions": len(order),
+        "allocations": len(order),
         "searched": 0,
         "settled by bound": len(order) - len(waiting),
         "unsettled": 0,
@@ -102,7 +102,7 @@ def prove(
         log = run.log()
         stats["search_peak_mb"] = max(stats.get("search_peak_mb", 0), run.peak_mb() or 0)
 
-    with tempfile.TemporaryDirectory(prefix="pickplan-divisions-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="pickplan-allocations-") as tmp:
         try:
             while waiting or running or parked or deferred:
                 if time_limit is not None and time.perf_counter() - started > time_limit:  # none starts late
@@ -139,7 +139,7 @@ def prove(
                         running[d].resume()
                     else:
                         waiting.remove(d)
-                        running[d] = _start(task, divisions, d, best, Path(tmp) / f"{d}-{stats['searched']}", share)
+                        running[d] = _start(task, allocations, d, best, Path(tmp) / f"{d}-{stats['searched']}", share)
                         first_layer.add(d)
                         stats["searched"] += 1
                         may_start = len(running) + len(parked) < alive_max
@@ -185,7 +185,7 @@ def prove(
                 run.kill()
     makespan = None if best == float("inf") else int(best)
     steps = None if actions is None else steps_from_actions(task, "joint", actions)
-    return DivisionProof(
+    return AllocationProof(
         steps, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats, log, out_of_time
     )
 
@@ -196,8 +196,8 @@ def prove(
 _SETTLED = (Outcome.SOLVED_OPTIMALLY, Outcome.UNSOLVABLE)
 
 
-def _start(task: Task, divisions: Divisions, d: int, best: float, folder: Path, memory_limit_mb: int | None):
-    pickers = {p.name: int(a) for p, a in zip(divisions.parts, divisions.arm_of[d])}
+def _start(task: Task, allocations: Allocations, d: int, best: float, folder: Path, memory_limit_mb: int | None):
+    pickers = {p.name: int(a) for p, a in zip(allocations.parts, allocations.arm_of[d])}
     sas = joint_sas(task, SEARCH.sas_collisions, pickers=pickers)
     bound = "" if best == float("inf") else f", bound={COST_PER_STEP * int(best)}"
     config = dataclasses.replace(SEARCH, search=f"astar({ARM_PDBS}{bound})")

@@ -127,7 +127,7 @@ class _Stack:
         sizes = [m.n_states for m in models]
         self.offset = np.concatenate([[0], np.cumsum(sizes)])
         self.n_states = int(self.offset[-1])
-        self.division = np.repeat(np.arange(len(models)), sizes)
+        self.allocation = np.repeat(np.arange(len(models)), sizes)
 
         def stacked(name):
             return np.concatenate([getattr(m, name) for m in models])
@@ -145,24 +145,24 @@ class _Stack:
         return sum(m.data.nbytes + m.indices.nbytes + m.indptr.nbytes for m in (self.steps, self.gated))
 
     def step(self, frm: int, to: int) -> Step:
-        d = self.division[frm]
+        d = self.allocation[frm]
         return self.models[d].step(frm - self.offset[d], to - self.offset[d])
 
 
-class DivisionSearch:
+class AllocationSearch:
     """Breadth first on the tasks of several allocations at once (the module text): run() gives
     the least makespan among them below a bound, with its allocation and steps."""
 
-    def __init__(self, task: Task, divisions: list[tuple[ArmStates, ArmStates]], max_bytes: int | None = None):
+    def __init__(self, task: Task, allocations: list[tuple[ArmStates, ArmStates]], max_bytes: int | None = None):
         self.task, self.max_bytes = task, max_bytes
         self.states = 0  # searched by the last run
-        self.states_of = np.zeros(len(divisions), np.int64)  # the same per allocation
+        self.states_of = np.zeros(len(allocations), np.int64)  # the same per allocation
         self.cut = False  # whether the last run dropped a state for the bound (else it searched all there is)
         self.peak_bytes = 0  # the most the last run held: the arms' steps, the states searched, a step's ways
-        self.divisions = [d for d, (one, other) in enumerate(divisions) if one.possible and other.possible]
-        if not self.divisions:
+        self.allocations = [d for d, (one, other) in enumerate(allocations) if one.possible and other.possible]
+        if not self.allocations:
             return
-        self.arms = first, second = tuple(_Stack([divisions[d][n] for d in self.divisions]) for n in (0, 1))
+        self.arms = first, second = tuple(_Stack([allocations[d][n] for d in self.allocations]) for n in (0, 1))
         self.free = task.free(0, 1)  # [first arm's cell, second arm's cell]
         self.swaps_forbidden = task.scene.swaps == "forbid"
         if self.swaps_forbidden:
@@ -182,7 +182,7 @@ class DivisionSearch:
         step)) of the least makespan if it is below `shorter_than` (a callable is asked at
         every frame), else None. Raises TimeoutError once time.perf_counter() has passed
         `deadline`, MemoryError once the process holds more than max_bytes (resident)."""
-        if not self.divisions:
+        if not self.allocations:
             return None
         bound = shorter_than if callable(shorter_than) else lambda: shorter_than
         first, second = self.arms
@@ -192,13 +192,13 @@ class DivisionSearch:
         frames = [keys]  # frame t: the states t steps reach and no fewer
         self.states, self.cut, self.peak_bytes = len(keys), False, 0
         self.states_of[:] = 0
-        self.states_of[self.divisions] = 1
+        self.states_of[self.allocations] = 1
         fixed = first.n_bytes + second.n_bytes
         while len(keys):
             a, b = np.divmod(keys, self.width)
             if len(goal := np.flatnonzero(first.goal[a] & second.goal[b])):
                 key = int(keys[goal[0]])
-                return self.divisions[first.division[key // self.width]], self._trace_back(frames, key)
+                return self.allocations[first.allocation[key // self.width]], self._trace_back(frames, key)
             limit = bound()
             if len(frames) >= limit:
                 self.cut = True
@@ -215,8 +215,8 @@ class DivisionSearch:
             seen.add(keys)
             frames.append(keys)
             self.states += len(keys)
-            self.states_of[self.divisions] += np.bincount(
-                first.division[keys // self.width], minlength=len(self.divisions)
+            self.states_of[self.allocations] += np.bincount(
+                first.allocation[keys // self.width], minlength=len(self.allocations)
             )
         return None
 
@@ -257,7 +257,7 @@ class DivisionSearch:
         keys = ra.astype(np.int64) * self.width + rb  # (sorted)
         if self.swaps_forbidden and len(keys):  # the first arm moving from cell p to q as the second moves from q to p
             p, q = first.cell[a], second.cell[b]
-            to_q, to_p = first.number[first.division[a], q], second.number[second.division[b], p]
+            to_q, to_p = first.number[first.allocation[a], q], second.number[second.allocation[b], p]
             swap = (first.waypoint[a] >= 0) & (second.waypoint[b] >= 0) & (to_q >= 0) & (to_p >= 0)
             swap[swap] &= self.adjacent[p[swap], q[swap]]
             swapped = (a - first.waypoint[a] + to_q)[swap] * self.width + (b - second.waypoint[b] + to_p)[swap]
@@ -330,7 +330,7 @@ class _ClosedBlocks:
         loads = [(one.n_loads, other.n_loads) for one, other in zip(first.models, second.models)]
         base = np.concatenate([[0], np.cumsum([n * m for n, m in loads])])
         # [first arm's state]: its load pair row; [second arm's state]: its load, the column in that row
-        self.row = base[first.division] + first.load * np.array([m for _, m in loads])[first.division]
+        self.row = base[first.allocation] + first.load * np.array([m for _, m in loads])[first.allocation]
         self.block_of = np.full(int(base[-1]), -1, np.int32)  # load pair -> its block (-1: none yet)
         self.shape = (max(m.n_columns for m in first.models), max(m.n_columns for m in second.models))
         self.blocks = np.zeros((16, *self.shape), bool)

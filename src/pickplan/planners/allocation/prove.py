@@ -5,7 +5,7 @@ Every plan allocates the parts to the arms (divides them between the arms): the 
 drops a part is the arm that picked it, as drops happen only at the part's place. So the
 least makespan is the least, over the allocations, of the least makespan of the
 allocation's task, in which each part may be picked only by its own arm; and no
-allocation's is below its tour bound (pickplan.planners.bounds.division_bounds: each arm's
+allocation's is below its tour bound (pickplan.planners.bounds.allocation_bounds: each arm's
 least tour over its parts alone).
 
 The allocations are searched together in passes (pickplan.planners.allocation.joint_search:
@@ -37,8 +37,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pickplan.planners.allocation.joint_search import ArmStates, DivisionSearch
-from pickplan.planners.bounds import Divisions
+from pickplan.planners.allocation.joint_search import AllocationSearch, ArmStates
+from pickplan.planners.bounds import Allocations
 from pickplan.planners.fast_downward.process import cores
 from pickplan.task.task import Task
 
@@ -53,7 +53,7 @@ SLOW_GROWTH = 1.25
 
 
 @dataclass
-class DivisionProof:
+class AllocationProof:
     """What the allocation searches settled."""
 
     steps: list[dict] | None  # the best plan they found (joint steps), if shorter than the one to beat
@@ -71,31 +71,31 @@ class DivisionProof:
 
 def prove(
     task: Task,
-    divisions: Divisions,
+    allocations: Allocations,
     to_beat: int | None,
     time_limit: float | None = None,
     memory_limit_mb: int | None = None,
     on_plan: Callable[[list[dict]], None] | None = None,
     parallel: int | None = None,
-) -> DivisionProof:
+) -> AllocationProof:
     """Search the allocations for a plan shorter than `to_beat` (steps; None: any plan) as the
     module text says. on_plan(steps) is called with the plan found, if any. A pass that runs
     past the time limit, or during which pickplan's process holds more than the memory limit
     (resident), leaves the proof unsettled."""
     started = time.perf_counter()
     deadline = None if time_limit is None else started + time_limit
-    bounds = divisions.bounds
-    order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], divisions.tours[:, d].sum()))
+    bounds = allocations.bounds
+    order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], allocations.tours[:, d].sum()))
     best = float("inf") if to_beat is None else to_beat
     parallel = parallel or cores()
     max_bytes = None if memory_limit_mb is None else memory_limit_mb * 2**20
-    stats = {"divisions": len(order), "searched": 0, "unsettled": 0, "passes": 0, "states": 0}
+    stats = {"allocations": len(order), "searched": 0, "unsettled": 0, "passes": 0, "states": 0}
     models: dict[tuple, ArmStates] = {}
 
     def model(arm: int, d: int) -> ArmStates:  # (the same parts on an arm: the same model)
-        indices = tuple(np.flatnonzero(divisions.arm_of[d] == arm))
+        indices = tuple(np.flatnonzero(allocations.arm_of[d] == arm))
         if (arm, indices) not in models:
-            models[(arm, indices)] = ArmStates(task, arm, [divisions.parts[k] for k in indices])
+            models[(arm, indices)] = ArmStates(task, arm, [allocations.parts[k] for k in indices])
         return models[(arm, indices)]
 
     steps, out_of_time = None, False
@@ -134,7 +134,7 @@ def prove(
         step = 2 * step if searched_last and searched < SLOW_GROWTH * searched_last else 1
         searched_last, floor, shorter = searched, shorter, min(shorter + step, best)
     makespan = None if best == float("inf") else int(best)
-    return DivisionProof(
+    return AllocationProof(
         steps, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats, out_of_time=out_of_time
     )
 
@@ -159,9 +159,9 @@ def _run_pass(
     shortest = [shorter]  # the bound: no plan found yet, or the shortest found
     found: list[tuple[int, int, list[dict]]] = []
 
-    def search(group) -> DivisionSearch:
-        divisions = [d for d, *_ in group]
-        search = DivisionSearch(task, [(one, other) for _, one, other in group], max_bytes)
+    def search(group) -> AllocationSearch:
+        allocations = [d for d, *_ in group]
+        search = AllocationSearch(task, [(one, other) for _, one, other in group], max_bytes)
         try:
             result = search.run(lambda: 0 if stop.is_set() else shortest[0], deadline)
         except BaseException:
@@ -169,7 +169,7 @@ def _run_pass(
             raise
         if result is not None:
             with lock:
-                found.append((len(result[1]), divisions[result[0]], result[1]))
+                found.append((len(result[1]), allocations[result[0]], result[1]))
                 shortest[0] = min(shortest[0], len(result[1]))
                 if shortest[0] <= floor:
                     stop.set()
@@ -188,13 +188,13 @@ def _run_pass(
     return (min(found)[2] if found else None), searches, (errors[0] if errors else None)
 
 
-def _groups(divisions: list[int], work: dict[int, int], parallel: int) -> list[list[int]]:
+def _groups(allocations: list[int], work: dict[int, int], parallel: int) -> list[list[int]]:
     """The allocations dealt out to `parallel` searches of about the same work: each pass
     searches about the same multiple of what the last did (new allocations, little), so the
     largest first, each to the search with the least so far."""
-    groups: list[list[int]] = [[] for _ in range(min(parallel, len(divisions)))]
+    groups: list[list[int]] = [[] for _ in range(min(parallel, len(allocations)))]
     load = [0] * len(groups)
-    for d in sorted(divisions, key=lambda d: -work.get(d, 1)):
+    for d in sorted(allocations, key=lambda d: -work.get(d, 1)):
         least = load.index(min(load))
         groups[least].append(d)
         load[least] += work.get(d, 1)

@@ -2,7 +2,7 @@
 about ten parts from small optimal searches, in numpy (no planner process).
 
 1. Every part goes to one arm, in each of a few allocations of the parts to the arms
-   (pickplan.planners.bounds.candidate_divisions: the one in which the busiest arm has the
+   (pickplan.planners.bounds.candidate_allocations: the one in which the busiest arm has the
    least work, its approaches and carries, and those of the least tour bounds); steps 2-4
    plan each (one per core at a time) and the shortest plan wins.
 2. The busier arm's least tour over its parts alone (the other arm parked, no collisions)
@@ -40,7 +40,7 @@ import numpy as np
 
 from pickplan.errors import InputError
 from pickplan.planners.base import combined_failure, combined_solution
-from pickplan.planners.bounds import MAX_TOUR_PARTS, Candidate, candidate_divisions, tour_order
+from pickplan.planners.bounds import MAX_TOUR_PARTS, Candidate, candidate_allocations, tour_order
 from pickplan.planners.fast_downward.process import cores
 from pickplan.planners.outcome import Outcome
 from pickplan.planners.prioritized.around import (
@@ -56,18 +56,18 @@ Step = tuple  # (kind, phase, part, cell after the step), as pickplan.encodings.
 # A plan longer than this times the larger of its leader's tour and the lower bound (the leader
 # is in the way): try the other arm as the leader too.
 LEADER_SLACK = 1.2
-# Allocations planned, the best plan kept (candidate_divisions: the balanced one, then those of
+# Allocations planned, the best plan kept (candidate_allocations: the balanced one, then those of
 # the least tour bounds). Neither measure sees the arms' interference, so one allocation alone
 # can be twice the optimum where the interference decides the best one; with four, prioritized
 # planning's plans stay within 1.14x the optimum on 6-10 parts (docs/performance.md).
-DIVISIONS_TRIED = 4
+ALLOCATIONS_TRIED = 4
 
 
 def solve_prioritized(
     prepared,
     *,
     time_limit: float | None = None,
-    divisions_tried: int | None = None,
+    allocations_tried: int | None = None,
     shorter_than: int | None = None,
     on_plan: Callable | None = None,
 ):
@@ -80,10 +80,10 @@ def solve_prioritized(
     if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
         raise InputError("prioritized planning plans two arms in the joint encoding (--encoding joint)")
     started = time.perf_counter()
-    divisions = candidate_divisions(task, divisions_tried or DIVISIONS_TRIED, prepared.divisions)
-    for division in divisions:
+    allocations = candidate_allocations(task, allocations_tried or ALLOCATIONS_TRIED, prepared.allocations)
+    for allocation in allocations:
         for n, arm in enumerate(task.arms):
-            if (count := sum(a == n for a in division.arm_of.values())) > MAX_TOUR_PARTS:
+            if (count := sum(a == n for a in allocation.arm_of.values())) > MAX_TOUR_PARTS:
                 raise InputError(
                     f"prioritized planning: at most {MAX_TOUR_PARTS} parts per arm, and its allocation of "
                     f"the parts gives {arm.name} {count}"
@@ -91,7 +91,7 @@ def solve_prioritized(
     # One allocation per core at a time (numpy works outside the interpreter's lock). The shortest
     # plan so far is the one to beat: an allocation whose bound is no less is not planned, and a search
     # around a tour stops once it has shown that it holds nothing shorter.
-    workers = min(len(divisions), cores())
+    workers = min(len(allocations), cores())
     deadline = None if time_limit is None else started + time_limit
     counts = float("inf") if shorter_than is None else shorter_than  # a plan counts below this many steps
     shortest = _Shortest()
@@ -112,14 +112,14 @@ def solve_prioritized(
                         ).plan
                     )
 
-    def attempt(division: Candidate) -> _Split | None:
-        if division.bound is not None and shortest.steps < float("inf") and division.bound >= shortest.steps:
+    def attempt(allocation: Candidate) -> _Attempt | None:
+        if allocation.bound is not None and shortest.steps < float("inf") and allocation.bound >= shortest.steps:
             return None
-        return _split(prepared, division, deadline, shortest, report)
+        return _plan_allocation(prepared, allocation, deadline, shortest, report)
 
     with one_blas_thread(), ThreadPoolExecutor(workers) as pool:  # (the searches' small matrix products)
         try:
-            tries = [t for t in pool.map(attempt, divisions) if t is not None]
+            tries = [t for t in pool.map(attempt, allocations) if t is not None]
         except BaseException:  # Ctrl-C: the other threads' searches stop at their next frame
             shortest.offer(-float("inf"))
             raise
@@ -127,7 +127,7 @@ def solve_prioritized(
     which = {0: "none planned: every allocation's bound too high", 1: "one allocation"}.get(
         len(tries), f"the best of {len(tries)} allocations"
     )
-    stats = {"divisions tried": len(tries)}
+    stats = {"allocations tried": len(tries)}
     if not planned:
         if any(t.timed_out for t in tries):
             return combined_failure(
@@ -169,7 +169,7 @@ class _Shortest:
 
 
 @dataclass
-class _Split:
+class _Attempt:
     """Prioritized planning's plan for one allocation of the parts."""
 
     steps: list[dict] | None  # None: no plan
@@ -178,18 +178,18 @@ class _Split:
     timed_out: bool = False  # a search around a tour stopped at the deadline
 
 
-def _split(
+def _plan_allocation(
     prepared,
-    division: Candidate,
+    allocation: Candidate,
     deadline: float | None,
     shortest: _Shortest,
     report: Callable[[list[dict], str, list], None],
-) -> _Split:
+) -> _Attempt:
     """Steps 2-4 of the module text for one allocation (none of its searches around a tour goes
     on once it has shown that it cannot beat `shortest`, or past the deadline);
     report(steps, how, tours) gets each plan it makes that is shorter than its plans before."""
     task = prepared.task
-    part_names = [[name for name, arm in division.arm_of.items() if arm == n] for n in range(len(task.arms))]
+    part_names = [[name for name, arm in allocation.arm_of.items() if arm == n] for n in range(len(task.arms))]
     tours = [_tour(task, n, part_names[n]) for n in range(len(task.arms))]
     lengths = [None if t is None else len(t) for t in tours]
     steps, how = None, ""
@@ -205,8 +205,8 @@ def _split(
     # plan around the tour is shorter), in the best order. If that plan is much longer than
     # it should be or none exists, the other arm leads as well, and the shorter plan wins.
     if None in tours:
-        return _Split(None, "", lengths)  # an arm cannot deliver its parts alone (no plan follows)
-    busier = int(division.work[1] > division.work[0])
+        return _Attempt(None, "", lengths)  # an arm cannot deliver its parts alone (no plan follows)
+    busier = int(allocation.work[1] > allocation.work[0])
     for leader in (busier, 1 - busier):
         follower = 1 - leader
         if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], part_names[follower]):
@@ -226,10 +226,10 @@ def _split(
                     f"{around}, its parts in the best order",
                 )
         except TimeoutError:
-            return _Split(steps, how, lengths, timed_out=True)
+            return _Attempt(steps, how, lengths, timed_out=True)
         if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
             break
-    return _Split(steps, how, lengths)
+    return _Attempt(steps, how, lengths)
 
 
 def _order(task: Task, tour: list[Step]) -> list:
