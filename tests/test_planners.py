@@ -734,7 +734,7 @@ def test_prioritized_planning_plans_another_allocation_where_the_first_ones_tour
 
 def test_prioritized_planning_gives_no_plan_for_an_allocation_an_arm_cannot_deliver(tmp_path):
     from pickplan.planners.bounds import Candidate
-    from pickplan.planners.prioritized.planner import _Shortest, _plan_allocation
+    from pickplan.planners.prioritized.planner import _plan_allocation, _Shortest
 
     prepared = pickplan.prepare(corridor_scene(tmp_path))  # only the right arm reaches part a
     tried = _plan_allocation(prepared, Candidate({"a": 1}, [0.0, 0.0], None), None, _Shortest(), lambda *plan: None)
