@@ -58,8 +58,8 @@ def test_json_scene_is_accepted(tmp_path, seed_db, capsys):
         ({"layers": 3}, ["layers: mode 2 moves in the bottom layer only"]),
         ({"swaps": "sometimes"}, ["swaps:"]),
         ({"arms": [{"name": "right", "start_mm": [200, -350, 180]}]}, ["arms:", "at least 2"]),
-        ({"pieces": [{"name": "p1", "pick_mm": [300, -250]}]}, ["pieces.0.place_mm: missing field"]),
-        ({"pieces": [{"name": "P-1", "pick_mm": [300, -250], "place_mm": [400, 450]}]}, ["pieces.0.name"]),
+        ({"pieces": [{"name": "p1", "pick_mm": [300, -250]}]}, ["pieces[0].place_mm: missing field"]),
+        ({"pieces": [{"name": "P-1", "pick_mm": [300, -250], "place_mm": [400, 450]}]}, ["pieces[0].name"]),
     ],
 )
 def test_scene_fields(tmp_path, seed_db, capsys, change, fragments):
@@ -206,7 +206,7 @@ def test_unsolvable_exit_code(tmp_path, capsys):
                     {"name": "left", "start_mm": [600, -150, 180]},
                 ]
             },
-            ["arms.0.start_mm"],
+            ["arms[0].start_mm"],
         ),
         ({"step_duration_s": float("inf")}, ["step_duration_s"]),
         (
@@ -255,3 +255,19 @@ def test_limits_must_be_positive(tmp_path, capsys, option):
 
 def small_open_scene(tmp_path):
     return open_scene(tmp_path, [((0, 1), (1, 1))])
+
+
+@pytest.mark.parametrize(
+    "change,fragment",
+    [
+        ({"database": {"kind": "publish"}}, "database.kind: 'publish' is none of 'published', 'seed-csv'"),
+        (
+            {"pieces": [{"name": "p1", "pick_mm": [300, -250, 1, 2], "place_mm": [400, 450]}]},
+            "pieces[0].pick_mm: at most 2 values, got 4",
+        ),
+        ({"pieces": []}, "pieces: at least 1 value, got 0"),
+    ],
+)
+def test_schema_errors_read_as_the_file_is_written(tmp_path, capsys, change, fragment):
+    scene = write_scene(tmp_path / "s.yaml", tmp_path, **change)
+    assert_rejected(capsys, scene, tmp_path / "out", "s.yaml", fragment)

@@ -285,7 +285,7 @@ def test_inline_cell_errors_name_the_cells_own_field(tmp_path, capsys):
             }
         )
     )
-    _one_line_exit_2(capsys, ["pddl", str(scene), "-o", str(tmp_path / "out")], "robots.0.colour: unknown field")
+    _one_line_exit_2(capsys, ["pddl", str(scene), "-o", str(tmp_path / "out")], "robots[0].colour: unknown field")
 
 
 @pytest.mark.parametrize("cell", SHIPPED_CELLS)

@@ -42,13 +42,21 @@ def parse_mapping(path: Path, text: str) -> dict:
 
 
 def first_error(exc: ValidationError) -> str:
+    """The first error as `field: what is wrong`, the field as the file writes it (pieces[0].pick_mm)."""
     err = exc.errors()[0]
-    field = ".".join(str(p) for p in err["loc"])
-    msg = err["msg"]
+    field = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in err["loc"]).lstrip(".")
+    msg, ctx = err["msg"], err.get("ctx", {})
     if err["type"] == "extra_forbidden":
         msg = "unknown field"
     elif err["type"] == "missing":
         msg = "missing field"
+    elif err["type"] == "union_tag_invalid":
+        field = f"{field}.{ctx['discriminator'].strip(chr(39))}"
+        msg = f"'{ctx['tag']}' is none of {ctx['expected_tags']}"
+    elif err["type"] in ("too_long", "too_short") and "actual_length" in ctx:
+        least, most = ctx.get("min_length"), ctx.get("max_length")
+        wanted = f"at most {most}" if err["type"] == "too_long" else f"at least {least}"
+        msg = f"{wanted} {'value' if (most or least) == 1 else 'values'}, got {ctx['actual_length']}"
     msg = msg.removeprefix("Value error, ")
     return f"{field}: {msg}" if field else msg
 
