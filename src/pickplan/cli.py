@@ -221,6 +221,9 @@ def _solve(args) -> int:
 
     prepared = prepare(args.scene, encoding=args.encoding)
     pddl_files = {"domain.pddl": prepared.pddl.domain, "problem.pddl": prepared.pddl.problem}
+    if not args.json:  # before planning: anytime prints its plans as they come
+        for w in prepared.task.warnings:
+            print(f"warning: {w}", file=sys.stderr)
 
     def write_better(plan) -> None:
         """planner anytime: each better plan replaces OUT/plan.json as soon as it validated."""
@@ -280,8 +283,6 @@ def _solve(args) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
-        for w in solution.task.warnings:
-            print(f"warning: {w}", file=sys.stderr)
         print(
             f"makespan {plan.makespan} steps = {plan.duration_s:g} s of motion, {_distance(plan)}; "
             f"{_ran(args, plan)} ({solution.pddl.encoding} encoding) "
