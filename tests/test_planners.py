@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from conftest import open_db, open_scene, write_scene
 from reference.exhaustive import optimal_makespan
+from test_around import SIX_PARTS  # six parts in mode 2: optimum 41 steps, lower bound 36
 
 import pickplan
 import pickplan.files
@@ -279,8 +280,6 @@ def test_prioritized_planning_skips_only_tours_that_no_plan_can_follow(tmp_path,
 def test_prioritized_planning_stops_where_it_cannot_beat_a_given_length(tmp_path, seed_db):
     """solve_prioritized(shorter_than=N): only a plan of fewer than N steps counts (optimal's plan
     to beat must be at the lower bound): the searches around a tour stop at that layer."""
-    from test_around import SIX_PARTS
-
     from pickplan.planners.prioritized.planner import solve_prioritized
 
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
@@ -295,8 +294,6 @@ def test_prioritized_planning_stops_where_it_cannot_beat_a_given_length(tmp_path
 
 
 def test_prioritized_planning_says_it_ran_out_of_time_when_its_searches_stop_at_the_limit(tmp_path, seed_db):
-    from test_around import SIX_PARTS
-
     from pickplan.planners.prioritized.planner import solve_prioritized
 
     prepared = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **SIX_PARTS))
@@ -352,25 +349,6 @@ def test_a_search_reports_its_f_layer_and_the_least_heuristic_value_it_met(tmp_p
         [x for x in least if x is not None], reverse=True
     )
     run.kill()
-
-
-# Six parts in mode 2: optimum 41 steps, lower bound 36, four candidate allocations.
-SIX_PARTS = {
-    "arms": [{"name": "right", "start_mm": [200, -450, 180]}, {"name": "left", "start_mm": [200, 450, 180]}],
-    "pieces": [
-        {"name": f"p{n}", "pick_mm": pick, "place_mm": place}
-        for n, (pick, place) in enumerate(
-            [
-                ([400, -250], [600, 150]),
-                ([500, 150], [400, 50]),
-                ([400, 250], [600, -250]),
-                ([500, -250], [400, 350]),
-                ([500, -350], [600, -50]),
-                ([500, 450], [600, 50]),
-            ]
-        )
-    ],
-}
 
 
 def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):

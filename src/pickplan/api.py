@@ -47,5 +47,7 @@ def solve(
     plan.planner.time_s is the time since planning started). The last call may still say
     optimal=False: Solution.plan is the final word."""
     prepared = scene if isinstance(scene, Prepared) else prepare(scene, database, encoding)
-    request = Request(time_limit, memory_limit_mb, via, on_plan, batch_size)
+    request = Request(
+        time_limit=time_limit, memory_limit_mb=memory_limit_mb, via=via, on_plan=on_plan, batch_size=batch_size
+    )
     return solve_prepared(prepared, planner, engine, request)
