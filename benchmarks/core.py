@@ -65,14 +65,22 @@ COLUMNS = (
 )
 
 
-def random_scene(db: pickplan.Database, parts: int, rng: np.random.Generator) -> pickplan.Scene:
-    """A mode-1 scene that pickplan.build_task accepts in every mode (drawn again until it does)."""
+def random_scene(
+    db: pickplan.Database, parts: int, rng: np.random.Generator, spec=DATABASE, crowded: bool = False
+) -> pickplan.Scene:
+    """A mode-1 scene that pickplan.build_task accepts in every mode (drawn again until it does).
+    crowded: where the arms' interference decides the plan: the arms start at one of the tenth of
+    the collision-free start pairs that lie closest together, and each part's place is, with
+    even odds, another part's pick (that part must go first)."""
     grid = db.grid
     ii, jj = np.indices(grid.shape[:2]).reshape(2, -1)  # the bottom-layer cells
     flat = np.ravel_multi_index((ii, jj, np.zeros_like(ii)), grid.shape)
     reach = [db.arms[a].reach[ii, jj, 0] for a in ARMS]
     free = (db.distance(*ARMS)[np.ix_(flat, flat)] >= MIN_DISTANCE_MM) & np.outer(*reach)
     starts = np.argwhere(free)  # (right cell, left cell) start pairs
+    if crowded:
+        apart = np.hypot(ii[starts[:, 0]] - ii[starts[:, 1]], jj[starts[:, 0]] - jj[starts[:, 1]])
+        starts = starts[np.argsort(apart, kind="stable")[: max(1, len(starts) // 10)]]
     table = np.flatnonzero(reach[0] | reach[1])
 
     def xy(c):
@@ -80,11 +88,16 @@ def random_scene(db: pickplan.Database, parts: int, rng: np.random.Generator) ->
 
     while True:
         picks, places = rng.choice(table, parts, replace=False), rng.choice(table, parts, replace=False)
+        if crowded:
+            chained = rng.random(parts) < 0.5
+            places = np.where(chained, np.roll(picks, -1), places)
+            if len(set(places)) < parts:
+                continue
         if np.any(picks == places):
             continue
         data = {
             "schema": "pickplan.scene/1",
-            "database": DATABASE.model_dump(),
+            "database": spec.model_dump(),
             "min_distance_mm": MIN_DISTANCE_MM,
             "mode": 1,
             "arms": [

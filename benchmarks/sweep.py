@@ -44,7 +44,7 @@ from pickplan.planners.base import PlanRejected
 from pickplan.planners.fast_downward.portfolio import ROUTES
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from core import DATABASE, Run, add_run_arguments, machine_info, peak_mb, random_scene, write_results  # noqa: E402
+from core import Run, add_run_arguments, database_spec, machine_info, peak_mb, random_scene, write_results  # noqa: E402
 
 COLUMNS = (
     "case",
@@ -164,6 +164,17 @@ def main() -> None:
     parser.add_argument("--memory-limit", type=int, default=2000, help="MB per planner run (shared by a portfolio)")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument(
+        "--database",
+        default="published",
+        help="published (the RobotStudio study's, default) or a shipped cell's computed database (yumi, ...)",
+    )
+    parser.add_argument(
+        "--crowded",
+        action="store_true",
+        help="instances where the arms' interference decides the plan: the arms start close together and "
+        "half the parts are dropped where another part lies (core.random_scene)",
+    )
+    parser.add_argument(
         "--via",
         default="auto",
         choices=("auto", *ROUTES),
@@ -178,14 +189,15 @@ def main() -> None:
         runs={r.name: r.description for r in args.runs},
         via=args.via,
     )
-    db = pickplan.load_database(DATABASE)
+    spec = database_spec(args.database)
+    db = pickplan.load_database(spec)
 
     rows = []
     print(" | ".join(COLUMNS), flush=True)
     with tempfile.TemporaryDirectory(prefix="pickplan-sweep-") as tmp:
         for parts in args.parts:
             for seed in range(args.seeds):
-                scene = random_scene(db, parts, np.random.default_rng([args.seed, parts, seed]))
+                scene = random_scene(db, parts, np.random.default_rng([args.seed, parts, seed]), spec, args.crowded)
                 for mode in args.modes:
                     case = f"{mode}/{parts}/{seed}"
                     path = scene_file(scene.model_copy(update={"mode": mode}), Path(tmp), case.replace("/", "-"))

@@ -428,3 +428,18 @@ def test_the_balanced_allocation_gives_each_part_to_an_arm_that_can_carry_it(tmp
     assert (
         max(allocation.work) <= pickplan.prepare(path).lower_bound
     )  # its work is less than the tours the bound rests on
+
+
+def test_the_joint_search_over_the_best_allocations_finds_their_least_plan(tmp_path):
+    from pickplan.planners.allocation.best_allocations import search_best_allocations
+    from pickplan.planners.allocation.prove import prove
+
+    prepared = several_parts_case(tmp_path, 0)[2]
+    task, allocations = prepared.task, prepared.allocations
+    every = search_best_allocations(task, allocations, prepared.lower_bound, count=len(allocations.bounds))
+    assert len(every.steps) == prove(task, allocations, None).makespan  # all of them: the optimum
+    best = search_best_allocations(task, allocations, prepared.lower_bound)
+    assert best.stats["allocations"] == 2 and len(best.steps) >= len(every.steps)
+    assert search_best_allocations(task, allocations, prepared.lower_bound, shorter_than=len(best.steps)).steps is None
+    stopped = search_best_allocations(task, allocations, prepared.lower_bound, time_limit=0)
+    assert stopped.steps is None and stopped.out_of_time

@@ -356,7 +356,7 @@ def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):
     bound is 49 holds a plan of 49 steps, found almost at once; the other (bound 36) holds
     the optimum, 41, found later. The first plan only lowers the other search's bound."""
     from pickplan.planners.allocation.joint_search import ArmStates
-    from pickplan.planners.allocation.prove import _run_pass
+    from pickplan.planners.allocation.prove import run_pass
     from pickplan.planners.bounds import allocation_bounds
 
     task = pickplan.prepare(write_scene(tmp_path / "six.yaml", seed_db, mode=2, **SIX_PARTS)).task
@@ -374,7 +374,7 @@ def test_a_pass_gives_the_least_plan_its_searches_find(tmp_path, seed_db):
             )
         ]
 
-    plan, searches, stopped = _run_pass(task, [group(quick), group(least)], 50, 36, None, None)
+    plan, searches, stopped = run_pass(task, [group(quick), group(least)], 50, 36, None, None)
     assert stopped is None and len(plan) == 41
 
 
@@ -724,6 +724,7 @@ def test_fast_falls_back_to_lama_where_prioritized_planning_refuses_the_parts(tm
         pickplan.planners.prioritized.planner, "MAX_TOUR_PARTS", 1
     )  # every allocation gives some arm two parts
     monkeypatch.setattr(pickplan.planners.strategies, "FAST_PROOF_PARTS", 0)  # as with the many parts this happens with
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_JOINT_S", 0)  # (and its joint search out of time)
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.plan is not None and solution.search.config == CONFIGS["fd:lama-first"].label
@@ -731,24 +732,25 @@ def test_fast_falls_back_to_lama_where_prioritized_planning_refuses_the_parts(tm
     pickplan.check(solution.plan, scene, pickplan.load_database(scene.database))
 
 
-def test_fast_falls_back_to_lama_where_prioritized_planning_finds_no_plan(tmp_path, monkeypatch):
+def test_fast_plans_by_the_joint_search_where_no_plan_follows_prioritized_planning(tmp_path, monkeypatch):
     path = corridor_scene(tmp_path)  # no plan follows prioritized planning's tours (the test above)
-    proven = pickplan.solve(path, planner="fast", time_limit=120)  # a few parts: the allocation searches plan
-    assert proven.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
-    assert proven.search.config.startswith("no plan to beat, then breadth first"), proven.search.config
     scene = pickplan.load_scene(path)
-    assert proven.plan.makespan == optimal_makespan(scene, pickplan.load_database(scene.database))
-    monkeypatch.setattr(pickplan.planners.strategies, "FAST_PROOF_PARTS", 0)  # as with many parts: LAMA
+    optimum = optimal_makespan(scene, pickplan.load_database(scene.database))
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_PROOF_PARTS", 0)  # (no proof after it)
+    joint = pickplan.solve(path, planner="fast", time_limit=120)
+    assert joint.search.engine == "best-allocations" and joint.plan.makespan == optimum  # (one allocation here)
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_JOINT_S", 0)  # out of time: LAMA's plan
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
     assert solution.search.config == CONFIGS["fd:lama-first"].label
-    for plan in (proven.plan, solution.plan):
+    for plan in (joint.plan, solution.plan):
         pickplan.check(plan, scene, pickplan.load_database(scene.database))
 
 
 def test_fast_solves_many_parts_in_batches_by_prioritized_planning(tmp_path, monkeypatch):
     monkeypatch.setattr(pickplan.planners.strategies, "FAST_PRIORITIZED_PARTS", 2)  # "many" for a small cell
     monkeypatch.setattr(pickplan.planners.strategies, "FAST_BATCH", 2)
+    monkeypatch.setattr(pickplan.planners.strategies, "FAST_JOINT_S", 0)  # (its joint search out of time)
     path = open_scene(tmp_path, [((0, 1), (1, 2)), ((1, 0), (0, 3)), ((1, 1), (0, 1))])
     solution = pickplan.solve(path, planner="fast", time_limit=120)
     assert solution.outcome in (pickplan.Outcome.SOLVED, pickplan.Outcome.SOLVED_OPTIMALLY)
@@ -867,3 +869,17 @@ def test_plan_json_names_the_strategy_and_the_engine_whose_plan_it_is(tmp_path):
 def test_the_api_refuses_what_the_command_line_refuses(tmp_path, options, message):
     with pytest.raises(pickplan.InputError, match=message):
         pickplan.solve(open_scene(tmp_path, [((0, 1), (1, 2))]), **options)
+
+
+@pytest.mark.parametrize("planner", ["optimal", "fast", "anytime"])
+def test_no_time_left_stops_every_planner_at_once(tmp_path, planner):
+    """The time limit is one deadline for all the stages of a strategy: with none left, each
+    stage stops at once (no stage gets a minimum of its own) and no plan is claimed."""
+    import time
+
+    from pickplan.planners.base import Request
+    from pickplan.planners.registry import solve_prepared
+
+    prepared = pickplan.prepare(corridor_scene(tmp_path))  # (no plan follows prioritized planning's tours)
+    solution = solve_prepared(prepared, planner, request=Request(time_limit=60, deadline=time.perf_counter()))
+    assert solution.plan is None and solution.outcome == pickplan.Outcome.TIMEOUT, solution.search.config

@@ -11,6 +11,7 @@ pickplan.export(solution.plan, "rapid", "out")
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -45,9 +46,19 @@ def solve(
     on_plan, if given, is called with every plan shorter than all before it, decoded and
     validated, while the planner is still running (anytime finds a sequence of them;
     plan.planner.time_s is the time since planning started). The last call may still say
-    optimal=False: Solution.plan is the final word."""
+    optimal=False: Solution.plan is the final word.
+
+    time_limit: seconds from this call to its return, loading and rendering included; the
+    planners get what is left."""
+    started = time.perf_counter()
     prepared = scene if isinstance(scene, Prepared) else prepare(scene, database, encoding)
+    deadline = None if time_limit is None else started + time_limit
     request = Request(
-        time_limit=time_limit, memory_limit_mb=memory_limit_mb, via=via, on_plan=on_plan, batch_size=batch_size
+        time_limit=time_limit,
+        deadline=deadline,
+        memory_limit_mb=memory_limit_mb,
+        via=via,
+        on_plan=on_plan,
+        batch_size=batch_size,
     )
     return solve_prepared(prepared, planner, engine, request)

@@ -59,13 +59,23 @@ class Request:
     """What a strategy is asked for, besides the task."""
 
     time_limit: float | None = None  # seconds of planning in all (pickplan's own searches and planner processes)
+    deadline: float | None = None  # time.perf_counter() at which planning stops (solve_prepared: now + time_limit)
     memory_limit_mb: int | None = None  # for the planner processes, and for the own searches' resident memory
     via: str = "auto"  # the route to Fast Downward / SymK (ROUTES); auto: sas for the joint encoding, else files
     on_plan: Callable[[Plan], None] | None = None  # every better plan, checked, as soon as it is found
     batch_size: int | None = None  # parts per batch, for the batches strategy
 
-    def with_time(self, time_limit: float | None) -> Request:
-        return replace(self, time_limit=time_limit)
+    def within(self, seconds: float | None) -> Request:
+        """The same request, its deadline at most `seconds` from now (None: as it is)."""
+        if seconds is None:
+            return self
+        soon = time.perf_counter() + seconds
+        return replace(self, deadline=soon if self.deadline is None else min(self.deadline, soon))
+
+    def left(self) -> float | None:
+        """Seconds until the deadline (None: no limit; 0 once past it): what the next stage of a
+        strategy may take, so that the stages together keep to the limit."""
+        return None if self.deadline is None else max(self.deadline - time.perf_counter(), 0.0)
 
 
 def prepare(scene: Scene | str | Path, database: Database | None = None, encoding: str = "auto") -> Prepared:
@@ -97,8 +107,8 @@ def solved(plan: Plan | None) -> Outcome | None:
 
 
 def time_left(time_limit: float | None, started: float) -> float | None:
-    """What remains of a time limit shared by several planner runs (at least 0.1 s: each run gets a chance)."""
-    return None if time_limit is None else max(time_limit - (time.perf_counter() - started), 0.1)
+    """What remains of a time limit shared by several stages since `started` (0 once past it)."""
+    return None if time_limit is None else max(time_limit - (time.perf_counter() - started), 0.0)
 
 
 def combined_solution(

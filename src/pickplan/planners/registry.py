@@ -10,6 +10,7 @@ read the task (sas, files, up); it never changes the strategy.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -67,6 +68,12 @@ STRATEGIES = {
             needs=allocatable,
         ),
         Strategy(
+            "best-allocations",
+            strategies.best_allocations,
+            "the least plan over the 2 allocations of the least tour bounds (allocation's joint search on those alone)",
+            needs=allocatable,
+        ),
+        Strategy(
             "prioritized",
             strategies.prioritized,
             "prioritized planning: one arm's least tour alone, the other arm's least plan around it",
@@ -81,8 +88,9 @@ STRATEGIES = {
         Strategy(
             "fast-two-arms",
             strategies.fast_two_arms,
-            "prioritized planning (batches of 8 beyond 10 parts); up to 8 parts at most 1 s of allocation's "
-            "proof; LAMA's first plan where neither finds one",
+            "prioritized planning (batches of 8 beyond 10 parts), best-allocations where that has no plan or one "
+            "above 1.1x the lower bound; up to 8 parts at most 1 s of allocation's proof; LAMA's first plan where "
+            "none finds one",
             routes=ROUTES,
             needs=two_arms,
         ),
@@ -131,6 +139,8 @@ def solve_prepared(
     """Run the engine named (or the one CHOICES gives the planner) on the prepared task."""
     request = request or Request()
     _check(request)
+    if request.deadline is None and request.time_limit is not None:
+        request = replace(request, deadline=time.perf_counter() + request.time_limit)
     name = engine or choose(prepared, planner)
     if request.batch_size is not None and name != "batches":
         raise InputError(f"--batch-size: only --engine batches plans in batches ({name} runs here)")

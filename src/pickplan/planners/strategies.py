@@ -3,8 +3,9 @@ checked Solution, by pickplan's own searches, Fast Downward / SymK portfolios, o
 
 - allocation: a plan at the lower bound if prioritized planning finds one, else the proof over
   the allocations of the parts to the arms (pickplan.planners.allocation);
-- fast_two_arms: prioritized planning (batches beyond FAST_PRIORITIZED_PARTS parts), then on
-  small tasks a short allocation proof; LAMA where neither finds a plan;
+- fast_two_arms: prioritized planning (batches beyond FAST_PRIORITIZED_PARTS parts), the joint
+  search over the best allocations where that has no plan or one far from the lower bound, then
+  on small tasks a short allocation proof; LAMA where none finds a plan;
 - anytime_allocation, anytime_two_arms: fast's plans as they come, then the allocation proof,
   or a portfolio;
 - portfolio: Fast Downward / SymK configurations side by side on the whole task.
@@ -18,6 +19,7 @@ from pickplan.encodings.decode import steps_from_actions
 from pickplan.encodings.sas import SasTask
 from pickplan.errors import InputError
 from pickplan.plan.model import PlannerInfo
+from pickplan.planners.allocation.best_allocations import search_best_allocations
 from pickplan.planners.base import (
     Outcome,
     Prepared,
@@ -27,6 +29,7 @@ from pickplan.planners.base import (
     checked_plan,
     checked_steps,
     combined_failure,
+    combined_solution,
     solved,
     time_left,
 )
@@ -46,6 +49,13 @@ FAST_BATCH = 8
 # prioritized plan can be 1.2x the optimum there.
 FAST_PROOF_PARTS = 8
 FAST_PROOF_S = 1.0
+# Where prioritized planning has no plan (no tour planned alone leaves the other arm room) or one
+# above FAST_JOINT_SLACK times the lower bound, fast gives the joint search over the best
+# allocations (best_allocations) up to FAST_JOINT_S for a shorter one: where the arms' interference
+# decides the plan it finds one within a few percent of the optimum in tenths of a second, where
+# LAMA's is twice the optimum (docs/performance.md, "fast").
+FAST_JOINT_SLACK = 1.1
+FAST_JOINT_S = 1.0
 # optimal's plan to beat comes from prioritized planning over this many allocations, and counts
 # only at the lower bound (then nothing is searched). Two: the balanced allocation and the one of
 # the least tour bound, which is where a plan at the bound lies when there is one.
@@ -69,43 +79,47 @@ def anytime_allocation(prepared: Prepared, request: Request) -> Solution:
 
 def prioritized(prepared: Prepared, request: Request) -> Solution:
     """Prioritized planning alone: one arm's least tour, the other arm's least plan around it."""
-    return solve_prioritized(prepared, time_limit=request.time_limit, on_plan=request.on_plan)
+    return solve_prioritized(prepared, time_limit=request.left(), on_plan=request.on_plan)
 
 
 def batches(prepared: Prepared, request: Request) -> Solution:
     """batch_size (default FAST_BATCH) parts at a time, each batch by prioritized planning."""
-    return solve_in_batches(prepared, request.batch_size or FAST_BATCH, request.time_limit)
+    return solve_in_batches(prepared, request.batch_size or FAST_BATCH, request.left())
+
+
+def best_allocations(prepared: Prepared, request: Request) -> Solution:
+    """The joint search over the allocations of the least tour bounds alone."""
+    return _best_allocations(prepared, None, request.left(), request.memory_limit_mb, time.perf_counter())
 
 
 def fast_two_arms(prepared: Prepared, request: Request) -> Solution:
-    """fast on two arms: prioritized planning or its batches; on small tasks whose plan the
-    lower bound does not prove, up to FAST_PROOF_S of the allocation proof; LAMA where
-    neither finds a plan."""
+    """fast on two arms: prioritized planning or its batches, and the joint search over the best
+    allocations where that has no plan or one far from the lower bound; on small tasks whose plan
+    the lower bound does not prove, up to FAST_PROOF_S of the allocation proof; LAMA where none
+    finds a plan."""
     started = time.perf_counter()
-    solution = _prioritized_or_batches(prepared, request.time_limit)
-    if _fast_proves(prepared, solution, request.time_limit, started):
+    solution = _fast_plan(prepared, request.left(), request.memory_limit_mb)
+    if _fast_proves(prepared, solution, request):
         proven = _allocation_proof(prepared, request, head=solution, proof_limit=FAST_PROOF_S, started=started)
         if proven.plan is not None or proven.outcome == Outcome.UNSOLVABLE:
             return proven  # (the prioritized plan, proven or not, or a shorter one; or the proof that none exists)
     elif solution.plan is not None:
         return solution
     head = solution if solution.plan is not None else None
-    return portfolio(
-        prepared, request.with_time(time_left(request.time_limit, started)), [CONFIGS["fd:lama-first"]], head, started
-    )
+    return portfolio(prepared, request, [CONFIGS["fd:lama-first"]], head, started)
 
 
 def anytime_two_arms(prepared: Prepared, request: Request) -> Solution:
     """anytime on two arms beyond the allocation proof's reach: fast's plan (at most half the
     time), then LAMA's ever better plans while SymK proves the optimum."""
     started = time.perf_counter()
-    half = None if request.time_limit is None else request.time_limit / 2
-    solution = _prioritized_or_batches(prepared, half, request.on_plan)
+    half = None if request.deadline is None else request.left() / 2
+    solution = _fast_plan(prepared, half, request.memory_limit_mb, request.on_plan)
     if solution.plan is not None and solution.plan.optimal:
         return solution  # (as short as the lower bound: no proof needed)
     head = solution if solution.plan is not None else None
     members = [CONFIGS["fd:lama"], CONFIGS["symk:bd"]]
-    return portfolio(prepared, request.with_time(time_left(request.time_limit, started)), members, head, started)
+    return portfolio(prepared, request, members, head, started)
 
 
 def portfolio(
@@ -119,6 +133,11 @@ def portfolio(
     route. `head`: a plan found before (since `started`); only shorter plans are reported, and
     it stays the answer unless the portfolio's is shorter or as short and proven."""
     started = time.perf_counter() if started is None else started
+    if request.left() == 0:  # no time left to start a planner process
+        if head is not None:
+            return head
+        names = ",".join(m.name for m in members)
+        return combined_failure(prepared, Outcome.TIMEOUT, names, "no time left", started, {})
     spent = time.perf_counter() - started
     timings = dict(prepared.timings)
     via = request.via
@@ -150,7 +169,7 @@ def portfolio(
     result = run_planner(
         prepared.pddl,
         members,
-        request.time_limit,
+        request.left(),
         request.memory_limit_mb,
         via,
         grounded or None,
@@ -172,6 +191,45 @@ def portfolio(
     ):
         return Solution(head.outcome, head.plan, prepared, head.search, timings)
     return Solution(solved(plan) or result.outcome, plan, prepared, result, timings)
+
+
+def _fast_plan(prepared: Prepared, time_limit: float | None, memory_limit_mb: int | None, on_plan=None) -> Solution:
+    """fast's plan: prioritized planning's or its batches', and where that is none or above
+    FAST_JOINT_SLACK times the lower bound (and every allocation has its bound), the joint search
+    over the best allocations' shorter one, within FAST_JOINT_S. on_plan gets each as it comes."""
+    started = time.perf_counter()
+    solution = _prioritized_or_batches(prepared, time_limit, on_plan)
+    plan = solution.plan
+    if prepared.allocations is None or (plan is not None and plan.makespan <= FAST_JOINT_SLACK * prepared.lower_bound):
+        return solution
+    limit = time_left(time_limit, started)
+    joint = _best_allocations(
+        prepared,
+        None if plan is None else plan.makespan,
+        FAST_JOINT_S if limit is None else min(limit, FAST_JOINT_S),
+        memory_limit_mb,
+        started,
+    )
+    if joint.plan is None:
+        return solution
+    if on_plan is not None:
+        on_plan(joint.plan)
+    return joint
+
+
+def _best_allocations(
+    prepared: Prepared, shorter_than: int | None, time_limit: float | None, memory_limit_mb: int | None, started: float
+) -> Solution:
+    found = search_best_allocations(
+        prepared.task, prepared.allocations, prepared.lower_bound, shorter_than, time_limit, memory_limit_mb
+    )
+    searched = f"{found.stats['allocations']} allocations of the least tour bounds"
+    config = f"breadth first over both arms' states in the {searched} (pickplan.planners.allocation)"
+    if found.steps is not None:
+        return combined_solution(prepared, found.steps, "best-allocations", config, started, found.stats)
+    why = "out of time" if found.out_of_time else "no plan" if shorter_than is None else f"none below {shorter_than}"
+    outcome = Outcome.TIMEOUT if found.out_of_time else Outcome.NO_PLAN
+    return combined_failure(prepared, outcome, "best-allocations", f"{config}: {why}", started, found.stats)
 
 
 def _prioritized_or_batches(prepared: Prepared, time_limit: float | None, on_plan=None) -> Solution:
@@ -207,7 +265,7 @@ def _fast_batches(prepared: Prepared, time_limit: float | None) -> Solution:
     return solve_in_batches(prepared, FAST_BATCH, time_limit)
 
 
-def _fast_proves(prepared: Prepared, solution: Solution, time_limit: float | None, started: float) -> bool:
+def _fast_proves(prepared: Prepared, solution: Solution, request: Request) -> bool:
     """Whether fast gives its plan (or its failure) the allocation proof: no plan or one the
     lower bound does not prove, of at most FAST_PROOF_PARTS parts, with time left."""
     few = len(prepared.task.pending) <= min(FAST_PROOF_PARTS, FAST_PRIORITIZED_PARTS)
@@ -215,7 +273,7 @@ def _fast_proves(prepared: Prepared, solution: Solution, time_limit: float | Non
         few
         and (solution.plan is None or not solution.plan.optimal)
         and prepared.allocations is not None
-        and (time_limit is None or time.perf_counter() - started < time_limit)
+        and request.left() != 0
     )
 
 
@@ -261,16 +319,18 @@ def _allocation_proof(
     else:
         from pickplan.planners.allocation.prove import prove
 
-    time_limit, on_plan = request.time_limit, request.on_plan
+    on_plan = request.on_plan
     started = time.perf_counter() if started is None else started
     # The proof does not need fast's plan (an allocation is searched only once the f limit
     # reaches its bound, whatever the plan to beat), only one at the lower bound (then nothing
     # is searched): optimal asks prioritized planning for that alone (its searches around a
     # tour stop at the bound). anytime's first plans are fast's, as each comes.
     own = head is None  # the plan to beat is made here (else it is fast's own call)
-    half = None if time_limit is None else time_limit / 2
+    half = None if request.deadline is None else request.left() / 2
     if own and any_head:  # (its plans go to on_plan as they come)
-        head = _prioritized_or_batches(prepared, half, on_plan)
+        head = _fast_plan(prepared, half, request.memory_limit_mb, on_plan)
+        if head.plan is None:  # fast's last resort as well: anytime holds every plan fast gives
+            head = portfolio(prepared, request.within(time_left(half, started)), [CONFIGS["fd:lama-first"]])
     elif own:
         head = _prioritized_or_none(prepared, half, OPTIMAL_HEAD_ALLOCATIONS, prepared.lower_bound + 1, on_plan)
     elif head.plan is not None and on_plan is not None:
@@ -296,7 +356,7 @@ def _allocation_proof(
         proof = None
         config, stats = f"{beat}, as short as the lower bound", {"plan to beat": to_beat}
     else:
-        limit = time_left(time_limit, started)
+        limit = request.left()
         limit = proof_limit if limit is None else limit if proof_limit is None else min(limit, proof_limit)
         proof = prove(
             prepared.task,
@@ -330,7 +390,7 @@ def _allocation_proof(
         )
     else:
         plan = None
-    timed_out = time_limit is not None and elapsed >= time_limit
+    timed_out = request.left() == 0
     outcome = solved(plan) or (
         Outcome.UNSOLVABLE if proof.proven else Outcome.TIMEOUT if timed_out else Outcome.NO_PLAN
     )

@@ -85,18 +85,12 @@ def prove(
     started = time.perf_counter()
     deadline = None if time_limit is None else started + time_limit
     bounds = allocations.bounds
-    order = sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], allocations.tours[:, d].sum()))
+    order = ranked(allocations)
     best = float("inf") if to_beat is None else to_beat
     parallel = parallel or cores()
     max_bytes = None if memory_limit_mb is None else memory_limit_mb * 2**20
     stats = {"allocations": len(order), "searched": 0, "unsettled": 0, "passes": 0, "states": 0}
-    models: dict[tuple, ArmStates] = {}
-
-    def model(arm: int, d: int) -> ArmStates:  # (the same parts on an arm: the same model)
-        indices = tuple(np.flatnonzero(allocations.arm_of[d] == arm))
-        if (arm, indices) not in models:
-            models[(arm, indices)] = ArmStates(task, arm, [allocations.parts[k] for k in indices])
-        return models[(arm, indices)]
+    model = ArmModels(task, allocations)
 
     steps, out_of_time = None, False
     work: dict[int, int] = {}  # allocation -> the states its last pass searched
@@ -105,9 +99,9 @@ def prove(
     shorter = floor + 1 if order else None
     while shorter is not None and shorter <= best:
         in_pass = [d for d in order if bounds[d] < shorter]
-        groups = [[(d, model(0, d), model(1, d)) for d in group] for group in _groups(in_pass, work, parallel)]
+        groups = [[(d, model(0, d), model(1, d)) for d in group] for group in deal_out(in_pass, work, parallel)]
         stats["searched"] = len(in_pass)
-        found, searches, stopped = _run_pass(task, groups, shorter, floor, deadline, max_bytes)
+        found, searches, stopped = run_pass(task, groups, shorter, floor, deadline, max_bytes)
         stats["passes"] += 1
         for group, search in zip(groups, searches):
             if search is not None:
@@ -139,7 +133,29 @@ def prove(
     )
 
 
-def _run_pass(
+def ranked(allocations: Allocations) -> list[int]:
+    """The allocations in which each arm can deliver its parts, least tour bound first (ties: the
+    least total of the arms' tours)."""
+    bounds = allocations.bounds
+    return sorted(np.flatnonzero(np.isfinite(bounds)), key=lambda d: (bounds[d], allocations.tours[:, d].sum()))
+
+
+class ArmModels:
+    """Each arm's states in each allocation, made once per set of parts (allocations that give an
+    arm the same parts share its model)."""
+
+    def __init__(self, task: Task, allocations: Allocations):
+        self.task, self.allocations = task, allocations
+        self.models: dict[tuple, ArmStates] = {}
+
+    def __call__(self, arm: int, d: int) -> ArmStates:
+        indices = tuple(np.flatnonzero(self.allocations.arm_of[d] == arm))
+        if (arm, indices) not in self.models:
+            self.models[(arm, indices)] = ArmStates(self.task, arm, [self.allocations.parts[k] for k in indices])
+        return self.models[(arm, indices)]
+
+
+def run_pass(
     task: Task,
     groups: list[list[tuple[int, ArmStates, ArmStates]]],
     shorter: int,
@@ -188,7 +204,7 @@ def _run_pass(
     return (min(found)[2] if found else None), searches, (errors[0] if errors else None)
 
 
-def _groups(allocations: list[int], work: dict[int, int], parallel: int) -> list[list[int]]:
+def deal_out(allocations: list[int], work: dict[int, int], parallel: int) -> list[list[int]]:
     """The allocations dealt out to `parallel` searches of about the same work: each pass
     searches about the same multiple of what the last did (new allocations, little), so the
     largest first, each to the search with the least so far."""
