@@ -1,9 +1,11 @@
-"""What every pickplan input file shares: names, YAML/JSON parsing, one-line validation errors."""
+"""What every pickplan input file shares: names, YAML/JSON parsing, one-line validation errors;
+and writing output all or nothing."""
 
 from __future__ import annotations
 
 import json
 import os
+import secrets
 from pathlib import Path
 from typing import Annotated
 
@@ -61,20 +63,23 @@ def first_error(exc: ValidationError) -> str:
     return f"{field}: {msg}" if field else msg
 
 
-def write_files(outdir: str | Path, files: dict[str, str]) -> list[Path]:
-    """Write every file or none of them: all are staged under temporary names in outdir
-    first, then each is renamed into place (a rename cannot leave a half-written file)."""
+def write_files(outdir: str | Path, files: dict[str, str | bytes]) -> list[Path]:
+    """Write every file or none of them. Each is staged in outdir under a fresh name, created
+    exclusively (so a link planted there is never followed), then renamed onto its name: a rename
+    replaces a link there instead of writing through it, and never leaves a half-written file."""
     outdir = Path(outdir)
     staged: list[tuple[Path, Path]] = []
     try:
         outdir.mkdir(parents=True, exist_ok=True)
         for name in files:
-            if (outdir / name).is_dir():
+            if (outdir / name).is_dir() and not (outdir / name).is_symlink():
                 raise InputError(f"{outdir / name}: is a folder; cannot write {name} there")
-        for name, text in files.items():
-            tmp = outdir / f".{name}.pickplan-tmp"
+        for name, content in files.items():
+            tmp = outdir / f".{name}.{secrets.token_hex(8)}.tmp"
+            handle = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # O_EXCL: never through a link
             staged.append((tmp, outdir / name))
-            tmp.write_text(text)
+            with open(handle, "wb") as f:
+                f.write(content.encode() if isinstance(content, str) else content)
         for tmp, final in staged:
             os.replace(tmp, final)
     except OSError as exc:

@@ -71,7 +71,7 @@ def database_for(loaded: LoadedCell, out: Path | None = None, force: bool = Fals
     target = out or cached
     try:
         save_npz(db, target, digest, asdict(report))
-    except OSError:
+    except InputError:
         if out is not None:
             raise InputError(f"{out}: cannot write the database file") from None
         target = None  # an unwritable cache only costs a rebuild next time

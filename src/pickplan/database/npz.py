@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
+import io
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -12,13 +11,14 @@ import numpy as np
 
 from pickplan.database.model import ArmData, Database, Grid
 from pickplan.errors import InputError
+from pickplan.files import write_files
 
 DB_SCHEMA = "pickplan.db/1"
 _ARM_ARRAYS = ("reach", "q", "table_reach", "table_q", "lower", "upper", "velocity")
 
 
 def save_npz(db: Database, path: Path, inputs_hash: str, report: dict | None = None) -> None:
-    """Write the database to one .npz file (temporary name, then rename: never half-written)."""
+    """Write the database to one .npz file, never half-written (files.write_files)."""
     meta = {
         "schema": DB_SCHEMA,
         "inputs_hash": inputs_hash,
@@ -41,15 +41,9 @@ def save_npz(db: Database, path: Path, inputs_hash: str, report: dict | None = N
         arrays.update({f"arm{n}_{key}": getattr(arm, key) for key in _ARM_ARRAYS})
     for n, dist in enumerate(db.distances.values()):
         arrays[f"distance{n}"] = dist.astype(np.float32)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # a private temporary name: two processes filling the same cache entry never share a half-written file
-    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(handle, "wb") as f:
-            np.savez_compressed(f, **arrays)
-        os.replace(tmp, path)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    write_files(path.parent, {path.name: buffer.getvalue()})
 
 
 def npz_meta(path: Path) -> dict:
