@@ -1,13 +1,14 @@
-"""What every pickplan input file shares: names, YAML/JSON parsing, one-line validation errors;
-and writing output all or nothing."""
+"""What every pickplan input file shares: names, reading, YAML/JSON parsing, one-line validation
+errors; and writing output all or nothing."""
 
 from __future__ import annotations
 
 import json
 import os
 import secrets
+import stat
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, BinaryIO, TypeVar
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -18,11 +19,75 @@ from pickplan.errors import InputError
 # lowercase identifiers survive a round trip unchanged.
 Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
 
+# Caps on what a loader reads, far above any real file, so that a wrong path (a disk image, a device,
+# a file that keeps growing) fails at once instead of filling memory:
+# - scenes and cells take kilobytes; a part on each of 200 x 200 waypoints would take 3 MB;
+# - plan.json takes about 600 bytes per arm and step: 10 arms x 40,000 steps fit;
+# - db_collision.csv, the largest database file (CSV or .npz), takes 36 bytes per waypoint pair:
+#   5,000 waypoints fit.
+MAX_SCENE_BYTES = 16 << 20
+MAX_PLAN_BYTES = 256 << 20
+MAX_DATABASE_BYTES = 1 << 30
+
+Model = TypeVar("Model", bound=BaseModel)
+
 
 class Strict(BaseModel):
     """Input files: unknown fields are errors, values are frozen, NaN and infinity are refused."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def open_input(path: Path, what: str, limit: int) -> BinaryIO:
+    """An input file (what: "scene file", ...) opened for reading: a regular file of at most limit
+    bytes. Anything else (a FIFO, a device, a folder) is refused before it is opened, so it cannot block."""
+    try:
+        _check_regular(path, os.stat(path), what, limit)
+        # non-blocking: a FIFO put in the file's place since the stat does not wait for a writer either
+        f = open(os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)), "rb")
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
+    try:
+        _check_regular(path, os.fstat(f.fileno()), what, limit)
+    except InputError:
+        f.close()
+        raise
+    return f
+
+
+def _check_regular(path: Path, info: os.stat_result, what: str, limit: int) -> None:
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{path}: not a regular file (a {what} must be one)")
+    if info.st_size > limit:
+        raise _too_large(path, what, limit)
+
+
+def _too_large(path: Path, what: str, limit: int) -> InputError:
+    return InputError(f"{path}: larger than a {what} can be (at most {limit:,} bytes)")
+
+
+def read_text(path: Path, what: str, limit: int) -> str:
+    """The text of an input file (open_input), UTF-8."""
+    with open_input(path, what, limit) as f:
+        try:
+            data = f.read(limit + 1)  # a file that grows meanwhile still stops at the cap
+        except OSError as exc:
+            raise InputError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
+    if len(data) > limit:
+        raise _too_large(path, what, limit)
+    try:
+        return data.decode()
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a UTF-8 text file") from None
+
+
+def load_model(path: Path, model: type[Model], what: str, limit: int) -> Model:
+    """Read, parse and validate one input file; a one-line error names the file and the line or field."""
+    data = parse_mapping(path, read_text(path, what, limit))
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(f"{path}: {first_error(exc)}") from None
 
 
 def parse_mapping(path: Path, text: str) -> dict:
@@ -31,6 +96,8 @@ def parse_mapping(path: Path, text: str) -> dict:
             data = json.loads(text)
         else:
             data = yaml.safe_load(text)
+    except RecursionError:  # both parsers recurse once per level of nesting
+        raise InputError(f"{path}: nested too deeply") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}:{exc.lineno}: malformed JSON: {exc.msg}") from None
     except yaml.YAMLError as exc:

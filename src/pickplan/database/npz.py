@@ -5,13 +5,15 @@ from __future__ import annotations
 import io
 import json
 import zipfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
 from pickplan.database.model import ArmData, Database, Grid
 from pickplan.errors import InputError
-from pickplan.files import write_files
+from pickplan.files import MAX_DATABASE_BYTES, open_input, write_files
 
 DB_SCHEMA = "pickplan.db/1"
 _ARM_ARRAYS = ("reach", "q", "table_reach", "table_q", "lower", "upper", "velocity")
@@ -49,10 +51,8 @@ def save_npz(db: Database, path: Path, inputs_hash: str, report: dict | None = N
 def npz_meta(path: Path) -> dict:
     """The metadata block of a database file (cheap: arrays are not read)."""
     try:
-        with np.load(path, allow_pickle=False) as f:
+        with _open(path) as f:
             meta = json.loads(str(f["meta"]))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such database file") from None
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
         raise InputError(f"{path}: not a pickplan database file ({type(exc).__name__})") from None
     if meta.get("schema") != DB_SCHEMA:
@@ -63,7 +63,7 @@ def npz_meta(path: Path) -> dict:
 def load_npz(path: Path) -> Database:
     meta = npz_meta(path)
     try:
-        with np.load(path, allow_pickle=False) as f:
+        with _open(path) as f:
             grid = Grid(f["xs_mm"], f["ys_mm"], f["zs_mm"], float(meta["table_z_mm"]))
             arms = {}
             for n, info in enumerate(meta["arms"]):
@@ -79,3 +79,13 @@ def load_npz(path: Path) -> Database:
     except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
         raise InputError(f"{path}: damaged database file ({type(exc).__name__}: {exc})") from None
     return Database(grid=grid, arms=arms, distances=distances, source=meta["source"])
+
+
+@contextmanager
+def _open(path: Path) -> Iterator[np.lib.npyio.NpzFile]:
+    with open_input(path, "database file", MAX_DATABASE_BYTES) as handle:
+        archive = np.load(handle, allow_pickle=False)
+        if not isinstance(archive, np.lib.npyio.NpzFile):  # a single array (.npy)
+            raise ValueError("not an .npz archive")
+        with archive:
+            yield archive

@@ -14,7 +14,7 @@ import numpy as np
 from pickplan.database.model import ArmData, Database, Grid
 from pickplan.database.urdf_limits import arm_limits
 from pickplan.errors import InputError
-from pickplan.files import write_files
+from pickplan.files import MAX_DATABASE_BYTES, read_text, write_files
 from pickplan.scene.cell import load_cell
 
 SEED_ARMS = ("right", "left")  # CSV column blocks, in file order
@@ -125,12 +125,7 @@ def _flat_cells(path: Path, grid: Grid, xyz: np.ndarray, first_line: int) -> np.
 
 
 def _read_numeric_csv(path: Path, skip: int, columns: int) -> np.ndarray:
-    try:
-        lines = path.read_text().splitlines()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read database file ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a UTF-8 text file") from None
+    lines = read_text(path, "database file", MAX_DATABASE_BYTES).splitlines()
     if any(not line.strip() for line in lines[skip:]):
         first_blank = next(n for n, line in enumerate(lines[skip:], start=skip + 1) if not line.strip())
         if any(line.strip() for line in lines[first_blank:]):

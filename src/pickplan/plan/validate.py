@@ -8,13 +8,13 @@ check(plan, scene, db) raises ValidationError with the first violation
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from pickplan.database.model import Database
-from pickplan.errors import InputError, ValidationError
+from pickplan.errors import ValidationError
+from pickplan.files import MAX_PLAN_BYTES, load_model
 from pickplan.plan.model import Plan
 from pickplan.scene.scene import Scene
 
@@ -23,21 +23,7 @@ MM_TOLERANCE = 1e-6
 
 
 def load_plan(path: str | Path) -> Plan:
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read plan file ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a UTF-8 text file") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}:{exc.lineno}: malformed JSON: {exc.msg}") from None
-    try:
-        return Plan.model_validate(data)
-    except Exception as exc:  # pydantic.ValidationError
-        err = exc.errors()[0]
-        field = ".".join(str(p) for p in err["loc"])
-        raise InputError(f"{path}: {field}: {err['msg']}") from None
+    return load_model(Path(path), Plan, "plan file", MAX_PLAN_BYTES)
 
 
 def _is_move(mode: int, a, b) -> bool:

@@ -21,10 +21,10 @@ from importlib.resources import files
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from pickplan.errors import InputError
-from pickplan.files import Name, Strict, first_error, parse_mapping
+from pickplan.files import MAX_SCENE_BYTES, Name, Strict, load_model
 
 SHIPPED_CELLS = ("yumi", "ur5e_pair", "yumi_fine")
 Vec3 = tuple[float, float, float]
@@ -126,29 +126,16 @@ def load_cell(where: str | Path | Cell, base: Path | None = None) -> LoadedCell:
         return LoadedCell(cell=where, base=base or Path.cwd(), origin="database.cell")
     if isinstance(where, str) and where in SHIPPED_CELLS:
         path = Path(str(files("pickplan.robots").joinpath(f"{where}.cell.yaml")))
-        return LoadedCell(
-            cell=_validate(parse_mapping(path, path.read_text()), str(path)),
-            base=path.parent,
-            origin=f"shipped:{where}",
-        )
+        return LoadedCell(cell=_load(path), base=path.parent, origin=f"shipped:{where}")
     path = Path(where) if base is None else base / where
-    if not path.is_file():
+    if not path.exists():
         shipped = ", ".join(SHIPPED_CELLS)
         raise InputError(f"{where}: no such cell file (and not a shipped cell: {shipped})")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read cell file ({exc})") from None
-    return LoadedCell(
-        cell=_validate(parse_mapping(path, text), str(path)), base=path.resolve().parent, origin=str(path)
-    )
+    return LoadedCell(cell=_load(path), base=path.resolve().parent, origin=str(path))
 
 
-def _validate(data: dict, where: str) -> Cell:
-    try:
-        return Cell.model_validate(data)
-    except ValidationError as exc:
-        raise InputError(f"{where}: {first_error(exc)}") from None
+def _load(path: Path) -> Cell:
+    return load_model(path, Cell, "cell file", MAX_SCENE_BYTES)
 
 
 def cell_json_schema() -> dict:

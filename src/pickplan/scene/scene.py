@@ -10,10 +10,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
+from pydantic import ConfigDict, Discriminator, Field, Tag, model_validator
 
-from pickplan.errors import InputError
-from pickplan.files import Name, Strict, first_error, parse_mapping
+from pickplan.files import MAX_SCENE_BYTES, Name, Strict, load_model
 from pickplan.scene.cell import SHIPPED_CELLS, Cell
 
 SCENE_SCHEMA = "pickplan.scene/1"
@@ -101,17 +100,7 @@ class Scene(Strict):
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file; database paths come back absolute."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read scene file ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a UTF-8 text file") from None
-    data = parse_mapping(path, text)
-    try:
-        scene = Scene.model_validate(data)
-    except ValidationError as exc:
-        raise InputError(f"{path}: {first_error(exc)}") from None
+    scene = load_model(path, Scene, "scene file", MAX_SCENE_BYTES)
     return scene.model_copy(update={"database": _resolved(scene.database, path.resolve().parent)})
 
 
