@@ -72,7 +72,7 @@ def cpu_s() -> float:
 
 def scene_file(scene: pickplan.Scene, folder: Path, name: str) -> Path:
     path = folder / f"{name}.json"
-    path.write_text(scene.model_dump_json())
+    path.write_text(scene.model_dump_json(by_alias=True))
     return path
 
 
