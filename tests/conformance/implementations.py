@@ -179,6 +179,11 @@ IMPLEMENTATIONS = {
             _allocation_proof("pickplan.planners.allocation.fast_downward"),
             "Fast Downward's A* per division, alone",
         ),
+        Implementation(
+            "best-allocations",
+            _strategy(False, engine="best-allocations"),
+            "--engine best-allocations: the joint search over the two best allocations (not optimal)",
+        ),
         Implementation("prioritized", _strategy(False, engine="prioritized"), "--engine prioritized (not optimal)"),
         Implementation("fast", _strategy(False, planner="fast"), "--planner fast (not optimal)"),
         Implementation("anytime", _strategy(True, planner="anytime"), "--planner anytime, to its proof"),
