@@ -4,13 +4,15 @@ nothing written to the output folder."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 
 import pytest
 import yaml
-from conftest import open_scene, trade_places_scene, write_scene
+from conftest import REPO, open_scene, trade_places_scene, write_scene
 
 from pickplan.cli import main
+from pickplan.scene.scene import load_scene
 
 
 def run_solve(capsys, scene, out):
@@ -271,3 +273,107 @@ def small_open_scene(tmp_path):
 def test_schema_errors_read_as_the_file_is_written(tmp_path, capsys, change, fragment):
     scene = write_scene(tmp_path / "s.yaml", tmp_path, **change)
     assert_rejected(capsys, scene, tmp_path / "out", "s.yaml", fragment)
+
+
+@pytest.mark.parametrize(
+    "change,fragment",
+    [
+        ({"mode": True}, "mode: Input should be a valid integer, not True"),
+        ({"mode": "2"}, "mode: Input should be a valid integer, not '2'"),
+        ({"mode": 2.0}, "mode: Input should be a valid integer, not 2.0"),
+        ({"min_distance_mm": "50"}, "min_distance_mm: Input should be a valid number, not '50'"),
+        ({"step_duration_s": True}, "step_duration_s: Input should be a valid number, not True"),
+        ({"strict_table_reach": "yes"}, "strict_table_reach: Input should be a valid boolean, not 'yes'"),
+        ({"strict_table_reach": 1}, "strict_table_reach: Input should be a valid boolean, not 1"),
+        (
+            {"pieces": [{"name": "p1", "pick_mm": ["300", -250], "place_mm": [400, 450]}]},
+            "pieces[0].pick_mm[0]: Input should be a valid number, not '300'",
+        ),
+    ],
+)
+def test_scene_values_have_their_fields_types(tmp_path, seed_db, capsys, change, fragment):
+    scene = write_scene(tmp_path / "s.yaml", seed_db, **change)
+    assert_rejected(capsys, scene, tmp_path / "out", "s.yaml: ", fragment)
+
+
+def test_a_float_field_takes_an_int_and_a_number_with_an_exponent(tmp_path, seed_db):
+    scene = write_scene(tmp_path / "s.yaml", seed_db, min_distance_mm=40)
+    scene.write_text(scene.read_text() + "step_duration_s: 25e-2\n")
+    loaded = load_scene(scene)
+    assert (loaded.min_distance_mm, loaded.step_duration_s) == (40.0, 0.25)
+
+
+@pytest.mark.parametrize("key,python_name", [("schema", "schema_"), ("pieces", "parts")])
+def test_a_field_goes_by_its_name_in_the_file_only(tmp_path, seed_db, capsys, key, python_name):
+    scene = write_scene(tmp_path / "s.yaml", seed_db)
+    scene.write_text(scene.read_text().replace(f"{key}:", f"{python_name}:"))
+    assert_rejected(capsys, scene, tmp_path / "out", f"{key}: missing field")
+
+
+def test_a_key_given_twice_in_yaml_names_both_lines(tmp_path, seed_db, capsys):
+    scene = write_scene(tmp_path / "s.yaml", seed_db, mode=4)
+    lines = scene.read_text().splitlines()
+    first = lines.index("mode: 4") + 1
+    scene.write_text("\n".join([*lines, "mode: 2"]) + "\n")
+    assert_rejected(
+        capsys, scene, tmp_path / "out", f"s.yaml:{len(lines) + 1}: duplicate key 'mode' (first on line {first})"
+    )
+
+
+@pytest.mark.parametrize("key", ["mode", "name"])
+def test_a_key_given_twice_in_json_names_both_lines(tmp_path, seed_db, capsys, key):
+    """At the top level and inside a part; a brace and a quote inside a string do not mislead the search."""
+    fields = yaml.safe_load(write_scene(tmp_path / "s.yaml", seed_db, note='a } and a " inside').read_text())
+    lines = json.dumps(fields, indent=1).splitlines()
+    first = next(n for n, line in enumerate(lines) if line.strip().startswith(f'"{key}":'))
+    lines.insert(first + 1, lines[first])
+    scene = tmp_path / "s.json"
+    scene.write_text("\n".join(lines))
+    assert_rejected(
+        capsys, scene, tmp_path / "out", f"s.json:{first + 2}: duplicate key '{key}' (first on line {first + 1})"
+    )
+
+
+def test_a_cell_file_is_read_strictly(tmp_path, capsys):
+    text = (REPO / "src/pickplan/robots/yumi.cell.yaml").read_text()
+    cell = tmp_path / "cell.yaml"
+    out = tmp_path / "db.npz"
+    for edited, fragment in [
+        (
+            text.replace("count: 5", "count: '5'"),
+            "cell.yaml: grid.x_mm.count: Input should be a valid integer, not '5'",
+        ),
+        (text + "name: yumi\n", f"cell.yaml:{text.count(chr(10)) + 1}: duplicate key 'name' (first on line 5)"),
+        (text.replace("schema:", "schema_:"), "cell.yaml: schema: missing field"),
+    ]:
+        cell.write_text(edited)
+        code = main(["db", "build", str(cell), "-o", str(out)])
+        err = capsys.readouterr().err.strip()
+        assert code == 2 and len(err.splitlines()) == 1 and fragment in err, err
+        assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "pattern,replacement,fragment",
+    [
+        (r'"makespan": (\d+)', r'"makespan": "\1"', "plan.json: makespan: Input should be a valid integer, not '"),
+        (r'"optimal": \w+', '"optimal": 1', "plan.json: optimal: Input should be a valid boolean, not 1"),
+        (r'"pieces":', '"parts":', "plan.json: pieces: missing field"),
+        (
+            r'\n( *)"mode": (\d+),',
+            r'\n\1"mode": \2,\n\1"mode": \2,',
+            "plan.json:4: duplicate key 'mode' (first on line 3)",
+        ),
+    ],
+)
+def test_a_plan_file_is_read_strictly(tmp_path, capsys, pattern, replacement, fragment):
+    scene = small_open_scene(tmp_path)
+    assert main(["solve", str(scene), "-o", str(tmp_path / "out")]) == 0
+    plan = tmp_path / "out" / "plan.json"
+    edited = re.sub(pattern, replacement, plan.read_text(), count=1)
+    assert edited != plan.read_text()
+    plan.write_text(edited)
+    capsys.readouterr()
+    assert main(["validate", str(plan), "--scene", str(scene)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and fragment in err, err

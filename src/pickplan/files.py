@@ -5,19 +5,26 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import reprlib
 import secrets
 import stat
+from collections.abc import Hashable
 from pathlib import Path
 from typing import Annotated, BinaryIO, TypeVar
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
 
 from pickplan.errors import InputError
 
 # Names become PDDL object names; UP's reader lowercases everything, so only
 # lowercase identifiers survive a round trip unchanged.
 Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
+# Files are read strictly (load_model), but YAML and JSON have no tuple or path: a file writes a
+# list for a tuple (its items keep their exact types) and a string for a path.
+FromList = BeforeValidator(lambda value: tuple(value) if isinstance(value, list) else value)
+FromString = BeforeValidator(lambda value: Path(value) if isinstance(value, str) else value)
 
 # Caps on what a loader reads, far above any real file, so that a wrong path (a disk image, a device,
 # a file that keeps growing) fails at once instead of filling memory:
@@ -82,20 +89,81 @@ def read_text(path: Path, what: str, limit: int) -> str:
 
 
 def load_model(path: Path, model: type[Model], what: str, limit: int) -> Model:
-    """Read, parse and validate one input file; a one-line error names the file and the line or field."""
+    """Read, parse and validate one input file; a one-line error names the file and the line or field.
+    Strictly: a value must have its field's type (no true or "2" for an int; a float field takes an
+    int), and a field goes by the file's name for it only (schema, not schema_)."""
     data = parse_mapping(path, read_text(path, what, limit))
     try:
-        return model.model_validate(data)
+        return model.model_validate(data, strict=True, by_alias=True, by_name=False)
     except ValidationError as exc:
         raise InputError(f"{path}: {first_error(exc)}") from None
+
+
+class _DuplicateKey(Exception):
+    """A key given twice in one mapping: args (key, line, first line), or none until the line is found."""
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """Safe YAML, but a key given twice in one mapping is an error (PyYAML keeps the last one)."""
+
+    def construct_mapping(self, node, deep=False):
+        first_line: dict = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue  # `<<: *base` merges, and keys after it override: not a duplicate
+            key = self.construct_object(key_node, deep=True)
+            if isinstance(key, Hashable):  # (an unhashable key: the base class says so)
+                if key in first_line:
+                    raise _DuplicateKey(key, key_node.start_mark.line + 1, first_line[key])
+                first_line[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep)
+
+
+# YAML 1.2 reads 1e-3 as a number, PyYAML (YAML 1.1) only with a dot (1.0e-3): without this resolver
+# a strict float field would refuse 1e-3 as a string.
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*(\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789")
+)
+
+
+def _unique_pairs(pairs: list[tuple]) -> dict:
+    mapping = dict(pairs)
+    if len(mapping) < len(pairs):
+        raise _DuplicateKey  # its line: _duplicate_json_key
+    return mapping
+
+
+# A JSON string, a key (a string and a colon), or a brace opening or closing an object.
+_JSON_TOKEN = re.compile(r'("(?:[^"\\]|\\.)*")(\s*:)?|[{}]')
+
+
+def _duplicate_json_key(text: str) -> tuple[str, int, int]:
+    """The first key given twice in one object of a JSON text, its line and the line of its first use."""
+    objects: list[dict[str, int]] = []
+    line, pos = 1, 0
+    for m in _JSON_TOKEN.finditer(text):
+        line, pos = line + text.count("\n", pos, m.start()), m.start()
+        if m.group() == "{":
+            objects.append({})
+        elif m.group() == "}":
+            objects.pop()
+        elif m.group(2):
+            key = json.loads(m.group(1))
+            if key in objects[-1]:
+                return key, line, objects[-1][key]
+            objects[-1][key] = line
+    raise AssertionError("json.loads saw a duplicate key that the scan does not find")
 
 
 def parse_mapping(path: Path, text: str) -> dict:
     try:
         if path.suffix.lower() == ".json":
-            data = json.loads(text)
+            data = json.loads(text, object_pairs_hook=_unique_pairs)
         else:
-            data = yaml.safe_load(text)
+            data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except _DuplicateKey as exc:
+        key, line, first = exc.args or _duplicate_json_key(text)
+        raise InputError(f"{path}:{line}: duplicate key {key!r} (first on line {first})") from None
     except RecursionError:  # both parsers recurse once per level of nesting
         raise InputError(f"{path}: nested too deeply") from None
     except json.JSONDecodeError as exc:
@@ -126,6 +194,8 @@ def first_error(exc: ValidationError) -> str:
         least, most = ctx.get("min_length"), ctx.get("max_length")
         wanted = f"at most {most}" if err["type"] == "too_long" else f"at least {least}"
         msg = f"{wanted} {'value' if (most or least) == 1 else 'values'}, got {ctx['actual_length']}"
+    elif err["type"].endswith("_type") and isinstance(err["input"], (str, int, float)):
+        msg = f"{msg}, not {reprlib.repr(err['input'])}"  # true or "2" where a number belongs
     msg = msg.removeprefix("Value error, ")
     return f"{field}: {msg}" if field else msg
 

@@ -14,16 +14,18 @@ Frame t is the state after step t (frame 0 is the start). Per arm and frame:
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from pickplan.files import FromList
 from pickplan.task.task import CellIndex, Task
 
 PLAN_SCHEMA = "pickplan.plan/1"
 
 
-Vec3 = tuple[float, float, float]
+Vec3 = Annotated[tuple[float, float, float], FromList]
+Waypoint = Annotated[CellIndex, FromList]
 
 
 class _Model(BaseModel):
@@ -31,7 +33,7 @@ class _Model(BaseModel):
 
 
 class ArmFrame(_Model):
-    cell: CellIndex
+    cell: Waypoint
     cell_mm: Vec3
     tcp_mm: Vec3
     action: Literal["start", "move", "stay", "pick", "drop"]
@@ -75,8 +77,8 @@ class PlanPart(_Model):
     name: str
     pick_mm: Vec3
     place_mm: Vec3
-    pick_cell: CellIndex
-    place_cell: CellIndex
+    pick_cell: Waypoint
+    place_cell: Waypoint
 
 
 class Plan(_Model):

@@ -19,15 +19,15 @@ from __future__ import annotations
 import json
 from importlib.resources import files
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, Field, model_validator
 
 from pickplan.errors import InputError
-from pickplan.files import MAX_SCENE_BYTES, Name, Strict, load_model
+from pickplan.files import MAX_SCENE_BYTES, FromList, Name, Strict, load_model
 
 SHIPPED_CELLS = ("yumi", "ur5e_pair", "yumi_fine")
-Vec3 = tuple[float, float, float]
+Vec3 = Annotated[tuple[float, float, float], FromList]
 
 
 class Axis(Strict):
@@ -88,7 +88,6 @@ class Cell(Strict):
         (180.0, 0.0, 0.0), description="tool frame orientation at every waypoint (default: z pointing down)"
     )
     joint_margin_deg: float = Field(2.0, ge=0, le=30, description="keep every joint this far inside its limits")
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _unique_arms(self) -> Cell:

@@ -10,15 +10,16 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import ConfigDict, Discriminator, Field, Tag, model_validator
+from pydantic import Discriminator, Field, Tag, model_validator
 
-from pickplan.files import MAX_SCENE_BYTES, Name, Strict, load_model
+from pickplan.files import MAX_SCENE_BYTES, FromList, FromString, Name, Strict, load_model
 from pickplan.scene.cell import SHIPPED_CELLS, Cell
 
 SCENE_SCHEMA = "pickplan.scene/1"
 
-Point2 = tuple[float, float]
-Point3 = tuple[float, float, float]
+Point2 = Annotated[tuple[float, float], FromList]
+Point3 = Annotated[tuple[float, float, float], FromList]
+FilePath = Annotated[Path, FromString]
 
 
 class PublishedDatabase(Strict):
@@ -31,8 +32,8 @@ class SeedCsvDatabase(Strict):
     """Two CSV files in the published RobotStudio layout (see docs/database.md)."""
 
     kind: Literal["seed-csv"]
-    joints: Path = Field(description="db_joint_cfg.csv: reachability and joint angles per waypoint")
-    collision: Path = Field(description="db_collision.csv: minimum arm-arm distance per waypoint pair")
+    joints: FilePath = Field(description="db_joint_cfg.csv: reachability and joint angles per waypoint")
+    collision: FilePath = Field(description="db_collision.csv: minimum arm-arm distance per waypoint pair")
 
 
 class ComputedDatabase(Strict):
@@ -50,7 +51,7 @@ class FileDatabase(Strict):
     """A database file written by `pickplan db build` (.npz)."""
 
     kind: Literal["file"]
-    path: Path
+    path: FilePath
 
 
 class Arm(Strict):
@@ -81,8 +82,6 @@ class Scene(Strict):
     )
     arms: list[Arm] = Field(min_length=2)
     parts: list[Part] = Field(alias="pieces", min_length=1, description="today's parts (the file's key is `pieces`)")
-
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _unique_names(self) -> Scene:
