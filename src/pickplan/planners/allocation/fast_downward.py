@@ -36,7 +36,6 @@ alive at once.
 from __future__ import annotations
 
 import dataclasses
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -47,6 +46,7 @@ from pickplan.encodings.decode import steps_from_actions
 from pickplan.encodings.sas import COST_PER_STEP, joint_sas
 from pickplan.planners.allocation.prove import AllocationProof
 from pickplan.planners.bounds import Allocations
+from pickplan.planners.fast_downward import watchdog
 from pickplan.planners.fast_downward.configs import ARM_PDBS, CONFIGS
 from pickplan.planners.fast_downward.process import PlannerRun, cores
 from pickplan.planners.outcome import Outcome
@@ -102,7 +102,7 @@ def prove(
         log = run.log()
         stats["search_peak_mb"] = max(stats.get("search_peak_mb", 0), run.peak_mb() or 0)
 
-    with tempfile.TemporaryDirectory(prefix="pickplan-allocations-") as tmp:
+    with watchdog.temporary_folder("pickplan-allocations-") as tmp:
         try:
             while waiting or running or parked or deferred:
                 if time_limit is not None and time.perf_counter() - started > time_limit:  # none starts late
@@ -139,7 +139,9 @@ def prove(
                         running[d].resume()
                     else:
                         waiting.remove(d)
-                        running[d] = _start(task, allocations, d, best, Path(tmp) / f"{d}-{stats['searched']}", share)
+                        folder = Path(tmp) / f"{d}-{stats['searched']}"
+                        left = None if time_limit is None else time_limit - (time.perf_counter() - started)
+                        running[d] = _start(task, allocations, d, best, folder, share, left)
                         first_layer.add(d)
                         stats["searched"] += 1
                         may_start = len(running) + len(parked) < alive_max
@@ -196,7 +198,15 @@ def prove(
 _SETTLED = (Outcome.SOLVED_OPTIMALLY, Outcome.UNSOLVABLE)
 
 
-def _start(task: Task, allocations: Allocations, d: int, best: float, folder: Path, memory_limit_mb: int | None):
+def _start(
+    task: Task,
+    allocations: Allocations,
+    d: int,
+    best: float,
+    folder: Path,
+    memory_limit_mb: int | None,
+    time_limit: float | None,
+):
     pickers = {p.name: int(a) for p, a in zip(allocations.parts, allocations.arm_of[d])}
     sas = joint_sas(task, SEARCH.sas_collisions, pickers=pickers)
     bound = "" if best == float("inf") else f", bound={COST_PER_STEP * int(best)}"
@@ -204,4 +214,4 @@ def _start(task: Task, allocations: Allocations, d: int, best: float, folder: Pa
     folder.mkdir(parents=True)
     path = folder / "task.sas"
     path.write_text(sas.text)
-    return PlannerRun.start(config, [path], folder / "run", memory_limit_mb, sas)
+    return PlannerRun.start(config, [path], folder / "run", memory_limit_mb, sas, time_limit)

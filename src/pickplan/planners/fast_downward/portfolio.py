@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -11,6 +10,7 @@ from pickplan.encodings.pddl import PddlFiles
 from pickplan.encodings.sas import SasTask, joint_sas
 from pickplan.errors import InputError
 from pickplan.planners import ROUTES
+from pickplan.planners.fast_downward import watchdog
 from pickplan.planners.fast_downward.configs import SearchConfig
 from pickplan.planners.fast_downward.process import PlannerRun, log_stats, write_input
 from pickplan.planners.fast_downward.up_route import run_through_up, up_engine
@@ -49,14 +49,14 @@ def run_planner(
                 f"via: the up route returns only a final plan; {members[0].name} reports plans "
                 "as they are found: use --via sas or files"
             )
-        return run_through_up(up_engine(members[0], memory_limit_mb), pddl, members[0], time_limit)
+        return run_through_up(up_engine(members[0], memory_limit_mb, time_limit), pddl, members[0], time_limit)
     share = max(1, int(memory_limit_mb) // len(members)) if memory_limit_mb else None
     if via == "sas" and (sas is None or any(m.sas_collisions not in sas for m in members)):
         forms = ", ".join(sorted({m.sas_collisions for m in members}))
         raise InputError(
             f"via: the sas route needs the task grounded by pickplan.encodings.sas.joint_sas (forms: {forms})"
         )
-    with tempfile.TemporaryDirectory(prefix="pickplan-") as tmp:
+    with watchdog.temporary_folder("pickplan-") as tmp:
         # one copy of each input for all members: they only read it
         if via == "sas":
             inputs = {
@@ -79,6 +79,7 @@ def run_planner(
                         Path(tmp) / f"{n}-{m.name}",
                         share,
                         sas[m.sas_collisions] if via == "sas" else None,
+                        time_limit,
                     )
                 )
             return _race(runs, start, time_limit, on_plan, f"{','.join(m.name for m in members)} ({via})", makespan)

@@ -19,11 +19,15 @@ directly (driver_command) and never import unified-planning, which costs 1.5 s; 
 plain search on a SAS file skips the driver too and runs the search binary
 (planner_command): the driver is a Python process of its own, 0.15-0.35 s a run.
 All return the plan as ground action strings "(name arg ...)".
+
+Every planner process ends with pickplan (watchdog), and within its own time limit a little
+above pickplan's (backstop_s).
 """
 
 from __future__ import annotations
 
 import importlib.util
+import math
 import os
 import re
 import resource
@@ -36,6 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pickplan.encodings.sas import SasTask
+from pickplan.planners.fast_downward import watchdog
 from pickplan.planners.fast_downward.configs import SearchConfig
 from pickplan.planners.outcome import Outcome
 
@@ -57,6 +62,18 @@ _EXIT_CODES = {
 }
 
 
+# Seconds of CPU time a planner is given above pickplan's time limit: pickplan ends it at the
+# limit, the watchdog when pickplan ends; this, should both fail (the watchdog killed as well).
+# CPU time, as the driver and RLIMIT_CPU count it: a single-threaded planner's is at most its
+# wall-clock time, so this never comes before pickplan's limit.
+BACKSTOP_S = 5
+
+
+def backstop_s(time_limit: float | None) -> int | None:
+    """The planner's own time limit for pickplan's `time_limit` (seconds, None: none)."""
+    return None if time_limit is None else math.ceil(max(time_limit, 0)) + BACKSTOP_S
+
+
 def write_input(path: Path, text: str) -> Path:
     if not path.exists():
         path.write_text(text)
@@ -74,12 +91,13 @@ def driver_command(
     plan_file: Path,
     memory_limit_mb: int | None = None,
     sas: SasTask | None = None,
+    time_limit: float | None = None,
 ) -> list[str]:
     """The Fast Downward (or SymK) driver's command line for one configuration: PDDL domain and
     problem files (translator, then search), or a single SAS file (search alone). The driver's
     intermediate task goes next to the plan file instead of ./output.sas, so that runs sharing
     a working directory never clash. `sas`: the task in the SAS file, if pickplan grounded it
-    (see SearchConfig.search_options)."""
+    (see SearchConfig.search_options). `time_limit`: pickplan's, in seconds (see backstop_s)."""
     package, folder = _DRIVERS[config.engine]
     driver = Path(importlib.util.find_spec(package).submodule_search_locations[0]) / folder / "fast-downward.py"
     cmd = [
@@ -100,6 +118,8 @@ def driver_command(
         cmd += ["--translate", "--search"]
     if memory_limit_mb:
         cmd += ["--overall-memory-limit", f"{int(memory_limit_mb)}M"]
+    if time_limit is not None:
+        cmd += ["--overall-time-limit", f"{backstop_s(time_limit)}s"]
     if config.alias:
         cmd += ["--alias", config.alias]
     cmd += [str(p) for p in inputs]
@@ -115,10 +135,11 @@ class Command:
     argv: list[str]
     stdin: Path | None = None  # the SAS file, where the search binary runs without the driver
     memory_limit_mb: int | None = None  # set on the process itself, where no driver sets it
+    cpu_limit_s: int | None = None  # likewise
 
     def popen(self, log, folder: Path) -> subprocess.Popen:
         """Start it, its output to `log`, in its own process group (so that killing the group
-        also ends a driver's children)."""
+        also ends a driver's children), marked for the watchdog."""
         limit = None if self.memory_limit_mb is None else int(self.memory_limit_mb) * 1024 * 1024
         hard = resource.getrlimit(resource.RLIMIT_AS)[1]
         if limit is not None and hard != resource.RLIM_INFINITY:
@@ -126,14 +147,24 @@ class Command:
 
         with open(self.stdin) if self.stdin else nullcontext() as stdin:
             process = subprocess.Popen(
-                self.argv, stdin=stdin, stdout=log, stderr=subprocess.STDOUT, cwd=folder, start_new_session=True
+                self.argv,
+                stdin=stdin,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                cwd=folder,
+                env=watchdog.environ(),
+                start_new_session=True,
             )
-        if limit:  # what the driver does for its search (RLIMIT_AS: FD reports running out, exit 22), set
-            # from outside: a preexec_fn may deadlock the child where other threads run (an embedding program's may)
-            try:
+        # What the driver does for its search (RLIMIT_AS: FD reports running out, exit 22; RLIMIT_CPU, a
+        # second of grace to the hard limit: out of time, exit 23), set from outside: a preexec_fn may
+        # deadlock the child where other threads run (an embedding program's may).
+        try:
+            if limit:
                 resource.prlimit(process.pid, resource.RLIMIT_AS, (limit, limit))
-            except ProcessLookupError:  # it has already ended
-                pass
+            if self.cpu_limit_s is not None:
+                resource.prlimit(process.pid, resource.RLIMIT_CPU, (self.cpu_limit_s, self.cpu_limit_s + 1))
+        except ProcessLookupError:  # it has already ended
+            pass
         return process
 
 
@@ -143,13 +174,14 @@ def planner_command(
     plan_file: Path,
     memory_limit_mb: int | None = None,
     sas: SasTask | None = None,
+    time_limit: float | None = None,
 ) -> Command:
     """driver_command's process, or, for a plain search (no alias, no preprocessor) on a single
     SAS file, the engine's search binary itself, reading the file on its standard input as the
     driver would have it do: the same search, exit codes and plan file, without the driver."""
     search = config.search_options(sas)
     if len(inputs) > 1 or config.alias or config.preprocess or search is None:
-        return Command(driver_command(config, inputs, plan_file, memory_limit_mb, sas))
+        return Command(driver_command(config, inputs, plan_file, memory_limit_mb, sas, time_limit))
     package, folder = _DRIVERS[config.engine]
     binary = (
         Path(importlib.util.find_spec(package).submodule_search_locations[0])
@@ -160,7 +192,10 @@ def planner_command(
         / "downward"
     )
     return Command(
-        [str(binary), "--search", search, "--internal-plan-file", str(plan_file)], inputs[0], memory_limit_mb
+        [str(binary), "--search", search, "--internal-plan-file", str(plan_file)],
+        inputs[0],
+        memory_limit_mb,
+        backstop_s(time_limit),
     )
 
 
@@ -182,11 +217,20 @@ class PlannerRun:
 
     @classmethod
     def start(
-        cls, config: SearchConfig, paths: list[Path], folder: Path, memory_limit_mb: int | None, sas: SasTask | None
+        cls,
+        config: SearchConfig,
+        paths: list[Path],
+        folder: Path,
+        memory_limit_mb: int | None,
+        sas: SasTask | None,
+        time_limit: float | None = None,
     ) -> PlannerRun:
+        """Start it in `folder` (a new folder inside one made by watchdog.temporary_folder).
+        `time_limit`: pickplan's for it, in seconds (see backstop_s)."""
         folder.mkdir(parents=True)
+        command = planner_command(config, paths, folder / "plan.txt", memory_limit_mb, sas, time_limit)
         with open(folder / "log.txt", "w") as log:
-            process = planner_command(config, paths, folder / "plan.txt", memory_limit_mb, sas).popen(log, folder)
+            process = command.popen(log, folder)
         return cls(config, process, folder, time.perf_counter())
 
     def new_plans(self) -> list[list[str]]:
