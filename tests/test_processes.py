@@ -124,6 +124,29 @@ def test_kill_9_ends_the_planners_and_removes_their_folders(run):
     assert r.leftover_folders() == []
 
 
+@pytest.mark.parametrize(
+    "planner, number",
+    [("anytime", signal.SIGINT), ("optimal", signal.SIGTERM), ("optimal", signal.SIGHUP)],
+)
+def test_a_signal_ends_the_run_with_one_line(run, planner, number):
+    r = run(planner)
+    if planner == "anytime":  # fast's plan is written before the portfolio starts
+        kept = json.loads((r.out / "plan.json").read_text())["makespan"]
+    r.process.send_signal(number)
+    _, stderr = r.process.communicate(timeout=10)
+    assert r.process.returncode == 128 + number
+    assert "Traceback" not in stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith(f"pickplan: stopped by {signal.Signals(number).name}")
+    if planner == "anytime":
+        assert f"{r.out / 'plan.json'} keeps the best plan so far, makespan {kept} steps" in last
+    else:
+        assert last.endswith("nothing written")
+        assert not (r.out / "plan.json").exists()
+    assert not r.processes(), f"still running: {r.processes()}"
+    assert r.leftover_folders() == []
+
+
 def test_planners_carry_their_own_time_limit_a_little_above_pickplans(run):
     r = run("anytime", time_limit=20)
 

@@ -3,14 +3,17 @@
 Exit codes: 0 done; 1 internal error; 2 bad input (scene, database or plan file,
 a plan that fails validation, a task unsolvable on its face); 3 proven
 unsolvable; 4 time limit reached without a plan; 5 out of memory; 6 the
-(incomplete) planner found no plan.
+(incomplete) planner found no plan; 128 + N stopped by signal N (SIGINT, SIGTERM, SIGHUP).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
+from pathlib import Path
 
 from pickplan.encodings import ENCODING_CHOICES
 from pickplan.errors import PickplanError
@@ -205,14 +208,70 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    plan_file = Path(args.out) / "plan.json" if args.command == "solve" else None
+    before = _stamp(plan_file)
+    previous = _stop_on_signals()
     try:
         return COMMANDS[args.command](args)
     except PickplanError as exc:
-        if getattr(args, "json", False):
-            print(json.dumps({"ok": False, "error": str(exc), "exit_code": exc.exit_code}))
-        else:
-            print(f"pickplan: error: {exc}", file=sys.stderr)
-        return exc.exit_code
+        return _error(args, str(exc), exc.exit_code)
+    except (Stopped, KeyboardInterrupt) as exc:
+        number = exc.number if isinstance(exc, Stopped) else signal.SIGINT
+        kept = "nothing written"
+        if plan_file is not None and _stamp(plan_file) != before:  # anytime's best plan so far
+            makespan = json.loads(plan_file.read_text())["makespan"]
+            kept = f"{plan_file} keeps the best plan so far, makespan {makespan} steps"
+        return _error(args, f"stopped by {signal.Signals(number).name}; {kept}", 128 + number, "pickplan")
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
+def _error(args, message: str, code: int, prefix: str = "pickplan: error") -> int:
+    if getattr(args, "json", False):
+        print(json.dumps({"ok": False, "error": message, "exit_code": code}))
+    else:
+        print(f"{prefix}: {message}", file=sys.stderr)
+    return code
+
+
+class Stopped(BaseException):
+    """A signal that ends the command, raised where it runs: the way out is an exception's, on
+    which planners are killed and temporary folders removed (as on Ctrl-C's KeyboardInterrupt)."""
+
+    def __init__(self, number: int):
+        super().__init__(number)
+        self.number = number
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def _stop_on_signals() -> dict:
+    """Each of STOP_SIGNALS raises Stopped, where it is not ignored (nohup): here and not in
+    the API, whose signals are the embedding program's. Returns the handlers it replaced."""
+    if threading.current_thread() is not threading.main_thread():  # (only there can handlers be set)
+        return {}
+    previous = {}
+    for number in STOP_SIGNALS:
+        if signal.getsignal(number) != signal.SIG_IGN:
+            previous[number] = signal.signal(number, _stop)
+    return previous
+
+
+def _stop(number, frame) -> None:
+    for other in STOP_SIGNALS:  # the first one only: another would break off the cleanup it began
+        signal.signal(other, signal.SIG_IGN)
+    raise Stopped(number)
+
+
+def _stamp(path: Path | None) -> tuple[int, int] | None:
+    """Which file is at `path` (pickplan replaces a file whole, by a rename); None if none."""
+    try:
+        stat = path.stat()
+    except (AttributeError, OSError):  # (no path, no file)
+        return None
+    return stat.st_ino, stat.st_mtime_ns
 
 
 def _solve(args) -> int:
