@@ -353,6 +353,29 @@ def test_a_cell_file_is_read_strictly(tmp_path, capsys):
         assert not out.exists()
 
 
+@pytest.mark.parametrize("value", ["inf", "nan", "-1e999"])
+@pytest.mark.parametrize("reachable", [True, False])
+def test_a_joint_angle_that_is_not_finite(tmp_path, seed_db, capsys, value, reachable):
+    """Refused in any row: the right arm's start waypoint (reachable), or one it does not reach."""
+    db = tmp_path / "db"
+    shutil.copytree(seed_db, db)
+    lines = (db / "db_joint_cfg.csv").read_text().splitlines()
+    row = next(n for n, line in enumerate(lines[3:], start=3) if line.startswith("200,-350,180,"))
+    if not reachable:
+        row = next(n for n, line in enumerate(lines[3:], start=3) if line.split(",")[3] == "0")
+    fields = lines[row].split(",")
+    assert fields[3] == str(int(reachable))
+    fields[4] = value  # J1 of the right arm
+    lines[row] = ",".join(fields)
+    (db / "db_joint_cfg.csv").write_text("\n".join(lines) + "\n")
+    assert_rejected(
+        capsys,
+        write_scene(tmp_path / "s.yaml", db),
+        tmp_path / "out",
+        f"db_joint_cfg.csv:{row + 1}: not a finite number: '{value}'",
+    )
+
+
 @pytest.mark.parametrize(
     "pattern,replacement,fragment",
     [

@@ -151,6 +151,9 @@ def _read_numeric_csv(path: Path, skip: int, columns: int) -> np.ndarray:
                 except ValueError:
                     raise InputError(f"{path}:{n}: not a number: {f.strip()!r}") from None
         raise InputError(f"{path}: unreadable numeric data")
+    if not np.isfinite(data).all():  # in any row: a file holding inf or nan is damaged, used or not
+        row, column = np.argwhere(~np.isfinite(data))[0]
+        raise InputError(f"{path}:{skip + 1 + row}: not a finite number: {body[row].split(',')[column].strip()!r}")
     return data
 
 
