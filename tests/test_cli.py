@@ -94,3 +94,15 @@ def test_an_unknown_engine_lists_strategies_and_configurations(tmp_path, capsys)
     err = capsys.readouterr().err.strip()
     assert "did you mean fd:blind?" in err and "prioritized" in err and "\n" not in err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_time_limit_counts_from_the_start_of_the_process():
+    """--time-limit is the whole command's wall time: planning gets the limit less the time
+    since the process started (its interpreter's start and imports included) and less what the
+    command's end takes."""
+    from pickplan.cli import END_S, _planning_time, _since_start
+
+    assert _since_start() > 0
+    assert _planning_time(None) is None
+    assert 0 < _planning_time(1000) <= 1000 - END_S - _since_start() + 0.01
+    assert _planning_time(1e-6) == 1e-3  # (past the limit: at once, with the least a planner takes)

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 
 from pickplan.encodings import ENCODING_CHOICES
@@ -21,6 +23,8 @@ from pickplan.plan import TIMINGS
 from pickplan.planners import PLANNERS, RENAMED_PLANNERS, ROUTES
 from pickplan.planners.outcome import Outcome
 from pickplan.programs import FORMATS as EXPORT_FORMATS
+
+_IMPORTED = time.perf_counter()
 
 EXIT_BY_OUTCOME = {
     Outcome.SOLVED_OPTIMALLY: 0,
@@ -297,7 +301,7 @@ def _solve(args) -> int:
     solution = solve(
         prepared,
         planner=args.planner,
-        time_limit=args.time_limit,
+        time_limit=_planning_time(args.time_limit),
         memory_limit_mb=args.memory_limit,
         engine=args.engine,
         via=args.via,
@@ -349,6 +353,29 @@ def _solve(args) -> int:
             f"wrote {', '.join(p.name for p in written)} to {args.out}"
         )
     return 0
+
+
+# --time-limit is the wall time of the whole command: what its end takes (checking and writing
+# the plan, the interpreter's exit) is kept back from planning.
+END_S = 0.1
+
+
+def _planning_time(time_limit: float | None) -> float | None:
+    """What --time-limit leaves for planning now: the limit less the time since the process
+    started (interpreter start, imports, loading and rendering) and END_S."""
+    if time_limit is None:
+        return None
+    return max(time_limit - _since_start() - END_S, 1e-3)
+
+
+def _since_start() -> float:
+    """Seconds since this process started (Linux: its start time in /proc, so the interpreter's
+    own start counts; elsewhere since this module was imported)."""
+    try:
+        start_ticks = int(Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()[19])
+        return time.clock_gettime(time.CLOCK_BOOTTIME) - start_ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return time.perf_counter() - _IMPORTED
 
 
 def _ran(args, plan) -> str:
