@@ -30,6 +30,7 @@ import sys
 import tempfile
 import time
 import traceback
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -236,9 +237,13 @@ def random_scene(draw: Draw, max_cells: int = 12, max_parts: int = 4, three_arms
         start = draw.choice(fine) if fine and not chance(draw, 5) else draw.choice(cells)
         starts.append((name, start))
         arms.append({"name": name, "start_mm": cell.xyz(*start)})
+    strict = draw.choice((False, True))
     table = [(i, j) for i in range(cell.nx) for j in range(cell.ny)]
+    # mostly where some arm can pick or drop (so that fewer scenes are rejected on their face); now and then anywhere
+    grip = [c for c in table if any(a.reach[(*c, 0)] and (a.table_reach[c] or not strict) for a in db.arms.values())]
     n_parts = draw.integer(1, min(max_parts, len(table)))
-    picks, places = draw.permutation(table)[:n_parts], draw.permutation(table)[:n_parts]
+    ends = grip if len(grip) >= n_parts and not chance(draw, 10) else table
+    picks, places = draw.permutation(ends)[:n_parts], draw.permutation(ends)[:n_parts]
     fields = {
         "schema": "pickplan.scene/1",
         # never loaded: the Database comes with the scene (a file database in benchmarks' CLI runs)
@@ -247,7 +252,7 @@ def random_scene(draw: Draw, max_cells: int = 12, max_parts: int = 4, three_arms
         "mode": mode,
         "swaps": draw.choice(("forbid", "allow")),
         "step_duration_s": draw.choice((0.5, 0.25, 1.5)),
-        "strict_table_reach": draw.choice((False, True)),
+        "strict_table_reach": strict,
         "arms": arms,
         "pieces": [
             {"name": f"p{n}", "pick_mm": cell.xy(*pick), "place_mm": cell.xy(*place)}
@@ -409,29 +414,11 @@ def run_cli(
     seconds and, if given, `memory_limit_mb` of address space)."""
     start = time.perf_counter()
     if not in_process:
-
-        def limit_memory() -> None:
-            if memory_limit_mb:
-                limit = memory_limit_mb << 20
-                resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-
-        try:
-            done = subprocess.run(
-                [sys.executable, "-m", "pickplan.cli", *argv],
-                capture_output=True,
-                text=True,
-                errors="replace",
-                timeout=timeout,
-                env=env,
-                preexec_fn=limit_memory,
-            )
-        except subprocess.TimeoutExpired as exc:
-            return CliResult(None, _text(exc.stdout), _text(exc.stderr), time.perf_counter() - start)
-        return CliResult(done.returncode, done.stdout, done.stderr, time.perf_counter() - start)
+        return run_subprocess([sys.executable, "-m", "pickplan.cli", *argv], None, timeout, memory_limit_mb, env)
     from pickplan.cli import main
 
     out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), _printed_warnings(err):
         try:
             code = main(argv)
         except SystemExit as exc:  # argparse
@@ -440,6 +427,47 @@ def run_cli(
             traceback.print_exc(file=err)
             code = 1
     return CliResult(code, out.getvalue(), err.getvalue(), time.perf_counter() - start)
+
+
+@contextlib.contextmanager
+def _printed_warnings(err: io.StringIO):
+    """Warnings on stderr under the interpreter's default filters, as the installed command prints
+    them (pytest would record them instead, hiding lines the command's user sees)."""
+    with warnings.catch_warnings():
+        warnings.resetwarnings()
+        warnings.simplefilter("default")
+        for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning):
+            warnings.simplefilter("ignore", category)
+        warnings.showwarning = lambda message, category, filename, lineno, file=None, line=None: err.write(
+            warnings.formatwarning(message, category, filename, lineno, line)
+        )
+        yield
+
+
+def run_subprocess(
+    argv: list[str], stdin: str | None, timeout: float, memory_limit_mb: int | None = None, env: dict | None = None
+) -> CliResult:
+    start = time.perf_counter()
+
+    def limit_memory() -> None:
+        if memory_limit_mb:
+            limit = memory_limit_mb << 20
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+    try:
+        done = subprocess.run(
+            argv,
+            input=stdin,
+            capture_output=True,
+            text=True,
+            errors="replace",
+            timeout=timeout,
+            env=env,
+            preexec_fn=limit_memory,
+        )
+    except subprocess.TimeoutExpired as exc:
+        return CliResult(None, _text(exc.stdout), _text(exc.stderr), time.perf_counter() - start)
+    return CliResult(done.returncode, done.stdout, done.stderr, time.perf_counter() - start)
 
 
 def _text(data) -> str:
@@ -600,12 +628,15 @@ DOCUMENT_MUTATIONS = (
 NUMBER_MUTATIONS = ("bool for number", "string for number", "huge number", "negative number", "non-finite number")
 
 
-def mutate_document(draw: Draw, text: str, fmt: str, kinds: Sequence[str] = DOCUMENT_MUTATIONS) -> Mutated:
-    """A mutation of a valid YAML or JSON file (a scene or a cell), of one of `kinds`: on the parsed
-    document, written back in the same format, or on the text (truncation, bytes, duplicate keys,
-    deep nesting)."""
+def mutate_document(
+    draw: Draw, text: str, fmt: str, kinds: Sequence[str] = DOCUMENT_MUTATIONS, free: Sequence[Path_] = ()
+) -> Mutated:
+    """A mutation of a valid YAML or JSON file (a scene, a cell, a plan), of one of `kinds`: on the
+    parsed document, written back in the same format, or on the text (truncation, bytes, duplicate
+    keys, deep nesting). Nothing under a path in `free` (a mapping that takes any keys and values,
+    so that no change there is an error) is changed."""
     doc = json.loads(text) if fmt == "json" else yaml.safe_load(text)
-    paths = _paths(doc)
+    paths = [p for p in _paths(doc) if not any(p[: len(f)] == tuple(f) for f in free)]
     numbers = [p for p in paths if _number(_get(doc, p))]
     kind = draw.choice(kinds)
     if kind in NUMBER_MUTATIONS and not numbers:
@@ -780,9 +811,20 @@ PLAN_TAMPERINGS = (
     "holding",
     "phase",
     "schema",
+    "mode",
+    "lower bound",
+    "step duration",
+    "arm order",
+    "joint limits",
+    "robot",
+    "controller",
+    "piece",
     "truncate",
     "random bytes",
 )
+
+
+PLAN_FREE = (("planner", "stats"),)  # plan.json's mapping of any statistics a planner reports
 
 
 def tamper_plan(draw: Draw, plan: dict, kinds: Sequence[str] = PLAN_TAMPERINGS) -> Mutated:
@@ -838,6 +880,34 @@ def tamper_plan(draw: Draw, plan: dict, kinds: Sequence[str] = PLAN_TAMPERINGS) 
     elif kind == "schema":
         plan["schema"] = draw.choice(("pickplan.plan/2", "", "pickplan.scene/1"))
         what = f"schema {plan['schema']!r}"
+    elif kind == "mode":
+        plan["mode"] = plan["mode"] % 4 + draw.integer(1, 3)
+        what = f"mode {plan['mode']}"
+    elif kind == "lower bound":
+        plan["lower_bound"] = plan["makespan"] + draw.integer(1, 10)
+        what = f"lower bound {plan['lower_bound']}, makespan {plan['makespan']}"
+    elif kind == "step duration":
+        plan["step_duration_s"] *= draw.choice((2, 0.5))
+        what = f"step_duration_s {plan['step_duration_s']}"
+    elif kind == "arm order":
+        plan["arms"].reverse()
+        what = "the header's arms in the other order"
+    elif kind in ("joint limits", "robot", "controller"):
+        # the header's robot, controller and limits are the database's: export times and writes by them
+        header = plan["arms"][draw.integer(0, len(plan["arms"]) - 1)]
+        if kind == "joint limits":
+            which, n = draw.choice(("lower", "upper", "velocity")), draw.integer(0, len(header["joint_names"]) - 1)
+            header["limits"][which][n] *= draw.choice((10.0, 0.5))
+            what = f"arm {header['name']}: limits.{which}[{n}] -> {header['limits'][which][n]}"
+        elif kind == "robot":
+            header["robot"] += "_x"
+            what = f"arm {header['name']}: robot {header['robot']!r}"
+        else:
+            header["controller"] = draw.choice([c for c in ("abb", "ur", "none") if c != header["controller"]])
+            what = f"arm {header['name']}: controller {header['controller']!r}"
+    elif kind == "piece":
+        f["piece"] = draw.choice(("zz", plan["pieces"][0]["name"] if f["piece"] is None else None))
+        what = f"frame {t} {arm} piece -> {f['piece']!r}"
     else:
         text = json.dumps(plan, indent=1).encode()
         if kind == "truncate":
@@ -934,8 +1004,73 @@ def published_rows() -> tuple[int, int]:
 
 # --- files that are no regular files ----------------------------------------------------------
 
+NON_REGULAR_KINDS = ("device", "fifo")  # /dev/zero (endless), a named pipe nobody writes to (blocks for ever)
+NON_REGULAR_ROLES = ("scene", "joints csv", "collision csv", "database file", "cell", "urdf", "srdf", "plan")
+
 
 def fifo(path: Path) -> Path:
-    """A named pipe nobody writes to: reading it blocks for ever."""
     os.mkfifo(path)
     return path
+
+
+def non_regular_case(role: str, kind: str, folder: Path) -> tuple[Path, list[str], Path]:
+    """A command whose input file in `role` is no regular file: (that file, argv, output folder)."""
+    special = Path("/dev/zero") if kind == "device" else fifo(folder / "pipe")
+    fields = synthetic_scene_fields(folder / "db")
+    if role in ("joints csv", "collision csv"):
+        fields["database"][role.split()[0]] = str(special)
+    if role == "database file":
+        fields["database"] = {"kind": "file", "path": str(special)}
+    scene = folder / "scene.json"
+    scene.write_text(json.dumps(fields))
+    cell = yaml.safe_load(small_cell_text("yumi"))
+    if role in ("urdf", "srdf"):
+        cell["robots"][0][role] = str(special)
+    (folder / "cell.yaml").write_text(yaml.safe_dump(cell))
+    out = folder / "out"
+    if role == "scene":
+        argv = ["solve", str(special), "-o", str(out)]
+    elif role in ("cell", "urdf", "srdf"):
+        argv = ["db", "build", str(special if role == "cell" else folder / "cell.yaml"), "-o", str(out / "db.npz")]
+    elif role == "plan":
+        argv = ["validate", str(special), "--scene", str(scene)]
+    else:
+        argv = ["solve", str(scene), "-o", str(out)]
+    return special, argv, out
+
+
+def run_in_one_process(argvs: list[list[str]], timeout_s: float, memory_limit_mb: int) -> list[CliResult]:
+    """Several command lines, each run in process (run_cli) within `timeout_s` seconds, all in one
+    subprocess of at most `memory_limit_mb` of address space: one interpreter start for them all,
+    and a command that hangs or fills memory takes neither the caller nor the machine with it."""
+    script = f"import sys; sys.path.insert(0, {str(TESTS)!r}); import fuzz_inputs; fuzz_inputs._run_stdin({timeout_s})"
+    done = run_subprocess(
+        [sys.executable, "-c", script], json.dumps(argvs), timeout_s * len(argvs) + 60, memory_limit_mb
+    )
+    return [CliResult(**r) for r in json.loads(done.stdout)]
+
+
+def _run_stdin(timeout_s: float) -> None:
+    """run_in_one_process's other end: argvs as JSON on stdin, CliResults as JSON on stdout."""
+    import signal
+
+    def alarm(signum, frame):
+        raise _TimeUp
+
+    signal.signal(signal.SIGALRM, alarm)
+    results = []
+    for argv in json.loads(sys.stdin.read()):
+        signal.alarm(int(math.ceil(timeout_s)))
+        try:
+            result = run_cli(argv)
+        except _TimeUp:
+            result = CliResult(None, "", "", timeout_s)
+        signal.alarm(0)
+        if "_TimeUp" in result.stderr:  # (the alarm inside main(): run_cli reported it as a crash)
+            result = CliResult(None, result.stdout, "", result.seconds)
+        results.append(result.__dict__)
+    print(json.dumps(results))
+
+
+class _TimeUp(BaseException):
+    """The alarm of _run_stdin (BaseException: no `except Exception` in pickplan swallows it)."""

@@ -24,6 +24,9 @@ from fuzz_inputs import (
     CSV_FIELDS,
     CSV_MUTATIONS,
     DOCUMENT_MUTATIONS,
+    NON_REGULAR_KINDS,
+    NON_REGULAR_ROLES,
+    PLAN_FREE,
     PLAN_TAMPERINGS,
     PLANNER_CHOICES,
     PUBLISHED_DB,
@@ -31,14 +34,15 @@ from fuzz_inputs import (
     TIME_LIMITS_S,
     UNKNOWN,
     apply_csv,
-    fifo,
     judge_cli,
     mutate_csv,
     mutate_document,
+    non_regular_case,
     published_rows,
     random_scene,
     reference_optimum,
     run_cli,
+    run_in_one_process,
     seed_csv_scene,
     small_cell_text,
     solve_and_judge,
@@ -182,6 +186,23 @@ def test_mutated_cell_files(cache_home, kind, data):
     assert failure is None, f"{mutated.what}: {failure}"
 
 
+GRID_NUMBERS = [("x_mm", "start"), ("y_mm", "start"), ("x_mm", "step"), ("layers_mm", 0), ("table_z_mm",)]
+
+
+@pytest.mark.parametrize("where", GRID_NUMBERS, ids=[".".join(map(str, w)) for w in GRID_NUMBERS])
+def test_cell_grid_beyond_any_reach(cache_home, tmp_path, where):
+    """A grid value of 1e300 mm (the yumi cell, cut as above): refused in one line, or built."""
+    cell = yaml.safe_load(small_cell_text("yumi"))
+    parent = cell["grid"]
+    for key in where[:-1]:
+        parent = parent[key]
+    parent[where[-1]] = -1e300 if where == ("table_z_mm",) else 1e300
+    (tmp_path / "cell.yaml").write_text(yaml.safe_dump(cell))
+    out = tmp_path / "out"
+    result = run_cli(["db", "build", str(tmp_path / "cell.yaml"), "-o", str(out / "db.npz")])
+    assert judge_cli(result, out, must_reject=False) is None, result.stderr
+
+
 @pytest.fixture(scope="module")
 def published_row_counts() -> tuple[int, int]:
     return published_rows()
@@ -233,32 +254,40 @@ def test_tampered_plans(solved, kind, data):
     assert failure is None, f"{mutated.what}: {failure}"
 
 
+@kinds(DOCUMENT_MUTATIONS)
+@fuzz(3)
+@given(data=st.data())
+def test_mutated_plan_files(solved, kind, data):
+    """plan.json mutated as the scene files are (planner.stats aside: it takes anything)."""
+    scene, plan = solved
+    mutated = mutate_document(HypothesisDraw(data), json.dumps(plan, indent=1), "json", [kind], PLAN_FREE)
+    note(repr(mutated))
+    with scratch() as folder:
+        path = folder / "plan.json"
+        path.write_bytes(mutated.data)
+        result = run_cli(["validate", str(path), "--scene", str(scene)])
+        failure = judge_cli(result, None, mutated.must_reject)
+    event(f"{mutated.kind}: exit {result.code}")
+    assert failure is None, f"{mutated.what}: {failure}"
+
+
 # --- files that are no regular files, and output names taken by symbolic links ----------------
 
 MEMORY_CAP_MB = 3000  # a reader that takes /dev/zero for a file fails with MemoryError, not the machine
+CASES = [(role, kind) for role in NON_REGULAR_ROLES for kind in NON_REGULAR_KINDS]
 
 
-def non_regular(kind: str, folder: Path) -> Path:
-    return Path("/dev/zero") if kind == "device" else fifo(folder / "pipe")
+@pytest.fixture(scope="module")
+def non_regular_results(tmp_path_factory) -> dict:
+    """Every case's command, all run in one subprocess (with a time and memory cap per command)."""
+    cases = {case: non_regular_case(*case, tmp_path_factory.mktemp("-".join(case).replace(" ", "-"))) for case in CASES}
+    results = run_in_one_process([argv for _, argv, _ in cases.values()], timeout_s=10, memory_limit_mb=MEMORY_CAP_MB)
+    return {case: (special, out, result) for (case, (special, _, out)), result in zip(cases.items(), results)}
 
 
-@pytest.mark.parametrize("kind", ["device", "fifo"])
-@pytest.mark.parametrize("role", ["scene", "joints csv", "cell", "plan"])
-def test_non_regular_input_files(tmp_path, role, kind):
-    special = non_regular(kind, tmp_path)
-    fields = synthetic_scene_fields(tmp_path / "db")
-    if role == "joints csv":
-        fields["database"]["joints"] = str(special)
-    scene = tmp_path / "scene.json"
-    scene.write_text(json.dumps(fields))
-    out = tmp_path / "out"
-    argv = {
-        "scene": ["solve", str(special), "-o", str(out)],
-        "joints csv": ["solve", str(scene), "-o", str(out)],
-        "cell": ["db", "build", str(special), "-o", str(out / "db.npz")],
-        "plan": ["validate", str(special), "--scene", str(scene)],
-    }[role]
-    result = run_cli(argv, in_process=False, timeout=30, memory_limit_mb=MEMORY_CAP_MB)
+@pytest.mark.parametrize("role, kind", CASES, ids=[f"{r.replace(' ', '-')}-{k}" for r, k in CASES])
+def test_non_regular_input_files(non_regular_results, role, kind):
+    special, out, result = non_regular_results[(role, kind)]
     assert judge_cli(result, out, must_reject=True) is None, (result.code, result.stderr[-2000:])
     assert str(special) in result.stderr
 
