@@ -98,11 +98,30 @@ def test_an_unknown_engine_lists_strategies_and_configurations(tmp_path, capsys)
 
 def test_the_time_limit_counts_from_the_start_of_the_process():
     """--time-limit is the whole command's wall time: planning gets the limit less the time
-    since the process started (its interpreter's start and imports included) and less what the
-    command's end takes."""
-    from pickplan.cli import END_S, _planning_time, _since_start
+    since the program started (its interpreter's start and imports included; a call of main()
+    from Python: since the call) and less what the command's end takes."""
+    import time
 
-    assert _since_start() > 0
-    assert _planning_time(None) is None
-    assert 0 < _planning_time(1000) <= 1000 - END_S - _since_start() + 0.01
-    assert _planning_time(1e-6) == 1e-3  # (past the limit: at once, with the least a planner takes)
+    from pickplan.cli import END_S, _planning_time, _process_start
+
+    started = _process_start()
+    assert started < time.perf_counter()
+    assert _planning_time(None, started) is None
+    now = time.perf_counter()
+    assert 0 < _planning_time(1000, started) <= 1000 - END_S - (now - started)
+    assert _planning_time(1000, time.perf_counter()) == pytest.approx(1000 - END_S, abs=0.05)
+    assert _planning_time(1e-6, started) == 1e-3  # (past the limit: at once, with the least a planner takes)
+
+
+def test_a_call_of_main_counts_the_time_limit_from_the_call(tmp_path):
+    """Called from Python (a test, an embedding program), main() counts from the call, not
+    from its process's start long before."""
+    import time
+
+    from pickplan.cli import _process_start
+
+    scene = open_scene(tmp_path, [((0, 0), (1, 3))], mode=1)
+    time.sleep(max(0.0, 2 - (time.perf_counter() - _process_start())))
+    limit = 0.9 * (time.perf_counter() - _process_start())  # (past it, counted from the process's start)
+    args = ["solve", str(scene), "-o", str(tmp_path / "out"), "--planner", "optimal", "--time-limit", f"{limit:.3f}"]
+    assert main(args) == 0

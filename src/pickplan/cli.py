@@ -211,7 +211,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line (argv None: sys.argv, the program itself; a list: a call from Python).
+    --time-limit counts from the program's start, or from the call."""
+    started = _process_start() if argv is None else time.perf_counter()
     args = _parser().parse_args(argv)
+    args.started = started
     plan_file = Path(args.out) / "plan.json" if args.command == "solve" else None
     before = _stamp(plan_file)
     previous = _stop_on_signals()
@@ -301,7 +305,7 @@ def _solve(args) -> int:
     solution = solve(
         prepared,
         planner=args.planner,
-        time_limit=_planning_time(args.time_limit),
+        time_limit=_planning_time(args.time_limit, args.started),
         memory_limit_mb=args.memory_limit,
         engine=args.engine,
         via=args.via,
@@ -360,22 +364,23 @@ def _solve(args) -> int:
 END_S = 0.1
 
 
-def _planning_time(time_limit: float | None) -> float | None:
-    """What --time-limit leaves for planning now: the limit less the time since the process
-    started (interpreter start, imports, loading and rendering) and END_S."""
+def _planning_time(time_limit: float | None, started: float) -> float | None:
+    """What --time-limit leaves for planning now: the limit less the time since `started`
+    (time.perf_counter()) and END_S."""
     if time_limit is None:
         return None
-    return max(time_limit - _since_start() - END_S, 1e-3)
+    return max(time_limit - (time.perf_counter() - started) - END_S, 1e-3)
 
 
-def _since_start() -> float:
-    """Seconds since this process started (Linux: its start time in /proc, so the interpreter's
-    own start counts; elsewhere since this module was imported)."""
+def _process_start() -> float:
+    """When this process started, in time.perf_counter()'s terms (Linux: its start time in
+    /proc, so the interpreter's own start and the imports count; elsewhere this module's import)."""
     try:
         start_ticks = int(Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()[19])
-        return time.clock_gettime(time.CLOCK_BOOTTIME) - start_ticks / os.sysconf("SC_CLK_TCK")
+        since = time.clock_gettime(time.CLOCK_BOOTTIME) - start_ticks / os.sysconf("SC_CLK_TCK")
     except (OSError, ValueError, IndexError, AttributeError):
-        return time.perf_counter() - _IMPORTED
+        return _IMPORTED
+    return time.perf_counter() - since
 
 
 def _ran(args, plan) -> str:
