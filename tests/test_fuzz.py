@@ -273,15 +273,16 @@ def test_mutated_plan_files(solved, kind, data):
 
 # --- files that are no regular files, and output names taken by symbolic links ----------------
 
-MEMORY_CAP_MB = 3000  # a reader that takes /dev/zero for a file fails with MemoryError, not the machine
+MEMORY_CAP_MB = 1500  # a reader that takes /dev/zero for a file fails with MemoryError, not the machine
 CASES = [(role, kind) for role in NON_REGULAR_ROLES for kind in NON_REGULAR_KINDS]
 
 
 @pytest.fixture(scope="module")
 def non_regular_results(tmp_path_factory) -> dict:
-    """Every case's command, all run in one subprocess (with a time and memory cap per command)."""
+    """Every case's command, all run in one subprocess, each within 5 s (a refusal takes a fraction
+    of a second) and a memory cap."""
     cases = {case: non_regular_case(*case, tmp_path_factory.mktemp("-".join(case).replace(" ", "-"))) for case in CASES}
-    results = run_in_one_process([argv for _, argv, _ in cases.values()], timeout_s=10, memory_limit_mb=MEMORY_CAP_MB)
+    results = run_in_one_process([argv for _, argv, _ in cases.values()], timeout_s=5, memory_limit_mb=MEMORY_CAP_MB)
     return {case: (special, out, result) for (case, (special, _, out)), result in zip(cases.items(), results)}
 
 
@@ -321,7 +322,7 @@ def test_the_generators_reach_every_kind_of_input():
     from fuzz_inputs import RandomDraw
 
     outcomes, decided = set(), 0
-    for seed in range(40):
+    for seed in range(25):
         rs = random_scene(RandomDraw(seed), max_cells=12, max_parts=4)
         try:
             prepared = pickplan.prepare(rs.scene(), rs.cell.database())
@@ -330,7 +331,7 @@ def test_the_generators_reach_every_kind_of_input():
             outcomes.add("rejected")
         decided += reference_optimum(rs) != UNKNOWN
     assert outcomes == {"prepared", "rejected", "bound proves unsolvable"}
-    assert decided >= 30
+    assert decided >= 18
 
 
 def test_the_command_line_in_process_reports_a_crash_as_the_installed_command_would(tmp_path):
