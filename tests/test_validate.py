@@ -100,6 +100,18 @@ def bound_above_makespan(data):
     data["lower_bound"] = data["makespan"] + 1
 
 
+def wider_joint_limits(data):
+    data["arms"][0]["limits"]["velocity"][0] *= 10
+
+
+def another_controller(data):
+    data["arms"][1]["controller"] = "none"
+
+
+def moved_piece(data):
+    data["pieces"][0]["place_mm"][0] += 100
+
+
 @pytest.mark.parametrize(
     "edit,step,arm,rule",
     [
@@ -110,6 +122,9 @@ def bound_above_makespan(data):
         (idle_step, None, None, "idle-step"),
         (wrong_frame_count, 0, None, "frames"),
         (bound_above_makespan, 0, None, "lower-bound"),
+        (wider_joint_limits, 0, "right", "header"),
+        (another_controller, 0, "left", "header"),
+        (moved_piece, 0, None, "pieces"),
     ],
 )
 def test_violations_are_named(solved, edit, step, arm, rule):

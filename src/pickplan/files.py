@@ -73,8 +73,8 @@ def _too_large(path: Path, what: str, limit: int) -> InputError:
     return InputError(f"{path}: larger than a {what} can be (at most {limit:,} bytes)")
 
 
-def read_text(path: Path, what: str, limit: int) -> str:
-    """The text of an input file (open_input), UTF-8."""
+def read_bytes(path: Path, what: str, limit: int) -> bytes:
+    """The bytes of an input file (open_input)."""
     with open_input(path, what, limit) as f:
         try:
             data = f.read(limit + 1)  # a file that grows meanwhile still stops at the cap
@@ -82,6 +82,12 @@ def read_text(path: Path, what: str, limit: int) -> str:
             raise InputError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
     if len(data) > limit:
         raise _too_large(path, what, limit)
+    return data
+
+
+def read_text(path: Path, what: str, limit: int) -> str:
+    """The text of an input file (open_input), UTF-8."""
+    data = read_bytes(path, what, limit)
     try:
         return data.decode()
     except UnicodeDecodeError:

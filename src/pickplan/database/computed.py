@@ -13,6 +13,7 @@ from pickplan.database.model import Database
 from pickplan.database.npz import load_npz, npz_meta, save_npz
 from pickplan.database.seed_csv import load_published, load_seed_csv
 from pickplan.errors import InputError
+from pickplan.files import MAX_SCENE_BYTES, read_bytes
 from pickplan.scene.cell import SHIPPED_CELLS, LoadedCell, canonical_json, load_cell
 
 BUILDER_VERSION = "2"  # part of every inputs hash: bump when the builder's results change
@@ -32,10 +33,7 @@ def inputs_hash(loaded: LoadedCell) -> str:
     for robot in loaded.cell.robots:
         for reference in (robot.urdf, robot.srdf):
             if reference:
-                try:
-                    digest.update(loaded.resolve(reference).read_bytes())
-                except OSError as exc:
-                    raise InputError(f"{loaded.resolve(reference)}: cannot read ({exc.strerror})") from None
+                digest.update(read_bytes(loaded.resolve(reference), "robot model file", MAX_SCENE_BYTES))
     return digest.hexdigest()
 
 

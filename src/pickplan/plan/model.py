@@ -161,7 +161,7 @@ def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: Plann
         optimal=optimal,
         lower_bound=lower_bound,
         planner=planner,
-        arms=[_plan_arm(db.arms[a.name]) for a in task.arms],
+        arms=[plan_arm(db.arms[a.name]) for a in task.arms],
         parts=[
             PlanPart(
                 name=p.name,
@@ -177,7 +177,8 @@ def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: Plann
     )
 
 
-def _plan_arm(arm) -> PlanArm:
+def plan_arm(arm) -> PlanArm:
+    """The plan's header for a database arm: its joints, robot, controller and limits."""
     limits = JointLimits(lower=arm.lower.tolist(), upper=arm.upper.tolist(), velocity=arm.velocity.tolist())
     return PlanArm(
         name=arm.name, joint_names=list(arm.joint_names), robot=arm.robot, controller=arm.controller, limits=limits

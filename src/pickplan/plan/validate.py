@@ -15,7 +15,7 @@ import numpy as np
 from pickplan.database.model import Database
 from pickplan.errors import ValidationError
 from pickplan.files import MAX_PLAN_BYTES, load_model
-from pickplan.plan.model import Plan
+from pickplan.plan.model import Plan, plan_arm
 from pickplan.scene.scene import Scene
 
 Q_TOLERANCE = 1e-6  # radians
@@ -61,6 +61,10 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
     for a in plan.arms if joints else []:
         if tuple(a.joint_names) != db.arms[a.name].joint_names:
             fail(0, a.name, "joints", "joint_names differ from the database")
+        expected = plan_arm(db.arms[a.name])  # the export programs and times the motion by these
+        for field in ("robot", "controller", "limits"):
+            if getattr(a, field) != getattr(expected, field):
+                fail(0, a.name, "header", f"{field} differs from the database's")
     if plan.lower_bound is not None and plan.lower_bound > plan.makespan:
         fail(0, None, "lower-bound", f"lower_bound {plan.lower_bound} exceeds the makespan {plan.makespan}")
     if len(plan.frames) != plan.makespan + 1:
@@ -80,6 +84,9 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
             fail(0, None, "pieces", f"{spec.name} is off the grid")
         if tuple(part.pick_cell) != (*pick, 0) or tuple(part.place_cell) != (*place, 0):
             fail(0, None, "pieces", f"{spec.name}: cells differ from the scene's positions")
+        at = [(*grid.cell_mm(cell)[:2], grid.table_z_mm) for cell in (part.pick_cell, part.place_cell)]
+        if not np.allclose([part.pick_mm, part.place_mm], at):
+            fail(0, None, "pieces", f"{spec.name}: pick_mm or place_mm differ from its cells' table points")
         source[spec.name], target[spec.name] = (*pick, 0), (*place, 0)
     for cells, what in ((source, "pick"), (target, "place")):
         if len(set(cells.values())) != len(cells):

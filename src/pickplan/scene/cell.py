@@ -28,13 +28,16 @@ from pickplan.files import MAX_SCENE_BYTES, FromList, Name, Strict, load_model
 
 SHIPPED_CELLS = ("yumi", "ur5e_pair", "yumi_fine")
 Vec3 = Annotated[tuple[float, float, float], FromList]
+# A waypoint coordinate, mm: within 100 m of the cell's origin, which no robot arm's reach is near
+# (and which keeps the reach test's distances finite).
+Millimetres = Annotated[float, Field(ge=-100_000, le=100_000)]
 
 
 class Axis(Strict):
     """Evenly spaced waypoint coordinates: start, start + step, ... (count values), mm."""
 
-    start: float
-    step: float = Field(gt=0)
+    start: Millimetres
+    step: float = Field(gt=0, le=100_000)
     count: int = Field(ge=1, le=200)
 
     def values(self) -> list[float]:
@@ -44,8 +47,10 @@ class Axis(Strict):
 class GridSpec(Strict):
     x_mm: Axis = Axis(start=200, step=100, count=5)
     y_mm: Axis = Axis(start=-450, step=100, count=10)
-    layers_mm: list[float] = Field([180, 310, 440], min_length=1, description="travel layer heights, bottom first")
-    table_z_mm: float = Field(110, description="tool point height when the gripper opens/closes over a part")
+    layers_mm: list[Millimetres] = Field(
+        [180, 310, 440], min_length=1, description="travel layer heights, bottom first"
+    )
+    table_z_mm: Millimetres = Field(110, description="tool point height when the gripper opens/closes over a part")
 
     @model_validator(mode="after")
     def _ascending(self) -> GridSpec:
