@@ -233,7 +233,7 @@ def test_output_folder_is_a_file(tmp_path, capsys):
     target = tmp_path / "taken"
     target.write_text("keep me")
     code, err = run_solve(capsys, scene, target)
-    assert code == 2 and "cannot write output" in err
+    assert code == 2 and "not a folder" in err  # (said before planning)
     assert target.read_text() == "keep me"
 
 
@@ -400,3 +400,10 @@ def test_a_plan_file_is_read_strictly(tmp_path, capsys, pattern, replacement, fr
     assert main(["validate", str(plan), "--scene", str(scene)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and fragment in err, err
+
+
+@pytest.mark.parametrize("value", ["inf", "nan"])
+def test_a_time_limit_must_be_finite(value, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["solve", "scene.yaml", "-o", "out", "--time-limit", value])
+    assert info.value.code == 2 and "must be greater than 0 and finite" in capsys.readouterr().err

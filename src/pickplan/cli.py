@@ -67,8 +67,8 @@ class _Parser(argparse.ArgumentParser):
 def _positive(kind):
     def parse(text: str):
         value = kind(text)
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"must be greater than 0, got {text}")
+        if not 0 < value < float("inf"):
+            raise argparse.ArgumentTypeError(f"must be greater than 0 and finite, got {text}")
         return value
 
     return parse
@@ -223,6 +223,9 @@ def main(argv: list[str] | None = None) -> int:
         return COMMANDS[args.command](args)
     except PickplanError as exc:
         return _error(args, str(exc), exc.exit_code)
+    except BrokenPipeError:  # the reader went away (pickplan schema | head): nothing more to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
     except (Stopped, KeyboardInterrupt) as exc:
         number = exc.number if isinstance(exc, Stopped) else signal.SIGINT
         kept = "nothing written"
@@ -284,8 +287,11 @@ def _stamp(path: Path | None) -> tuple[int, int] | None:
 
 def _solve(args) -> int:
     from pickplan.api import prepare, solve
+    from pickplan.errors import InputError
     from pickplan.files import write_files
 
+    if os.path.lexists(args.out) and not os.path.isdir(args.out):  # (before planning, not after it)
+        raise InputError(f"{args.out}: not a folder; cannot write the plan there")
     prepared = prepare(args.scene, encoding=args.encoding)
     pddl_files = {"domain.pddl": prepared.pddl.domain, "problem.pddl": prepared.pddl.problem}
     if not args.json:  # before planning: anytime prints its plans as they come

@@ -9,6 +9,7 @@ import re
 import reprlib
 import secrets
 import stat
+import sys
 from collections.abc import Hashable
 from pathlib import Path
 from typing import Annotated, BinaryIO, TypeVar
@@ -179,6 +180,8 @@ def parse_mapping(path: Path, text: str) -> dict:
         where = f"{path}:{mark.line + 1}" if mark else str(path)
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise InputError(f"{where}: malformed YAML: {problem}") from None
+    except ValueError:  # an integer of more digits than Python converts
+        raise InputError(f"{path}: a number of more than {sys.get_int_max_str_digits()} digits") from None
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a mapping of fields, got {type(data).__name__}")
     return data

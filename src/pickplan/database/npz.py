@@ -53,10 +53,11 @@ def npz_meta(path: Path) -> dict:
     try:
         with _open(path) as f:
             meta = json.loads(str(f["meta"]))
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+    except (OSError, ValueError, KeyError, EOFError, MemoryError, zipfile.BadZipFile) as exc:
         raise InputError(f"{path}: not a pickplan database file ({type(exc).__name__})") from None
-    if meta.get("schema") != DB_SCHEMA:
-        raise InputError(f"{path}: schema {meta.get('schema')!r}, expected {DB_SCHEMA}")
+    schema = meta.get("schema") if isinstance(meta, dict) else None
+    if schema != DB_SCHEMA:
+        raise InputError(f"{path}: schema {schema!r}, expected {DB_SCHEMA}")
     return meta
 
 
@@ -76,9 +77,23 @@ def load_npz(path: Path) -> Database:
                     **arrays,
                 )
             distances = {tuple(pair): f[f"distance{n}"].astype(float) for n, pair in enumerate(meta["pairs"])}
-    except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        source = meta["source"]
+    # (a file is only as good as its weakest field: every way its contents can be wrong is one error)
+    except (
+        KeyError,
+        ValueError,
+        TypeError,
+        AttributeError,
+        IndexError,
+        OSError,
+        EOFError,
+        MemoryError,
+        zipfile.BadZipFile,
+    ) as exc:
         raise InputError(f"{path}: damaged database file ({type(exc).__name__}: {exc})") from None
-    return Database(grid=grid, arms=arms, distances=distances, source=meta["source"])
+    if not all(np.isfinite(axis).all() for axis in (grid.xs_mm, grid.ys_mm, grid.zs_mm)):
+        raise InputError(f"{path}: damaged database file (a grid coordinate is not a finite number)")
+    return Database(grid=grid, arms=arms, distances=distances, source=source)
 
 
 @contextmanager

@@ -32,6 +32,8 @@ def arm_limits(loaded: LoadedCell) -> dict[str, ArmLimits]:
             root = ET.parse(path).getroot()
         except (OSError, ET.ParseError) as exc:
             raise InputError(f"{path}: cannot read the URDF ({exc})") from None
+        except RecursionError:
+            raise InputError(f"{path}: nested too deeply") from None
         joints = {j.find("child").get("link"): j for j in root.iter("joint")}  # by child link
         for spec in robot.arms:
             chain, link = [], spec.tool_frame.removeprefix(robot.prefix)

@@ -110,11 +110,10 @@ def fast_two_arms(prepared: Prepared, request: Request) -> Solution:
 
 
 def anytime_two_arms(prepared: Prepared, request: Request) -> Solution:
-    """anytime on two arms beyond the allocation proof's reach: fast's plan (at most half the
-    time), then LAMA's ever better plans while SymK proves the optimum."""
+    """anytime on two arms beyond the allocation proof's reach: fast's plan (in the time fast would
+    have), then LAMA's ever better plans while SymK proves the optimum."""
     started = time.perf_counter()
-    half = None if request.deadline is None else request.left() / 2
-    solution = _fast_plan(prepared, half, request.memory_limit_mb, request.on_plan)
+    solution = _fast_plan(prepared, request.left(), request.memory_limit_mb, request.on_plan)
     if solution.plan is not None and solution.plan.optimal:
         return solution  # (as short as the lower bound: no proof needed)
     head = solution if solution.plan is not None else None
@@ -308,7 +307,7 @@ def _allocation_proof(
     any_head: bool = True,
     fast_downward: bool = False,
 ) -> Solution:
-    """A plan to beat (at most half the time), then the allocation searches
+    """A plan to beat (fast's in the time fast would have; optimal's in at most half), then the allocation searches
     (pickplan.planners.allocation; fast_downward: Fast Downward's A* per allocation) prove it
     optimal or find the optimum. The plan to beat is fast's (any_head), or prioritized
     planning's only if it is as short as the lower bound; `head`: fast's plan, if at hand,
@@ -326,12 +325,12 @@ def _allocation_proof(
     # is searched): optimal asks prioritized planning for that alone (its searches around a
     # tour stop at the bound). anytime's first plans are fast's, as each comes.
     own = head is None  # the plan to beat is made here (else it is fast's own call)
-    half = None if request.deadline is None else request.left() / 2
-    if own and any_head:  # (its plans go to on_plan as they come)
-        head = _fast_plan(prepared, half, request.memory_limit_mb, on_plan)
+    if own and any_head:  # (its plans go to on_plan as they come; all the time fast would have)
+        head = _fast_plan(prepared, request.left(), request.memory_limit_mb, on_plan)
         if head.plan is None:  # fast's last resort as well: anytime holds every plan fast gives
-            head = portfolio(prepared, request.within(time_left(half, started)), [CONFIGS["fd:lama-first"]])
+            head = portfolio(prepared, request, [CONFIGS["fd:lama-first"]])
     elif own:
+        half = None if request.deadline is None else request.left() / 2
         head = _prioritized_or_none(prepared, half, OPTIMAL_HEAD_ALLOCATIONS, prepared.lower_bound + 1, on_plan)
     elif head.plan is not None and on_plan is not None:
         on_plan(head.plan)
