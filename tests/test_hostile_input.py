@@ -154,3 +154,41 @@ DEEP = {"lists": "[" * 200_000 + "]" * 200_000, "mappings": '{"a":' * 200_000 + 
 def test_nesting_deeper_than_the_parsers_go(tmp_path, capsys, kind, suffix, nesting):
     hostile(tmp_path, kind, suffix).write_text(DEEP[nesting])
     assert_refused(capsys, tmp_path, kind, "nested too deeply", suffix)
+
+
+def _tampered_database(path, edit) -> None:
+    """The published database as a .npz file, its members changed by edit(members: name -> array)."""
+    import numpy as np
+
+    save_npz(load_published(), path, inputs_hash="0")
+    with np.load(path) as archive:
+        members = {name: archive[name] for name in archive.files}
+    edit(members)
+    np.savez(path, **members)
+
+
+def _meta(change):
+    import numpy as np
+
+    def edit(members):
+        members["meta"] = np.array(json.dumps(change(json.loads(str(members["meta"])))))
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        _meta(lambda meta: {k: v for k, v in meta.items() if k != "source"}),
+        _meta(lambda meta: meta | {"arms": "right"}),
+        _meta(lambda meta: meta | {"pairs": [[1]]}),
+        _meta(lambda meta: []),
+        lambda members: members["xs_mm"].__setitem__(0, float("nan")),
+    ],
+    ids=["no-source", "arms-a-string", "pair-of-one", "meta-a-list", "nan-coordinate"],
+)
+def test_a_damaged_database_file_is_one_line(tmp_path, edit):
+    path = tmp_path / "db.npz"
+    _tampered_database(path, edit)
+    with pytest.raises(InputError, match=r"db\.npz: (damaged|not a pickplan) database file|db\.npz: schema"):
+        load_npz(path)

@@ -91,6 +91,8 @@ def load_npz(path: Path) -> Database:
         zipfile.BadZipFile,
     ) as exc:
         raise InputError(f"{path}: damaged database file ({type(exc).__name__}: {exc})") from None
+    if any(len(pair) != 2 or not set(pair) <= arms.keys() for pair in distances):
+        raise InputError(f"{path}: damaged database file (a distance table names no pair of its arms)")
     if not all(np.isfinite(axis).all() for axis in (grid.xs_mm, grid.ys_mm, grid.zs_mm)):
         raise InputError(f"{path}: damaged database file (a grid coordinate is not a finite number)")
     return Database(grid=grid, arms=arms, distances=distances, source=source)
