@@ -883,3 +883,9 @@ def test_no_time_left_stops_every_planner_at_once(tmp_path, planner):
     prepared = pickplan.prepare(corridor_scene(tmp_path))  # (no plan follows prioritized planning's tours)
     solution = solve_prepared(prepared, planner, request=Request(time_limit=60, deadline=time.perf_counter()))
     assert solution.plan is None and solution.outcome == pickplan.Outcome.TIMEOUT, solution.search.config
+
+
+def test_the_allocation_proof_stopped_by_the_memory_limit_says_out_of_memory(tmp_path):
+    path = corridor_scene(tmp_path)  # (prioritized planning has no plan: the proof must search)
+    solution = pickplan.solve(path, engine="allocation", memory_limit_mb=1)  # (below what the process holds)
+    assert solution.plan is None and solution.outcome == pickplan.Outcome.OUT_OF_MEMORY, solution.search.config

@@ -390,8 +390,13 @@ def _allocation_proof(
     else:
         plan = None
     timed_out = request.left() == 0
-    outcome = solved(plan) or (
-        Outcome.UNSOLVABLE if proof.proven else Outcome.TIMEOUT if timed_out else Outcome.NO_PLAN
-    )
+    if plan is not None:
+        outcome = solved(plan)
+    elif proof.proven:
+        outcome = Outcome.UNSOLVABLE
+    elif proof.out_of_memory:
+        outcome = Outcome.OUT_OF_MEMORY
+    else:
+        outcome = Outcome.TIMEOUT if timed_out else Outcome.NO_PLAN
     search = SearchResult(outcome, None, engine, config, elapsed, stats, proof.log if proof else head.search.log)
     return Solution(outcome, plan, prepared, search, timings)

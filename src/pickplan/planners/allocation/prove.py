@@ -67,6 +67,7 @@ class AllocationProof:
     stats: dict = field(default_factory=dict)
     log: str = ""  # allocation-fd: the last search's Fast Downward log
     out_of_time: bool = False  # stopped at the time limit
+    out_of_memory: bool = False  # stopped at the memory limit
 
 
 def prove(
@@ -92,7 +93,7 @@ def prove(
     stats = {"allocations": len(order), "searched": 0, "unsettled": 0, "passes": 0, "states": 0}
     model = ArmModels(task, allocations)
 
-    steps, out_of_time = None, False
+    steps, out_of_time, out_of_memory = None, False, False
     work: dict[int, int] = {}  # allocation -> the states its last pass searched
     searched_last, step = None, 1  # the states of the pass before; how far the next one goes beyond
     floor = int(bounds[order[0]]) if order else None  # no plan is shorter (None: no allocation lets the arms deliver)
@@ -115,7 +116,7 @@ def prove(
             if on_plan is not None:
                 on_plan(steps)
         if stopped is not None and (found is None or len(found) > floor):  # (else found is the least anyway)
-            out_of_time = isinstance(stopped, TimeoutError)
+            out_of_time, out_of_memory = isinstance(stopped, TimeoutError), isinstance(stopped, MemoryError)
             stats["unsettled"] = int(sum(bounds[d] < best for d in order))
             break
         if found is not None:
@@ -129,7 +130,13 @@ def prove(
         searched_last, floor, shorter = searched, shorter, min(shorter + step, best)
     makespan = None if best == float("inf") else int(best)
     return AllocationProof(
-        steps, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats, out_of_time=out_of_time
+        steps,
+        makespan,
+        stats["unsettled"] == 0,
+        time.perf_counter() - started,
+        stats,
+        out_of_time=out_of_time,
+        out_of_memory=out_of_memory,
     )
 
 
