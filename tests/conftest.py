@@ -24,14 +24,19 @@ def seed_db() -> Path:
     return seed_db_dir()
 
 
+def seed_csv_database(db_dir: Path) -> dict:
+    """A scene's database field for the published CSV layout's two files in db_dir."""
+    return {
+        "kind": "seed-csv",
+        "joints": str(db_dir / "db_joint_cfg.csv"),
+        "collision": str(db_dir / "db_collision.csv"),
+    }
+
+
 def write_scene(path: Path, db_dir: Path, **fields) -> Path:
     scene = {
         "schema": "pickplan.scene/1",
-        "database": {
-            "kind": "seed-csv",
-            "joints": str(db_dir / "db_joint_cfg.csv"),
-            "collision": str(db_dir / "db_collision.csv"),
-        },
+        "database": seed_csv_database(db_dir),
         "min_distance_mm": 50,
         "mode": 2,
         "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [600, -150, 180]}],

@@ -38,7 +38,7 @@ from typing import Protocol, TypeVar
 
 import numpy as np
 import yaml
-from conftest import open_db
+from conftest import open_db, seed_csv_database
 from reference.exhaustive import optimal_makespan
 
 import pickplan
@@ -936,11 +936,7 @@ def synthetic_scene_fields(db_dir: Path) -> dict:
     db.write(db_dir)
     return {
         "schema": "pickplan.scene/1",
-        "database": {
-            "kind": "seed-csv",
-            "joints": str(db_dir / "db_joint_cfg.csv"),
-            "collision": str(db_dir / "db_collision.csv"),
-        },
+        "database": seed_csv_database(db_dir),
         "min_distance_mm": 50,
         "mode": 2,
         "layers": 1,
@@ -970,11 +966,7 @@ def seed_csv_scene(path: Path, db_dir: Path) -> Path:
     """The published 2-part instance in mode 2 on the published CSV database copied to db_dir."""
     fields = {
         "schema": "pickplan.scene/1",
-        "database": {
-            "kind": "seed-csv",
-            "joints": str(db_dir / "db_joint_cfg.csv"),
-            "collision": str(db_dir / "db_collision.csv"),
-        },
+        "database": seed_csv_database(db_dir),
         "mode": 2,
         "arms": YUMI_ARMS,
         "pieces": YUMI_PARTS[:1],

@@ -16,20 +16,12 @@ import uuid
 from pathlib import Path
 
 import pytest
+from test_published import ARMS
+from test_published import PARTS as PUBLISHED_PARTS
 
 # 14 parts in mode 4 on the published database: beyond the allocation proof's reach, so optimal runs
 # SymK and anytime runs LAMA beside SymK (after fast's plan), each for minutes.
-PARTS = [
-    ((300, -250), (400, 450)),
-    ((300, 250), (400, -450)),
-    ((600, -50), (200, 350)),
-    ((600, 50), (200, -350)),
-    ((200, 450), (500, -250)),
-    ((200, -450), (500, 250)),
-    ((600, 350), (300, -150)),
-    ((600, -350), (300, 150)),
-    ((400, -250), (500, 450)),
-    ((400, 250), (300, -350)),
+PARTS = PUBLISHED_PARTS + [
     ((400, -350), (300, -450)),
     ((500, 150), (300, -50)),
     ((400, 150), (500, -150)),
@@ -39,7 +31,7 @@ SCENE = {
     "schema": "pickplan.scene/1",
     "database": {"kind": "published"},
     "mode": 4,
-    "arms": [{"name": "right", "start_mm": [200, -350, 180]}, {"name": "left", "start_mm": [600, -150, 180]}],
+    "arms": ARMS,
     "pieces": [{"name": f"p{n}", "pick_mm": a, "place_mm": b} for n, (a, b) in enumerate(PARTS, 1)],
 }
 MARK = "PICKPLAN_TEST_RUN"
