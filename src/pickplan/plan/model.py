@@ -1,6 +1,7 @@
 """plan.json (schema pickplan.plan/1), and building it from a task and its steps.
 
-Frame t is the state after step t (frame 0 is the start). Per arm and frame:
+Frame t is the state after step t; frame 0 is the start, as the scene gives it: action
+start, or the pick or drop under way and its phases done. Per arm and frame:
 - action: start | move | stay | pick | drop, and phase 1..3 inside a pick/drop
   (1 descend to the table, 2 close/open the gripper, 3 rise); phase 0 otherwise;
 - cell / cell_mm: the travel waypoint (the one above the table during a pick/drop);
@@ -19,7 +20,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from pickplan.files import FromList
-from pickplan.task.task import CellIndex, Task
+from pickplan.task.task import CellIndex, Task, TaskArm
 
 PLAN_SCHEMA = "pickplan.plan/1"
 
@@ -75,10 +76,11 @@ class PlanArm(_Model):
 
 class PlanPart(_Model):
     name: str
-    pick_mm: Vec3
+    pick_mm: Vec3 | None = Field(description="where the part lies at the start (null: in an arm's hand)")
     place_mm: Vec3
-    pick_cell: Waypoint
+    pick_cell: Waypoint | None
     place_cell: Waypoint
+    held_by: str | None = Field(None, description="the arm whose hand it is in at the start")
 
 
 class Plan(_Model):
@@ -134,22 +136,16 @@ def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: Plann
             q=[float(v) for v in q],
         )
 
-    state = {a.name: {"cell": a.start, "gripper": "open", "holding": None} for a in task.arms}
-    frames = [Frame(t=0, arms={a: arm_frame(a, s["cell"], "start", 0, "open", None, None) for a, s in state.items()})]
+    state = {a.name: start_state(a) for a in task.arms}
+    frames = [Frame(t=0, arms={a: arm_frame(a, **s) for a, s in state.items()})]
     for t, step in enumerate(steps, start=1):
         arms = {}
         for arm, (kind, phase, part, cell) in step.items():
             s = state[arm]
-            s["cell"] = cell
-            if kind == "pick" and phase == 2:
-                s["gripper"] = "closed"
-            if kind == "pick" and phase == 3:
-                s["holding"] = part
-            if kind == "drop" and phase == 2:
-                s["gripper"] = "open"
-            if kind == "drop" and phase == 3:
-                s["holding"] = None
-            arms[arm] = arm_frame(arm, cell, kind, phase, s["gripper"], s["holding"], part)
+            if phase == 3:  # the end of a pick puts the part in the arm's hand, the end of a drop takes it out
+                s["holding"] = part if kind == "pick" else None
+            s.update(cell=cell, kind=kind, phase=phase, part=part, gripper=GRIPPER.get((kind, phase), s["gripper"]))
+            arms[arm] = arm_frame(arm, **s)
         frames.append(Frame(t=t, arms=arms))
 
     makespan = len(steps)
@@ -165,15 +161,37 @@ def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: Plann
         parts=[
             PlanPart(
                 name=p.name,
-                pick_mm=(*grid.cell_mm(p.pick)[:2], grid.table_z_mm),
+                pick_mm=None if p.pick is None else (*grid.cell_mm(p.pick)[:2], grid.table_z_mm),
                 place_mm=(*grid.cell_mm(p.place)[:2], grid.table_z_mm),
                 pick_cell=p.pick,
                 place_cell=p.place,
+                held_by=p.held_by,
             )
             for p in task.parts
         ],
         frames=frames,
         warnings=warnings,
+    )
+
+
+# The gripper after each phase of a pick or drop: closed from pick phase 2 until drop phase 2 opens it.
+GRIPPER = {("pick", 1): "open", ("pick", 2): "closed", ("pick", 3): "closed"}
+GRIPPER |= {("drop", 1): "closed", ("drop", 2): "open", ("drop", 3): "open"}
+
+
+def start_state(arm: TaskArm) -> dict:
+    """An arm's frame 0 as arm_frame's arguments: where it starts, what it holds, what is under way."""
+    job = arm.underway
+    if job is None:
+        gripper = "open" if arm.holding is None else "closed"
+        return dict(cell=arm.start, kind="start", phase=0, gripper=gripper, holding=arm.holding, part=None)
+    return dict(
+        cell=arm.start,
+        kind=job.kind,
+        phase=job.phase,
+        gripper=GRIPPER[(job.kind, job.phase)],
+        holding=arm.holding,
+        part=job.part,
     )
 
 

@@ -54,14 +54,32 @@ class FileDatabase(Strict):
     path: FilePath
 
 
+class Underway(Strict):
+    """A pick or drop the arm is in the middle of at the start: it finishes it first."""
+
+    action: Literal["pick", "drop"]
+    phase: int = Field(ge=1, le=2, description="phases done: 1 at the table, 2 gripper closed (pick) or opened (drop)")
+    piece: Name = Field(description="the part picked (it lies below the arm) or dropped (the arm holds it)")
+
+
 class Arm(Strict):
     name: Name = Field(description="for the published and seed-csv databases: 'right' or 'left' (the CSV column block)")
     start_mm: Point3 = Field(description="start waypoint in the database frame, mm")
+    holding: Name | None = Field(None, description="the part in the arm's hand at the start (its pick_mm is null)")
+    underway: Underway | None = Field(None, description="a pick or drop under way at the start, finished first")
+
+    @property
+    def in_hand(self) -> str | None:
+        """The part in the arm's hand at the start: the one it holds, or drops."""
+        job = self.underway
+        return self.holding or (job.piece if job is not None and job.action == "drop" else None)
 
 
 class Part(Strict):
     name: Name
-    pick_mm: Point2 = Field(description="where the part lies now (X, Y on the table), mm")
+    pick_mm: Point2 | None = Field(
+        description="where the part lies now (X, Y on the table), mm; null while an arm holds it (arms[].holding)"
+    )
     place_mm: Point2 = Field(description="where it must go (X, Y on the table), mm")
 
 
@@ -84,16 +102,48 @@ class Scene(Strict):
     parts: list[Part] = Field(alias="pieces", min_length=1, description="today's parts (the file's key is `pieces`)")
 
     @model_validator(mode="after")
-    def _unique_names(self) -> Scene:
+    def _consistent(self) -> Scene:
         seen: set[str] = set()  # arms and parts share one namespace (they become PDDL objects)
         for what, items in (("arms", self.arms), ("pieces", self.parts)):
             for i, item in enumerate(items):
                 if item.name in seen:
                     raise ValueError(f"{what}[{i}].name: the name '{item.name}' is already used")
                 seen.add(item.name)
+        self._start_state()
         if self.mode <= 2 and self.layers not in (None, 1):
             raise ValueError(f"layers: mode {self.mode} moves in the bottom layer only, so layers must be 1")
         return self
+
+    def _start_state(self) -> None:
+        """Who holds what at the start: every part lies somewhere or is in exactly one hand."""
+        parts = {p.name: p for p in self.parts}
+        held_by: dict[str, str] = {}
+        for i, arm in enumerate(self.arms):
+            job = arm.underway
+            if job is not None and job.piece not in parts:
+                raise ValueError(f"arms[{i}].underway.piece: no piece is named '{job.piece}'")
+            if job is not None and job.action == "pick" and arm.holding is not None:
+                raise ValueError(f"arms[{i}].underway: {arm.name} picks {job.piece} while holding {arm.holding}")
+            if job is not None and job.action == "drop" and arm.holding not in (None, job.piece):
+                raise ValueError(f"arms[{i}].underway: {arm.name} drops {job.piece} but holds {arm.holding}")
+            held = arm.in_hand
+            if held is None:
+                continue
+            if held not in parts:
+                raise ValueError(f"arms[{i}].holding: no piece is named '{held}'")
+            if held in held_by:
+                raise ValueError(f"arms[{i}].holding: {held} is already in {held_by[held]}'s hand")
+            if parts[held].pick_mm is not None:
+                raise ValueError(f"arms[{i}].holding: {arm.name} holds {held}, whose pick_mm says it lies on the table")
+            held_by[held] = arm.name
+        for i, part in enumerate(self.parts):
+            if part.pick_mm is None and part.name not in held_by:
+                raise ValueError(f"pieces[{i}].pick_mm: null, but no arm holds {part.name} (arms[].holding)")
+
+    @property
+    def holders(self) -> dict[str, str]:
+        """part -> the arm whose hand it is in at the start."""
+        return {arm.in_hand: arm.name for arm in self.arms if arm.in_hand is not None}
 
 
 def load_scene(path: str | Path) -> Scene:

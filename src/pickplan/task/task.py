@@ -23,19 +23,36 @@ CellIndex = tuple[int, int, int]  # (i, j, k) of a waypoint: i along X, j along 
 
 
 @dataclass(frozen=True)
+class Underway:
+    """A pick or drop an arm is in the middle of at the start: `phase` of its PHASE_STEPS done."""
+
+    kind: str  # "pick" (the part lies below the arm) or "drop" (the arm holds it)
+    phase: int  # 1 or 2
+    part: str
+
+
+@dataclass(frozen=True)
 class TaskArm:
     name: str
     start: CellIndex
     usable: np.ndarray  # bool [n_cells] flat: reachable and inside the travel layers used
     grip: np.ndarray  # bool [n_cells] flat: may pick/drop at the table below (bottom layer only)
+    holding: str | None = None  # the part in its hand at the start (also while it drops it)
+    underway: Underway | None = None  # the pick or drop it finishes first
+
+    @property
+    def underway_drop(self) -> bool:
+        """In the middle of a drop at the start (of the part it holds)."""
+        return self.underway is not None and self.underway.kind == "drop"
 
 
 @dataclass(frozen=True)
 class TaskPart:
     name: str
-    pick: CellIndex  # bottom-layer waypoint above the part
+    pick: CellIndex | None  # bottom-layer waypoint above the part where it lies; None: in an arm's hand
     place: CellIndex
-    carriers: tuple[str, ...]  # arms that can do both the pick and the drop
+    carriers: tuple[str, ...]  # arms that can deliver it alone: pick it where it lies (or hold it) and drop it
+    held_by: str | None = None  # the arm whose hand it is in at the start
 
     @property
     def delivered_at_start(self) -> bool:
@@ -90,9 +107,13 @@ class Task:
 
     def initially_vacant_targets(self) -> list[CellIndex]:
         """Target waypoints where nothing lies at the start (a drop needs its target vacant;
-        a target where another part lies becomes vacant when that part's pick ends)."""
-        lying = {p.pick for p in self.pending}
-        return sorted({p.place for p in self.pending if p.place not in lying})
+        a target where another part lies becomes vacant when that part's pick ends; a drop
+        under way has its target taken)."""
+        taken = {p.pick for p in self.pending} | {self.part(a.holding).place for a in self.arms if a.underway_drop}
+        return sorted({p.place for p in self.pending if p.place not in taken})
+
+    def part(self, name: str) -> TaskPart:
+        return next(p for p in self.parts if p.name == name)
 
     def used_cells(self) -> np.ndarray:
         """Flat cells at least one arm may occupy, ascending."""
@@ -125,7 +146,13 @@ def build_task(scene: Scene, db: Database) -> Task:
         table_ok = data.table_reach | (not scene.strict_table_reach)
         grip = np.zeros(grid.shape, bool)
         grip[:, :, 0] = data.reach[:, :, 0] & table_ok
-        arms.append(TaskArm(spec.name, start, usable, grip.ravel()))
+        job = spec.underway and Underway(spec.underway.action, spec.underway.phase, spec.underway.piece)
+        if job is not None and not grip[start]:
+            raise InputError(
+                f"arms[{n}].underway: {spec.name} cannot {job.kind} at {list(grid.cell_mm(start))} "
+                "(a pick or drop happens at a bottom-layer waypoint whose table point the arm reaches)"
+            )
+        arms.append(TaskArm(spec.name, start, usable, grip.ravel(), spec.in_hand, job))
 
     clear, risky = {}, {}
     moves = _moves(grid, scene.mode, np.any([a.usable for a in arms], axis=0))
@@ -150,34 +177,45 @@ def build_task(scene: Scene, db: Database) -> Task:
             )
 
     components = [move_distances(grid, moves, arm, grid.flat(arm.start)) < np.inf for arm in arms]
+    holder = {a.holding: a for a in arms if a.holding is not None}
+    picking = {a.underway.part: a for a in arms if a.underway is not None and a.underway.kind == "pick"}
     parts = []
-    picks: dict[CellIndex, str] = {}
+    lies: dict[CellIndex, str] = {}
     places: dict[CellIndex, str] = {}
     for n, spec in enumerate(scene.parts):
-        cells = []
-        for field_name in ("pick_mm", "place_mm"):
-            xy = getattr(spec, field_name)
-            ij = grid.snap_xy(xy)
-            if ij is None:
-                raise InputError(
-                    f"pieces[{n}].{field_name}: {list(xy)} is off the grid (more than half a cell from any waypoint)"
-                )
-            cells.append((ij[0], ij[1], 0))
-        pick, place = cells
-        for cell, seen, what in ((pick, picks, "pick"), (place, places, "place")):
+        place = _table_cell(grid, spec.place_mm, f"pieces[{n}].place_mm")
+        pick = None if spec.pick_mm is None else _table_cell(grid, spec.pick_mm, f"pieces[{n}].pick_mm")
+        for cell, seen, what in ((pick, lies, "pick"), (place, places, "place")):
             if cell in seen:
                 raise InputError(
                     f"pieces[{n}].{what}_mm: {spec.name} has the same {what} waypoint as {seen[cell]} "
                     f"{list(grid.cell_mm(cell)[:2])}"
                 )
-            seen[cell] = spec.name
+            if cell is not None:
+                seen[cell] = spec.name
         if pick == place:
             warnings.append(f"part {spec.name} already lies at its target; nothing to do for it")
             parts.append(TaskPart(spec.name, pick, place, ()))
             continue
-        fp, fq = grid.flat(pick), grid.flat(place)
-        can_pick = [a.name for a, comp in zip(arms, components) if a.grip[fp] and comp[fp]]
+        fq = grid.flat(place)
         can_place = [a.name for a, comp in zip(arms, components) if a.grip[fq] and comp[fq]]
+        if spec.name in holder or spec.name in picking:  # its carrier is the arm that has it
+            arm = holder.get(spec.name) or picking[spec.name]
+            if arm.name not in can_place:
+                raise InputError(
+                    f"pieces[{n}].place_mm: {arm.name} has {spec.name} in hand but cannot drop it at "
+                    f"{list(spec.place_mm)} (the waypoint above or the table point below is unreachable, or not "
+                    f"connected in mode {scene.mode})"
+                )
+            if spec.name in picking and pick != arm.start:
+                raise InputError(
+                    f"arms[{scene_arm(scene, arm.name)}].underway: {arm.name} picks {spec.name} at "
+                    f"{list(grid.cell_mm(arm.start)[:2])}, but it lies at {list(spec.pick_mm)}"
+                )
+            parts.append(TaskPart(spec.name, pick, place, (arm.name,), arm.name if spec.name in holder else None))
+            continue
+        fp = grid.flat(pick)
+        can_pick = [a.name for a, comp in zip(arms, components) if a.grip[fp] and comp[fp]]
         carriers = tuple(name for name in can_pick if name in can_place)
         if not can_pick or not can_place:
             what, xy = ("pick", spec.pick_mm) if not can_pick else ("place", spec.place_mm)
@@ -200,8 +238,32 @@ def build_task(scene: Scene, db: Database) -> Task:
                         f"for arm {arm_spec.name} in the database; allowed (strict_table_reach: false)"
                     )
         parts.append(TaskPart(spec.name, pick, place, carriers))
+    for arm in arms:  # a drop under way is at its part's place, where nothing else lies
+        if arm.underway_drop:
+            part = next(p for p in parts if p.name == arm.holding)
+            where = f"arms[{scene_arm(scene, arm.name)}].underway"
+            if arm.start != part.place:
+                raise InputError(
+                    f"{where}: {arm.name} drops {part.name} at {list(grid.cell_mm(arm.start)[:2])}, "
+                    f"not at its place {list(grid.cell_mm(part.place)[:2])}"
+                )
+            if part.place in lies:
+                raise InputError(f"{where}: {arm.name} drops {part.name} where {lies[part.place]} lies")
 
     return Task(scene, db, layers, tuple(arms), tuple(parts), moves, clear, risky, tuple(warnings))
+
+
+def _table_cell(grid: Grid, xy, where: str) -> CellIndex:
+    """The bottom-layer waypoint above a table point (X, Y)."""
+    ij = grid.snap_xy(xy)
+    if ij is None:
+        raise InputError(f"{where}: {list(xy)} is off the grid (more than half a cell from any waypoint)")
+    return (ij[0], ij[1], 0)
+
+
+def scene_arm(scene: Scene, name: str) -> int:
+    """The index of the arm in the scene's list (for messages naming its fields)."""
+    return next(n for n, arm in enumerate(scene.arms) if arm.name == name)
 
 
 def _moves(grid: Grid, mode: int, usable: np.ndarray) -> np.ndarray:
