@@ -24,8 +24,10 @@ Bound = float | Callable[[], float]  # a plan counts if it has fewer steps (a ca
 
 class ArmSpace:
     """Arm `arm` of the task with `parts` to deliver (those already at their place are dropped),
-    in any order or along the order given (in_order). `possible` is False where it cannot grip at
-    some pick or place; then nothing else is set."""
+    in any order or along the order given (in_order; a part in the arm's hand at the start comes
+    first). `possible` is False where it cannot grip at some pick or place, or where a part in its
+    hand is not among its parts; then nothing else is set. start_load and start (a column) are the
+    arm's state at the start: a part in its hand, a pick or drop under way."""
 
     def __init__(self, task: Task, arm: int, parts: list[TaskPart], in_order: bool):
         grid, spec = task.grid, task.arms[arm]
@@ -34,14 +36,28 @@ class ArmSpace:
         self.cells = cells = np.flatnonzero(spec.usable)  # the arm's waypoints, numbered 0..W-1 here
         self.number = number = np.full(grid.n_cells, -1)
         number[cells] = np.arange(len(cells))
-        self.start = number[grid.flat(spec.start)]
-        self.possible = all(spec.grip[grid.flat(c)] for p in parts for c in (p.pick, p.place))
+        names = [p.name for p in parts]
+        first = spec.holding or (spec.underway.part if spec.underway is not None else None)
+        self.possible = all(spec.grip[grid.flat(c)] for p in parts for c in (p.pick, p.place) if c is not None)
+        self.possible &= first is None or first in names
         if not self.possible:
             return
+        if in_order and first is not None:  # (the part it has must be delivered first)
+            self.parts = parts = [parts[names.index(first)], *(p for p in parts if p.name != first)]
         W, m = len(cells), len(parts)
-        self.pick_w = np.array([number[grid.flat(p.pick)] for p in parts], dtype=np.intp)
+        in_hand = [p.pick is None for p in parts]  # never picked: it starts in the arm's hand
+        self.pick_w = np.array([0 if p.pick is None else number[grid.flat(p.pick)] for p in parts], dtype=np.intp)
         self.place_w = np.array([number[grid.flat(p.place)] for p in parts], dtype=np.intp)
         self._number_loads(m, in_order)
+        self.after_pick[:, in_hand] = -1
+        k = names.index(first) if first is not None and not in_order else 0
+        job = spec.underway
+        self.start_load = self.load_of[0, 1 + k] if spec.holding is not None else self.load_of[0, 0]
+        self.start = number[grid.flat(spec.start)]  # its waypoint, else the column of the phases done:
+        if job is not None and job.kind == "pick":
+            self.start = W + 2 * k + job.phase - 1
+        elif job is not None:
+            self.start = W + 2 * m + job.phase - 1
         self.moves = np.zeros((W, W), np.float32)  # [from, to]: a move or a stay
         own = arm_moves(task.moves, spec)
         self.moves[number[own[:, 0]], number[own[:, 1]]] = 1
@@ -90,7 +106,7 @@ class ArmSpace:
         may start as far as the arm's own parts go (a part of its own lying at the place is
         delivered); and for each of its parts, the part of another arm lying at its place
         (None: none), whose pick the drop waits for."""
-        lies_at = {p.pick: p.name for p in task.pending}
+        lies_at = {p.pick: p.name for p in task.pending if p.pick is not None}
         own = {p.name: k for k, p in enumerate(self.parts)}
         may_drop = self.carried >= 0
         others: list[str | None] = []
@@ -114,6 +130,8 @@ class ArmSpace:
         to = move_distances(task.grid, task.moves[:, ::-1], spec, targets)[:, cells]  # (moves into the targets)
         self.to_pick, self.to_place = to[:m], to[m:]
         carry = 2 * 3 + self.to_place[np.arange(m), self.pick_w]  # the pick's three phases, the carry, the drop's
+        in_hand = np.array([p.pick is None for p in self.parts], bool)
+        self.to_pick[in_hand], carry[in_hand] = np.inf, np.inf  # (never picked)
         between = self.to_pick[:, self.place_w].T  # [k, j]: from k's place to j's pick
         if in_order:  # after the drop of parts[n], the rest in order
             rest = np.append(np.cumsum((between[np.arange(m - 1), np.arange(1, m)] + carry[1:])[::-1])[::-1], 0)

@@ -23,11 +23,14 @@ from pickplan.plan.model import steps_of
 from pickplan.planners.base import Prepared, combined_failure, combined_solution, prepare, time_left
 from pickplan.planners.fast_downward.process import largest_peak
 from pickplan.planners.prioritized.planner import solve_prioritized
+from pickplan.scene.scene import Arm
 
 
 def batch_order(task) -> list[str]:
-    """Part names in an order that never places a part where a later one still lies."""
-    remaining = list(task.pending)
+    """Part names in an order that never places a part where a later one still lies, the parts
+    the arms have at the start (in a hand, or a pick of them under way) as early as that allows."""
+    had = {a.holding or a.underway.part for a in task.arms if a.holding or a.underway}
+    remaining = sorted(task.pending, key=lambda p: p.name not in had)
     order = []
     while remaining:
         free = next((p for p in remaining if not any(o.pick == p.place for o in remaining if o is not p)), None)
@@ -50,18 +53,15 @@ def solve_in_batches(prepared: Prepared, size: int, time_limit: float | None = N
     scene, task = prepared.scene, prepared.task
     order = batch_order(task)
     specs = {p.name: p for p in scene.parts}
-    start_mm = {a.name: a.start_mm for a in scene.arms}
+    arms = scene.arms  # the first batch starts as the scene does, with the parts the arms have
+    had = {a.in_hand or a.underway.piece for a in arms if a.in_hand or a.underway}
+    first_size = max([size] + [order.index(name) + 1 for name in had])
     started = time.perf_counter()
     steps, makespans, searched = [], [], []
-    for first in range(0, len(order), size):
-        names = order[first : first + size]
-        sub = scene.model_copy(
-            update={
-                "arms": [a.model_copy(update={"start_mm": start_mm[a.name]}) for a in scene.arms],
-                "parts": [specs[n] for n in names],
-                "layers": layers or scene.layers,
-            }
-        )
+    for first in [0, *range(first_size, len(order), size)]:
+        names = order[first : first + (first_size if first == 0 else size)]
+        parts = [specs[n] for n in names]
+        sub = scene.model_copy(update={"arms": arms, "parts": parts, "layers": layers or scene.layers})
         batch = solve_prioritized(prepare(sub, prepared.database), time_limit=time_left(time_limit, started))
         if batch.plan is None:
             return combined_failure(
@@ -76,7 +76,8 @@ def solve_in_batches(prepared: Prepared, size: int, time_limit: float | None = N
         steps += steps_of(batch.plan)
         makespans.append(batch.plan.makespan)
         searched.append(batch.search.stats)
-        start_mm = {name: frame.cell_mm for name, frame in batch.plan.frames[-1].arms.items()}
+        ends = batch.plan.frames[-1].arms  # (empty-handed and idle: every plan ends so)
+        arms = [Arm(name=a.name, start_mm=ends[a.name].cell_mm) for a in scene.arms]
     narrowed = f", travelling in the bottom {layers} of {task.layers} layers" if layers and layers < task.layers else ""
     config = f"{size} parts per batch{narrowed}, each by prioritized planning"
     return combined_solution(

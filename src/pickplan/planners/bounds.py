@@ -174,7 +174,7 @@ def _held_karp(task: Task, arm: int, parts: list[TaskPart]):
         [sum(int(bits[q]) for q, other in enumerate(parts) if other.place == p.pick) for p in parts], dtype=np.int64
     )
     last = np.full((1 << n, n), np.inf)
-    last[bits, np.arange(n)] = from_start + carry
+    last[bits, np.arange(n)] = first_part_steps(task, arm, parts, from_start, carry)
     sets = np.arange(1 << n)
     size = ((sets[:, None] >> np.arange(n)) & 1).sum(axis=1)
     for r in range(1, n):
@@ -187,23 +187,54 @@ def _held_karp(task: Task, arm: int, parts: list[TaskPart]):
     return last, from_start, carry, between
 
 
+def first_part_steps(task: Task, arm: int, parts: list[TaskPart], from_start, carry) -> np.ndarray:
+    """float [n]: the least steps in which the arm alone delivers each part first, from its state
+    at the start: from its start to the pick, the carry; where it has a part already (in its
+    hand, or a pick or drop of it under way) only that one, and only what is left of it."""
+    spec, job = task.arms[arm], task.arms[arm].underway
+    k = _first_part(task, arm, parts)
+    if k is None:
+        return from_start + carry
+    steps = np.full(len(parts), np.inf)
+    if k < 0:
+        return steps  # (the part it has is not among these: it cannot deliver them)
+    if job is not None and job.kind == "drop":
+        steps[k] = PHASE_STEPS - job.phase
+    else:  # (what is left of the pick, if under way), the carry from the start, the drop
+        grid, left_of_pick = task.grid, 0 if job is None else PHASE_STEPS - job.phase
+        moves = move_distances(grid, task.moves, spec, grid.flat(spec.start))[grid.flat(parts[k].place)]
+        steps[k] = left_of_pick + moves + PHASE_STEPS
+    return steps
+
+
+def _first_part(task: Task, arm: int, parts: list[TaskPart]) -> int | None:
+    """The index of the part the arm has at the start (in its hand, or a pick of it under way);
+    None if it has none, -1 if that part is not among `parts`."""
+    spec = task.arms[arm]
+    first = spec.holding or (spec.underway.part if spec.underway is not None else None)
+    if first is None:
+        return None
+    return next((k for k, p in enumerate(parts) if p.name == first), -1)
+
+
 def _distances(task: Task, arm: int, parts: list[TaskPart]):
     """Per part, for one arm: moves from its start to the pick, steps to carry it (pick, move,
     drop), and [q, n] moves from q's place to n's pick (inf on the diagonal and for parts
-    it cannot carry)."""
+    it cannot carry; a part in a hand at the start is never picked: inf to its pick)."""
     grid, spec = task.grid, task.arms[arm]
-    picks = np.array([grid.flat(p.pick) for p in parts], dtype=np.intp)
+    in_hand = np.array([p.pick is None for p in parts], bool)
+    picks = np.array([grid.flat(p.place if p.pick is None else p.pick) for p in parts], dtype=np.intp)
     places = np.array([grid.flat(p.place) for p in parts], dtype=np.intp)
     every = np.arange(len(parts))
     # one breadth-first search from the start, every pick and every place
     rows = move_distances(grid, task.moves, spec, np.concatenate([[grid.flat(spec.start)], picks, places]))
     carried = np.array([spec.name in p.carriers for p in parts], dtype=bool)
-    from_start = np.where(carried, rows[0, picks], np.inf)
-    carry = 2 * PHASE_STEPS + rows[1 + every, places]
+    from_start = np.where(carried & ~in_hand, rows[0, picks], np.inf)
+    carry = np.where(in_hand, np.inf, 2 * PHASE_STEPS + rows[1 + every, places])
     between = rows[1 + len(parts) + every][:, picks]
     np.fill_diagonal(between, np.inf)
     between[~carried] = np.inf
-    between[:, ~carried] = np.inf
+    between[:, ~carried | in_hand] = np.inf
     return from_start, carry, between
 
 
@@ -215,7 +246,10 @@ def _work(task: Task):
     busy = np.full((len(task.arms), len(parts)), np.inf)
     for a in range(len(task.arms)):
         from_start, carry, between = _distances(task, a, parts)
+        first = first_part_steps(task, a, parts, from_start, carry)
         approach = np.minimum(from_start, between.min(axis=0, initial=np.inf))
-        finish[a] = from_start + carry
+        finish[a] = np.minimum(first, (first[:, None] + between).min(axis=0, initial=np.inf) + carry)
         busy[a] = approach + carry
+        if (k := _first_part(task, a, parts)) is not None and k >= 0:
+            busy[a, k] = first[k]  # (only what is left of it)
     return parts, finish, busy

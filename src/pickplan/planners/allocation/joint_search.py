@@ -64,7 +64,7 @@ class ArmStates(ArmSpace):
         self.left = self.left_at(loads).ravel()  # least steps left alone
         self.goal = np.zeros(n, bool)
         self.goal[self.done * C + np.arange(W)] = True
-        self.start_state = self.load_of[0, 0] * C + self.start
+        self.start_state = self.start_load * C + self.start
         # within a load: moves, stays, second phases; then the starts and ends of picks, the ends of drops
         within = np.argwhere(self.steps > 0)
         frm = [(loads[:, None] * C + within[None, :, 0]).ravel()]

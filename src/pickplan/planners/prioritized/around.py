@@ -73,10 +73,10 @@ def one_blas_thread():
                 _BlasUsers.limits.restore_original_limits()
 
 
-def may_wait_after(tour: list[tuple]) -> np.ndarray:
+def may_wait_after(tour: list[tuple], ready: bool = True) -> np.ndarray:
     """bool [steps of the tour + 1]: whether the arm may wait once it has done so many of its
-    steps (at the start, yes; in the middle of a pick or drop, no)."""
-    return np.array([True, *(PDDL_KINDS[(kind, phase)] not in BUSY_KINDS for kind, phase, *_ in tour)])
+    steps (in the middle of a pick or drop, no; at the start, if `ready`: none is under way)."""
+    return np.array([ready, *(PDDL_KINDS[(kind, phase)] not in BUSY_KINDS for kind, phase, *_ in tour)])
 
 
 def around_in_order(
@@ -125,7 +125,7 @@ class _Search(ArmSpace):
         self.possible = self._precedences()
         if not self.possible:
             return
-        self.may_wait = may_wait_after(tour)
+        self.may_wait = may_wait_after(tour, task.arms[leader].underway is None)
         cells, number = self.cells, self.number
         free = task.free(0, 1) if leader == 0 else task.free(0, 1).T  # [leader's cell, follower's cell]
         self.clear = free[along][:, cells]  # [leader's steps done, follower's waypoint]
@@ -148,9 +148,10 @@ class _Search(ArmSpace):
         may start the drop of the part in its hand (onto the leader's part: once the leader
         has risen with it; onto its own: once delivered). False if a drop is onto a part no
         arm picks (or the leader picks only later)."""
-        lies_at = {p.pick: p.name for p in self.task.pending}
+        lies_at = {p.pick: p.name for p in self.task.pending if p.pick is not None}
         own = {p.name: k for k, p in enumerate(self.parts)}
         risen = {part: i + 1 for i, (kind, phase, part, _) in enumerate(self.tour) if kind == "pick" and phase == 3}
+        risen |= {p.name: 0 for p in self.task.pending if p.pick is None}  # (in a hand from the start)
         steps = np.arange(self.n_steps)[:, None]
 
         may_drop, others = self.drops_alone(self.task)
@@ -179,7 +180,7 @@ class _Search(ArmSpace):
         n_loads = self.n_loads
         # a frame: keys (steps done * n_loads + load), sorted, and bits [row, column]: the
         # follower's waypoints, then the phases of a pick (two per part) and of a drop
-        keys = np.array([self.load_of[0, 0]], dtype=np.int64)
+        keys = np.array([self.start_load], dtype=np.int64)
         bits = np.zeros((1, self.n_columns), bool)
         bits[0, self.start] = True
         frames = [(keys, bits)]

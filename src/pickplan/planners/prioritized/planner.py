@@ -50,6 +50,7 @@ from pickplan.planners.prioritized.around import (
     may_wait_after,
     one_blas_thread,
 )
+from pickplan.task.step_model import PHASE_STEPS
 from pickplan.task.task import Task, move_path
 
 Step = tuple  # (kind, phase, part, cell after the step), as pickplan.encodings.decode.steps_from_actions gives them
@@ -233,9 +234,9 @@ def _plan_allocation(
 
 
 def _order(task: Task, tour: list[Step]) -> list:
-    """The parts in the order the tour picks them."""
+    """The parts in the order the tour delivers them."""
     by_name = {p.name: p for p in task.parts}
-    return [by_name[part] for kind, phase, part, _ in tour if kind == "pick" and phase == 1]
+    return [by_name[part] for kind, phase, part, _ in tour if kind == "drop" and phase == PHASE_STEPS]
 
 
 def _tour(task: Task, arm: int, part_names: list[str]) -> list[Step] | None:
@@ -249,11 +250,19 @@ def _tour(task: Task, arm: int, part_names: list[str]) -> list[Step] | None:
         return None
     grid, spec = task.grid, task.arms[arm]
     steps, here = [], grid.flat(spec.start)
-    for part in (parts[k] for k in order):
+    done = {"pick": 0, "drop": 0}  # phases of the first part's pick and drop done at the start
+    if spec.holding is not None:
+        done["pick"] = PHASE_STEPS
+    if spec.underway is not None:
+        done[spec.underway.kind] = spec.underway.phase
+    for n, part in enumerate(parts[k] for k in order):
         for kind, cell in (("pick", part.pick), ("drop", part.place)):
+            start = done[kind] if n == 0 else 0
+            if start == PHASE_STEPS:
+                continue
             way = move_path(grid, task.moves, spec, here, grid.flat(cell))
             steps += [("move", 0, None, grid.cell(c)) for c in way]
-            steps += [(kind, phase, part.name, cell) for phase in (1, 2, 3)]
+            steps += [(kind, phase, part.name, cell) for phase in range(start + 1, PHASE_STEPS + 1)]
             here = grid.flat(cell)
     return steps
 
@@ -267,11 +276,11 @@ def _leaves_room(task: Task, leader: int, tour: list[Step], part_names: list[str
     around it would take up to a few tenths of a second on ten parts only to show that."""
     grid = task.grid
     along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
-    may_wait = may_wait_after(tour)
+    may_wait = may_wait_after(tour, task.arms[leader].underway is None)
     free = task.free(0, 1) if leader == 1 else task.free(0, 1).T  # [the other arm's waypoint, the leader's]
     for part in task.parts:
         if part.name in part_names:
-            for cell in (part.pick, part.place):
+            for cell in (c for c in (part.pick, part.place) if c is not None):
                 clear = free[grid.flat(cell), along]
                 if not (clear & may_wait).any() and not (np.convolve(clear, np.ones(4), "valid") == 4).any():
                     return False
