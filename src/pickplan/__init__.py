@@ -17,7 +17,9 @@ import importlib
 from pickplan.version import __version__
 
 _EXPORTS = {
-    "pickplan.api": ("solve",),
+    "pickplan.api": ("solve", "replan", "replan_scene"),
+    "pickplan.workcell": ("Workcell",),
+    "pickplan.live.events": ("Removed", "Moved", "Added", "Retargeted", "Stopped"),
     "pickplan.planners.base": ("Outcome", "Prepared", "Solution", "prepare"),
     "pickplan.planners": ("PLANNERS", "ROUTES"),
     "pickplan.planners.registry": ("STRATEGIES",),

@@ -7,19 +7,25 @@ pddl = pickplan.render(task)                       # .domain, .problem, .up_prob
 solution = pickplan.solve(scene, database=db)      # plans, decodes, validates
 pickplan.check(solution.plan, scene, db)
 pickplan.export(solution.plan, "rapid", "out")
+later = pickplan.replan(solution.plan, scene, 12, ["removed:p3"])   # from after step 12
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from pickplan.database.load import load_database
 from pickplan.database.model import Database
-from pickplan.plan.model import Plan
+from pickplan.errors import InputError, ValidationError
+from pickplan.live.events import Event, apply_events, parse_event
+from pickplan.live.moment import scene_at
+from pickplan.plan.model import Plan, Replanned
+from pickplan.plan.validate import check, load_plan
 from pickplan.planners.base import Prepared, Request, Solution, prepare
 from pickplan.planners.registry import solve_prepared
-from pickplan.scene.scene import Scene
+from pickplan.scene.scene import Scene, load_scene
 
 
 def solve(
@@ -62,3 +68,58 @@ def solve(
         batch_size=batch_size,
     )
     return solve_prepared(prepared, planner, engine, request)
+
+
+def replan(
+    plan: Plan | str | Path,
+    scene: Scene | str | Path,
+    at: int,
+    events: Sequence[Event | str] = (),
+    *,
+    database: Database | None = None,
+    planner: str = "fast",
+    time_limit: float | None = None,
+    on_plan: Callable[[Plan], None] | None = None,
+    **options,
+) -> Solution:
+    """A plan from the moment after step `at` of `plan` (made for `scene`), once the events have
+    happened (pickplan.live.events: "removed:p3", "moved:p3:400,-150", ...): the arms where
+    the plan has them then, with what they hold and what is under way, the parts where they lie,
+    the delivered ones delivered. Solution.prepared.scene is that moment's scene, which the new
+    plan is checked against; plan.replanned says after which step, and why. planner: "fast" by
+    default, as the cell is waiting; time_limit counts from this call; the other options are
+    solve()'s."""
+    started = time.perf_counter()
+    now, db, how = replan_scene(plan, scene, at, events, database=database)
+    limit = None if time_limit is None else max(time_limit - (time.perf_counter() - started), 1e-3)
+    marked = None if on_plan is None else lambda better: on_plan(replanned(better, how))
+    solution = solve(now, database=db, planner=planner, time_limit=limit, on_plan=marked, **options)
+    solution.plan = None if solution.plan is None else replanned(solution.plan, how)
+    return solution
+
+
+def replan_scene(
+    plan: Plan | str | Path,
+    scene: Scene | str | Path,
+    at: int,
+    events: Sequence[Event | str] = (),
+    *,
+    database: Database | None = None,
+) -> tuple[Scene, Database, Replanned]:
+    """The scene after step `at` of the plan, the events applied, its database, and what the
+    plan made from it records of that (replan's first half)."""
+    scene = scene if isinstance(scene, Scene) else load_scene(scene)
+    plan = plan if isinstance(plan, Plan) else load_plan(plan)
+    db = database if database is not None else load_database(scene.database)
+    try:
+        check(plan, scene, db)
+    except ValidationError as exc:
+        raise InputError(f"the plan does not belong to the scene: {exc}") from None
+    events = [parse_event(e) if isinstance(e, str) else e for e in events]
+    now = apply_events(scene_at(scene, plan, at), events, db.grid)
+    return now, db, Replanned(after_step=at, events=[str(e) for e in events])
+
+
+def replanned(plan: Plan, how: Replanned) -> Plan:
+    """The plan as made from a moment of another plan."""
+    return plan.model_copy(update={"replanned": how})

@@ -1,4 +1,4 @@
-"""Command line: pickplan solve | pddl | validate | export | db | domains | schema.
+"""Command line: pickplan solve | replan | pddl | validate | export | db | domains | schema.
 
 Exit codes: 0 done; 1 internal error; 2 bad input (scene, database or plan file,
 a plan that fails validation, a task unsolvable on its face); 3 proven
@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from pickplan.encodings import ENCODING_CHOICES
-from pickplan.errors import PickplanError
+from pickplan.errors import InputError, PickplanError
 from pickplan.plan import TIMINGS
 from pickplan.planners import PLANNERS, RENAMED_PLANNERS, ROUTES
 from pickplan.planners.outcome import Outcome
@@ -80,43 +80,7 @@ def _parser() -> argparse.ArgumentParser:
 
     solve = sub.add_parser("solve", help="plan, validate and write plan.json, domain.pddl, problem.pddl")
     solve.add_argument("scene")
-    solve.add_argument("-o", "--out", required=True, help="output folder")
-    solve.add_argument(
-        "--planner",
-        type=_planner,
-        metavar="{" + ",".join(PLANNERS) + "}",
-        default="optimal",
-        help="what you want: optimal (the least makespan, proven), fast (a good plan quickly, no "
-        "guarantee), anytime (every better plan as it is found, until the proof or the time limit); "
-        "the strategy follows from the task (docs/planners.md)",
-    )
-    solve.add_argument(
-        "--engine",
-        metavar="NAME",
-        help="run this strategy instead of the one --planner picks: allocation, allocation-fd, "
-        "anytime-allocation, prioritized, batches, fast-two-arms, anytime-two-arms; or Fast Downward / SymK "
-        "configurations side by side, e.g. fd:lama-first or symk:bd,symk:bd-pre (docs/planners.md lists them)",
-    )
-    solve.add_argument(
-        "--batch-size", type=_positive(int), metavar="N", help="parts per batch for --engine batches (default 8)"
-    )
-    solve.add_argument(
-        "--time-limit",
-        type=_positive(float),
-        metavar="S",
-        help="seconds of planning in all: pickplan's own searches and the planner processes",
-    )
-    solve.add_argument(
-        "--memory-limit", type=_positive(int), metavar="MB", help="memory limit for the planner (translate + search)"
-    )
-    solve.add_argument(
-        "--via",
-        choices=("auto", *ROUTES),
-        default="auto",
-        help="how Fast Downward and SymK read the task (never which strategy runs): sas: pickplan's own "
-        "grounding (joint encoding only); files: the rendered PDDL through the translator; up: the UP Problem "
-        "through UP's engine; auto (default): sas where it applies, else files",
-    )
+    _planning_options(solve, "optimal", "output folder")
     solve.add_argument(
         "--encoding",
         choices=ENCODING_CHOICES,
@@ -124,7 +88,24 @@ def _parser() -> argparse.ArgumentParser:
         help="PDDL encoding (domains/README.md); auto: joint where it applies, else substep; "
         "published: the published design, the benchmark baseline (slow to ground)",
     )
-    solve.add_argument("--json", action="store_true", help="print a machine-readable summary")
+
+    replan = sub.add_parser(
+        "replan", help="plan again from a step of a plan, after parts were taken, moved or added (docs/replanning.md)"
+    )
+    replan.add_argument("plan", help="the plan.json running now")
+    replan.add_argument("--scene", required=True, help="the scene that plan was made for")
+    replan.add_argument(
+        "--at", required=True, type=int, metavar="STEP", help="the step after which the cell changed (0: the start)"
+    )
+    replan.add_argument(
+        "--event",
+        action="append",
+        default=[],
+        metavar="EVENT",
+        help="what changed, any number of times: removed:P, moved:P:X,Y, added:P:X,Y:X,Y (from, to), "
+        "target:P:X,Y, stopped:ARM or stopped:ARM:X,Y[,Z] (where it parks)",
+    )
+    _planning_options(replan, "fast", "output folder: plan.json, and scene.yaml, the scene it starts from")
 
     pddl = sub.add_parser("pddl", help="write domain.pddl and problem.pddl only")
     pddl.add_argument("scene")
@@ -210,13 +191,55 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _planning_options(command, planner: str, out: str) -> None:
+    """The options of the commands that plan (solve, replan); `planner` is the default."""
+    command.add_argument("-o", "--out", required=True, help=out)
+    command.add_argument(
+        "--planner",
+        type=_planner,
+        metavar="{" + ",".join(PLANNERS) + "}",
+        default=planner,
+        help="what you want: optimal (the least makespan, proven), fast (a good plan quickly, no "
+        "guarantee), anytime (every better plan as it is found, until the proof or the time limit); "
+        f"the strategy follows from the task (docs/planners.md); default {planner}",
+    )
+    command.add_argument(
+        "--engine",
+        metavar="NAME",
+        help="run this strategy instead of the one --planner picks: allocation, allocation-fd, "
+        "anytime-allocation, prioritized, batches, fast-two-arms, anytime-two-arms; or Fast Downward / SymK "
+        "configurations side by side, e.g. fd:lama-first or symk:bd,symk:bd-pre (docs/planners.md lists them)",
+    )
+    command.add_argument(
+        "--batch-size", type=_positive(int), metavar="N", help="parts per batch for --engine batches (default 8)"
+    )
+    command.add_argument(
+        "--time-limit",
+        type=_positive(float),
+        metavar="S",
+        help="seconds of planning in all: pickplan's own searches and the planner processes",
+    )
+    command.add_argument(
+        "--memory-limit", type=_positive(int), metavar="MB", help="memory limit for the planner (translate + search)"
+    )
+    command.add_argument(
+        "--via",
+        choices=("auto", *ROUTES),
+        default="auto",
+        help="how Fast Downward and SymK read the task (never which strategy runs): sas: pickplan's own "
+        "grounding (joint encoding only); files: the rendered PDDL through the translator; up: the UP Problem "
+        "through UP's engine; auto (default): sas where it applies, else files",
+    )
+    command.add_argument("--json", action="store_true", help="print a machine-readable summary")
+
+
 def main(argv: list[str] | None = None) -> int:
     """The command line (argv None: sys.argv, the program itself; a list: a call from Python).
     --time-limit counts from the program's start, or from the call."""
     started = _process_start() if argv is None else time.perf_counter()
     args = _parser().parse_args(argv)
     args.started = started
-    plan_file = Path(args.out) / "plan.json" if args.command == "solve" else None
+    plan_file = Path(args.out) / "plan.json" if args.command in ("solve", "replan") else None
     before = _stamp(plan_file)
     previous = _stop_on_signals()
     try:
@@ -287,19 +310,59 @@ def _stamp(path: Path | None) -> tuple[int, int] | None:
 
 def _solve(args) -> int:
     from pickplan.api import prepare, solve
-    from pickplan.errors import InputError
+
+    _check_out(args.out)
+    prepared = prepare(args.scene, encoding=args.encoding)
+    return _planned(args, prepared, lambda on_plan: solve(prepared, on_plan=on_plan, **_request(args)))
+
+
+def _replan(args) -> int:
+    from pickplan.api import prepare, replan_scene, replanned, solve
+    from pickplan.scene.scene import scene_yaml
+
+    _check_out(args.out)
+    now, db, how = replan_scene(args.plan, args.scene, args.at, args.event)
+    prepared = prepare(now, db)
+    return _planned(
+        args,
+        prepared,
+        lambda on_plan: solve(prepared, on_plan=on_plan, **_request(args)),
+        {"scene.yaml": scene_yaml(now)},
+        lambda plan: replanned(plan, how),
+    )
+
+
+def _check_out(out: str) -> None:
+    if os.path.lexists(out) and not os.path.isdir(out):  # (before planning, not after it)
+        raise InputError(f"{out}: not a folder; cannot write the plan there")
+
+
+def _request(args) -> dict:
+    """solve()'s options from the command's."""
+    return dict(
+        planner=args.planner,
+        time_limit=_planning_time(args.time_limit, args.started),
+        memory_limit_mb=args.memory_limit,
+        engine=args.engine,
+        via=args.via,
+        batch_size=args.batch_size,
+    )
+
+
+def _planned(args, prepared, plan_it, more_files: dict[str, str] | None = None, mark=lambda plan: plan) -> int:
+    """Plan (plan_it(on_plan) gives the Solution), write OUT/plan.json (each plan as mark(plan)
+    makes it) with the PDDL and `more_files`, and say what came of it."""
     from pickplan.files import write_files
 
-    if os.path.lexists(args.out) and not os.path.isdir(args.out):  # (before planning, not after it)
-        raise InputError(f"{args.out}: not a folder; cannot write the plan there")
-    prepared = prepare(args.scene, encoding=args.encoding)
-    pddl_files = {"domain.pddl": prepared.pddl.domain, "problem.pddl": prepared.pddl.problem}
+    more_files = more_files or {}
+    pddl_files = {"domain.pddl": prepared.pddl.domain, "problem.pddl": prepared.pddl.problem, **more_files}
     if not args.json:  # before planning: anytime prints its plans as they come
         for w in prepared.task.warnings:
             print(f"warning: {w}", file=sys.stderr)
 
     def write_better(plan) -> None:
         """planner anytime: each better plan replaces OUT/plan.json as soon as it validated."""
+        plan = mark(plan)
         write_files(args.out, {"plan.json": plan.to_json(), **pddl_files})
         if not args.json:
             print(
@@ -308,16 +371,8 @@ def _solve(args) -> int:
                 flush=True,
             )
 
-    solution = solve(
-        prepared,
-        planner=args.planner,
-        time_limit=_planning_time(args.time_limit, args.started),
-        memory_limit_mb=args.memory_limit,
-        engine=args.engine,
-        via=args.via,
-        on_plan=write_better if args.planner == "anytime" else None,
-        batch_size=args.batch_size,
-    )
+    solution = plan_it(write_better if args.planner == "anytime" else None)
+    solution.plan = solution.plan and mark(solution.plan)
     plan = solution.plan
     summary = {
         "ok": plan is not None,
@@ -562,6 +617,7 @@ def _db(args) -> int:
 
 COMMANDS = {
     "solve": _solve,
+    "replan": _replan,
     "pddl": _pddl,
     "validate": _validate,
     "export": _export,

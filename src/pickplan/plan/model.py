@@ -83,6 +83,13 @@ class PlanPart(_Model):
     held_by: str | None = Field(None, description="the arm whose hand it is in at the start")
 
 
+class Replanned(_Model):
+    """Where a plan made from a moment of another plan starts (pickplan replan)."""
+
+    after_step: int = Field(ge=0, description="the step of the other plan after which this one starts")
+    events: list[str] = Field(default_factory=list, description="what changed then (pickplan.live.events)")
+
+
 class Plan(_Model):
     schema_: Literal["pickplan.plan/1"] = Field(PLAN_SCHEMA, alias="schema")
     mode: int = Field(ge=1, le=4)
@@ -98,6 +105,7 @@ class Plan(_Model):
     parts: list[PlanPart] = Field(alias="pieces")
     frames: list[Frame] = Field(min_length=1)
     warnings: list[str] = Field(default_factory=list)
+    replanned: Replanned | None = Field(None, description="made from a moment of another plan: which, and why")
 
     def to_json(self) -> str:
         return self.model_dump_json(by_alias=True, indent=1) + "\n"

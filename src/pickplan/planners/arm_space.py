@@ -93,6 +93,11 @@ class ArmSpace:
         self.after_drop[held] = self.load_of[self.delivered[held] | 1 << self.carried[held], 0]
         self.done = self.load_of[(1 << m) - 1, 0]
 
+    def end_columns(self, task: Task) -> np.ndarray:
+        """The waypoints (columns) where the arm may end, its parts delivered: its park, or any."""
+        park = task.arms[[a.name for a in task.arms].index(self.name)].park
+        return np.arange(len(self.cells)) if park is None else self.number[[task.grid.flat(park)]]
+
     def has(self, k: int) -> np.ndarray:
         """bool [load]: part k delivered."""
         return (self.delivered >> k & 1) > 0
@@ -118,7 +123,8 @@ class ArmSpace:
         return may_drop, others
 
     def _steps_left_alone(self, task: Task, spec, in_order: bool) -> None:
-        """The arm's least steps left alone, nothing in its way, for the searches' bound:
+        """The arm's least steps left alone, nothing in its way, for the searches' bound (on to its
+        park at the end, if it has one: to_park[w]):
         to_pick[k, w] and to_place[k, w], the moves from waypoint w to part k's pick and
         place; idle_left[load, k], the steps from k's pick (k not yet picked, nothing in hand)
         to the end, inf where k may not be next; held_left[load], from the place of the part
@@ -126,8 +132,10 @@ class ArmSpace:
         the order free it comes from a Held-Karp table: onward[R, k], the least steps from
         k's place to deliver the set R, one part after another."""
         m, cells = len(self.parts), self.cells
-        targets = np.concatenate([cells[self.pick_w], cells[self.place_w]])
+        park = [] if spec.park is None else [task.grid.flat(spec.park)]
+        targets = np.concatenate([cells[self.pick_w], cells[self.place_w], park]).astype(np.intp)
         to = move_distances(task.grid, task.moves[:, ::-1], spec, targets)[:, cells]  # (moves into the targets)
+        self.to_park = to[2 * m] if park else np.zeros(len(cells))  # the moves left at the end
         self.to_pick, self.to_place = to[:m], to[m:]
         carry = 2 * 3 + self.to_place[np.arange(m), self.pick_w]  # the pick's three phases, the carry, the drop's
         in_hand = np.array([p.pick is None for p in self.parts], bool)
@@ -135,11 +143,13 @@ class ArmSpace:
         between = self.to_pick[:, self.place_w].T  # [k, j]: from k's place to j's pick
         if in_order:  # after the drop of parts[n], the rest in order
             rest = np.append(np.cumsum((between[np.arange(m - 1), np.arange(1, m)] + carry[1:])[::-1])[::-1], 0)
+            rest += self.to_park[self.place_w[-1]] if m else 0
             onward = lambda left, k: rest[k]  # noqa: E731  (the set left is the order's tail)
         else:
             sets, bits = np.arange(1 << m), 1 << np.arange(m)
             has = (sets[:, None] & bits) > 0  # [set, k]
             table = np.zeros((1 << m, m))
+            table[0] = self.to_park[self.place_w]  # (after the last drop, on to the park)
             size = has.sum(axis=1)
             for r in range(1, m + 1):
                 done = sets[size == r]
@@ -172,7 +182,7 @@ class ArmSpace:
             left[idle, :W] = (self.to_pick[None] + self.idle_left[new[idle]][:, :, None]).min(axis=1, initial=np.inf)
             left[idle, W : W + 2 * m : 2] = self.idle_left[new[idle]] - 1
             left[idle, W + 1 : W + 2 * m : 2] = self.idle_left[new[idle]] - 2
-            left[new == self.done, :W] = 0
+            left[new == self.done, :W] = self.to_park
             self._left_at[new] = left
             self._left_known[new] = True
         return self._left_at[loads]

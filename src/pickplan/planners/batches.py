@@ -58,9 +58,11 @@ def solve_in_batches(prepared: Prepared, size: int, time_limit: float | None = N
     first_size = max([size] + [order.index(name) + 1 for name in had])
     started = time.perf_counter()
     steps, makespans, searched = [], [], []
-    for first in [0, *range(first_size, len(order), size)]:
+    for first in (starts := [0, *range(first_size, len(order), size)]):
         names = order[first : first + (first_size if first == 0 else size)]
         parts = [specs[n] for n in names]
+        if first != starts[-1]:  # (the arms go to their parks after the last batch)
+            arms = [a.model_copy(update={"park_mm": None}) for a in arms]
         sub = scene.model_copy(update={"arms": arms, "parts": parts, "layers": layers or scene.layers})
         batch = solve_prioritized(prepare(sub, prepared.database), time_limit=time_left(time_limit, started))
         if batch.plan is None:
@@ -77,7 +79,9 @@ def solve_in_batches(prepared: Prepared, size: int, time_limit: float | None = N
         makespans.append(batch.plan.makespan)
         searched.append(batch.search.stats)
         ends = batch.plan.frames[-1].arms  # (empty-handed and idle: every plan ends so)
-        arms = [Arm(name=a.name, start_mm=ends[a.name].cell_mm) for a in scene.arms]
+        arms = [  # (a stopped arm stays stopped; each goes to its park after the last batch)
+            Arm(name=a.name, start_mm=ends[a.name].cell_mm, stopped=a.stopped, park_mm=a.park_mm) for a in scene.arms
+        ]
     narrowed = f", travelling in the bottom {layers} of {task.layers} layers" if layers and layers < task.layers else ""
     config = f"{size} parts per batch{narrowed}, each by prioritized planning"
     return combined_solution(

@@ -64,7 +64,8 @@ def makespan_lower_bound(task: Task, allocations: Allocations | None = None) -> 
         bound = allocations.bounds.min()
         return int(bound) if np.isfinite(bound) else None
     parts, finish, busy = _work(task)
-    return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms))))
+    parking = max(_park_moves(task, a, [])[1] for a in range(len(task.arms)))
+    return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms)), parking))
 
 
 def allocation_bounds(task: Task) -> Allocations | None:
@@ -135,10 +136,11 @@ def _every_allocation(n_arms: int, n_parts: int) -> np.ndarray | None:
 def tour_steps(task: Task, arm: int, parts: list[TaskPart]) -> np.ndarray:
     """float [2^n]: the least steps in which the arm alone delivers the parts of each set
     (bit k: parts[k]), inf where it cannot carry one of them."""
+    after, from_start = _park_moves(task, arm, parts)
     if not parts:
-        return np.zeros(1)
-    tours = _held_karp(task, arm, parts)[0].min(axis=1)
-    tours[0] = 0
+        return np.full(1, from_start)
+    tours = (_held_karp(task, arm, parts)[0] + after).min(axis=1)
+    tours[0] = from_start
     return tours
 
 
@@ -150,7 +152,7 @@ def tour_order(task: Task, arm: int, parts: list[TaskPart]) -> list[int] | None:
         return []
     last, _, carry, between = _held_karp(task, arm, parts)
     done = (1 << len(parts)) - 1
-    k = int(np.argmin(last[done]))
+    k = int(np.argmin(last[done] + _park_moves(task, arm, parts)[0]))
     if not np.isfinite(last[done, k]):
         return None
     order = [k]
@@ -205,6 +207,16 @@ def first_part_steps(task: Task, arm: int, parts: list[TaskPart], from_start, ca
         moves = move_distances(grid, task.moves, spec, grid.flat(spec.start))[grid.flat(parts[k].place)]
         steps[k] = left_of_pick + moves + PHASE_STEPS
     return steps
+
+
+def _park_moves(task: Task, arm: int, parts: list[TaskPart]) -> tuple[np.ndarray, float]:
+    """The moves on to the arm's park at the end: from each part's place, and from its start
+    (zeros where it has no park)."""
+    grid, spec = task.grid, task.arms[arm]
+    if spec.park is None:
+        return np.zeros(len(parts)), 0.0
+    into = move_distances(grid, task.moves[:, ::-1], spec, grid.flat(spec.park))  # (moves into the park)
+    return into[[grid.flat(p.place) for p in parts]], float(into[grid.flat(spec.start)])
 
 
 def _first_part(task: Task, arm: int, parts: list[TaskPart]) -> int | None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
+import yaml
 from pydantic import Discriminator, Field, Tag, model_validator
 
 from pickplan.files import MAX_SCENE_BYTES, FromList, FromString, Name, Strict, load_model
@@ -67,6 +68,10 @@ class Arm(Strict):
     start_mm: Point3 = Field(description="start waypoint in the database frame, mm")
     holding: Name | None = Field(None, description="the part in the arm's hand at the start (its pick_mm is null)")
     underway: Underway | None = Field(None, description="a pick or drop under way at the start, finished first")
+    park_mm: Point3 | None = Field(None, description="the waypoint where the arm ends the plan (default: anywhere)")
+    stopped: bool = Field(
+        False, description="out of service: it carries no part, and stays where it is unless park_mm sends it there"
+    )
 
     @property
     def in_hand(self) -> str | None:
@@ -127,6 +132,9 @@ class Scene(Strict):
             if job is not None and job.action == "drop" and arm.holding not in (None, job.piece):
                 raise ValueError(f"arms[{i}].underway: {arm.name} drops {job.piece} but holds {arm.holding}")
             held = arm.in_hand
+            if arm.stopped and (held is not None or job is not None):
+                has = held or job.piece
+                raise ValueError(f"arms[{i}].stopped: {arm.name} has {has}; an arm out of service has no part")
             if held is None:
                 continue
             if held not in parts:
@@ -172,6 +180,13 @@ def _resolved(db, base: Path):
 
 def _absolute(reference: str, base: Path) -> str:
     return reference if reference.startswith("package:") else str(base / reference)
+
+
+def scene_yaml(scene: Scene) -> str:
+    """The scene as a scene file says it (YAML; what load_scene reads back as the same scene)."""
+    data = scene.model_dump(mode="json", by_alias=True, exclude_defaults=True)
+    data = {"schema": SCENE_SCHEMA, **data}  # (the schema first, and always said)
+    return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
 
 
 def scene_json_schema() -> dict:

@@ -39,6 +39,8 @@ class TaskArm:
     grip: np.ndarray  # bool [n_cells] flat: may pick/drop at the table below (bottom layer only)
     holding: str | None = None  # the part in its hand at the start (also while it drops it)
     underway: Underway | None = None  # the pick or drop it finishes first
+    park: CellIndex | None = None  # where it ends the plan (None: anywhere)
+    stopped: bool = False  # out of service: it carries no part (and without a park, never moves)
 
     @property
     def underway_drop(self) -> bool:
@@ -152,7 +154,20 @@ def build_task(scene: Scene, db: Database) -> Task:
                 f"arms[{n}].underway: {spec.name} cannot {job.kind} at {list(grid.cell_mm(start))} "
                 "(a pick or drop happens at a bottom-layer waypoint whose table point the arm reaches)"
             )
-        arms.append(TaskArm(spec.name, start, usable, grip.ravel(), spec.in_hand, job))
+        park = None
+        if spec.park_mm is not None:
+            park = grid.snap_xyz(spec.park_mm)
+            where = f"arms[{n}].park_mm"
+            if park is None:
+                raise InputError(f"{where}: {list(spec.park_mm)} is not within half a cell of a travel waypoint")
+            if park[2] >= layers or not data.reach[park]:
+                raise InputError(f"{where}: arm {spec.name} cannot reach {list(grid.cell_mm(park))} (layers: {layers})")
+        if spec.stopped:  # (it may only go to its park, if it has one; else it stays put)
+            grip = np.zeros_like(grip)
+            if park is None:
+                usable = np.zeros_like(usable)
+                usable[grid.flat(start)] = True
+        arms.append(TaskArm(spec.name, start, usable, grip.ravel(), spec.in_hand, job, park, spec.stopped))
 
     clear, risky = {}, {}
     moves = _moves(grid, scene.mode, np.any([a.usable for a in arms], axis=0))
@@ -177,6 +192,12 @@ def build_task(scene: Scene, db: Database) -> Task:
             )
 
     components = [move_distances(grid, moves, arm, grid.flat(arm.start)) < np.inf for arm in arms]
+    for n, (arm, comp) in enumerate(zip(arms, components)):
+        if arm.park is not None and not comp[grid.flat(arm.park)]:
+            raise InputError(
+                f"arms[{n}].park_mm: {list(grid.cell_mm(arm.park))} is not connected to {arm.name}'s start in mode "
+                f"{scene.mode}"
+            )
     holder = {a.holding: a for a in arms if a.holding is not None}
     picking = {a.underway.part: a for a in arms if a.underway is not None and a.underway.kind == "pick"}
     parts = []

@@ -63,7 +63,7 @@ class ArmStates(ArmSpace):
         self.column = np.tile(np.arange(C), self.n_loads)
         self.left = self.left_at(loads).ravel()  # least steps left alone
         self.goal = np.zeros(n, bool)
-        self.goal[self.done * C + np.arange(W)] = True
+        self.goal[self.done * C + self.end_columns(task)] = True
         self.start_state = self.start_load * C + self.start
         # within a load: moves, stays, second phases; then the starts and ends of picks, the ends of drops
         within = np.argwhere(self.steps > 0)

@@ -187,7 +187,8 @@ class _Search(ArmSpace):
         seen = _ClosedRows(self.n_steps * n_loads, self.n_columns)
         seen.first_reaches(keys, bits)
         goal = (self.n_steps - 1) * n_loads + self.done
-        while (reached := _row(frames[-1], goal)) is None or not reached[: len(self.cells)].any():
+        ends = self.end_columns(self.task)
+        while (reached := _row(frames[-1], goal)) is None or not reached[ends].any():
             if deadline is not None and time.perf_counter() > deadline:
                 raise TimeoutError("around a tour: past the deadline")
             limit = bound()
@@ -204,7 +205,7 @@ class _Search(ArmSpace):
         # (the bound may have fallen while the last frame was made; or there was nothing to do at all)
         if len(frames) - 1 >= bound():
             return None
-        return self._trace_back(frames, goal, deadline)
+        return self._trace_back(frames, goal, ends, deadline)
 
     def _next_frame(self, keys, bits):
         """The states one step reaches from a frame's (collision-free; not yet pruned)."""
@@ -257,12 +258,12 @@ class _Search(ArmSpace):
             bits[:, W + 2 * m :] &= self.clear[led, self.place_w[np.maximum(carried, 0)]][:, None]
         return keys, bits
 
-    def _trace_back(self, frames, goal: int, deadline: float | None) -> list[dict]:
+    def _trace_back(self, frames, goal: int, ends: np.ndarray, deadline: float | None) -> list[dict]:
         """The steps from the start to the goal state, one frame back at a time: each state a
         frame holds, some state of the frame before leads to (the frames hold first reaches)."""
         grid = self.task.grid
         led, load = divmod(goal, self.n_loads)
-        state = (led, load, int(np.flatnonzero(_row(frames[-1], goal)[: len(self.cells)])[0]))
+        state = (led, load, int(ends[_row(frames[-1], goal)[ends]][0]))
         steps = []
         for frame in reversed(frames[:-1]):
             if deadline is not None and time.perf_counter() > deadline:

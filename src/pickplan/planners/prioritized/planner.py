@@ -264,6 +264,9 @@ def _tour(task: Task, arm: int, part_names: list[str]) -> list[Step] | None:
             steps += [("move", 0, None, grid.cell(c)) for c in way]
             steps += [(kind, phase, part.name, cell) for phase in range(start + 1, PHASE_STEPS + 1)]
             here = grid.flat(cell)
+    if spec.park is not None:  # (on to where it ends the plan)
+        way = move_path(grid, task.moves, spec, here, grid.flat(spec.park))
+        steps += [("move", 0, None, grid.cell(c)) for c in way]
     return steps
 
 

@@ -1,1 +1,0 @@
-"""Plans from any moment of another plan: the scene at a step, and the events that change it."""
