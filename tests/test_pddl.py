@@ -47,7 +47,7 @@ def test_blocks_are_named(rendered):
         ";; --- arm right:",
         "reachable waypoints",
         "collision-free waypoint pairs",
-        ";; --- parts ---",
+        ";; --- parts at the start ---",
         ";; --- waypoint coordinates",
     ):
         assert heading in pddl.problem

@@ -45,7 +45,7 @@
     (ready ?a - arm)                              ; not in the middle of a pick or a drop
     (empty ?a - arm)
     (holding ?a - arm ?p - part)
-    (lying ?p - part)                             ; still at its source, not yet picked
+    (lying ?p - part)                             ; at its source, its pick not begun
     (vacant ?w - waypoint)                        ; nothing lies below this target waypoint
     (delivered ?p - part)
     (pick-descended ?a - arm ?p - part)           ; pick phase 1 done

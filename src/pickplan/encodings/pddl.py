@@ -14,8 +14,8 @@ import numpy as np
 
 from pickplan.encodings import ENCODING_CHOICES, ENCODINGS
 from pickplan.errors import InputError
-from pickplan.task.step_model import MOVES_BY_MODE
-from pickplan.task.task import Task
+from pickplan.task.step_model import MOVES_BY_MODE, PHASE_STEPS
+from pickplan.task.task import Task, TaskArm, TaskPart
 from pickplan.templating import environment
 from pickplan.version import __version__
 
@@ -267,22 +267,10 @@ def _published_context(task: Task) -> dict:
     rows, cols = np.nonzero(both & ~free)
     collisions = [f"(collision {a} {b} {pa} {pb})" for pa, pb in zip(positions[rows], positions[cols])]
 
-    part_facts, goal_parts = [], []
-    for p in task.parts:
-        status = "placed" if p.delivered_at_start else "lying"
-        facts = (
-            f"(status {p.name} {status}) (source {p.name} x{p.pick[0]} y{p.pick[1]}) "
-            f"(target {p.name} x{p.place[0]} y{p.place[1]})"
-        )
-        part_facts.append(
-            {
-                "facts": facts,
-                "pick_mm": _fmt_mm(grid.cell_mm(p.pick)[:2]),
-                "place_mm": _fmt_mm(grid.cell_mm(p.place)[:2]),
-            }
-        )
-        if not p.delivered_at_start:
-            goal_parts.append(p.name)
+    # Its pick makes the part's cell vacant in every phase, and its drop needs the place vacant in
+    # every phase (and never takes it): an arm between two phases has its cell vacant.
+    between = {t.start for t in task.arms if t.underway is not None}
+    vacant = sorted({*task.initially_vacant_targets(), *between})
 
     def chain(pred: str, stages, statuses) -> list[str]:
         return [f"({pred} {g} {g2} {s} {s2})" for g, g2, s, s2 in zip(stages, stages[1:], statuses, statuses[1:])]
@@ -303,11 +291,11 @@ def _published_context(task: Task) -> dict:
         "drop_steps": chain("drop-step", (*ARM_STAGES[3:], ARM_STAGES[0]), PART_STATUSES[3:]),
         "travelling": [f"(travelling {g})" for g in (ARM_STAGES[0], ARM_STAGES[3])],
         "arm_starts": [
-            {"arm": t.name, "position": position(t.start), "mm": _fmt_mm(grid.cell_mm(t.start))} for t in task.arms
+            {"facts": _published_arm_facts(t, position(t.start)), "words": _arm_words(task, t)} for t in task.arms
         ],
-        "part_facts": part_facts,
-        "vacant": [f"(vacant x{c[0]} y{c[1]})" for c in task.initially_vacant_targets()],
-        "goal_parts": goal_parts,
+        "part_facts": [{"facts": _published_part_facts(task, p), "words": _part_words(task, p)} for p in task.parts],
+        "vacant": [f"(vacant x{c[0]} y{c[1]})" for c in vacant],
+        "goal_parts": [p.name for p in task.pending],
         "unreachable": unreachable,
         "pair": {"a": a, "b": b, "collisions": collisions},
     }
@@ -335,6 +323,101 @@ def _header_context(task: Task) -> dict:
         "arms": [a.name for a in task.arms],
         "parts": [p.name for p in task.parts],
     }
+
+
+# --- the start state ----------------------------------------------------------------
+# A part's pick and drop are 2 x PHASE_STEPS phases. At the start an arm and the part it has are
+# some of them in: 0 (the arm empty), 1-2 (a pick under way), 3 (the part in its hand), 4-5 (a
+# drop under way); a part that lies is 0 in, a part at its place all 6.
+BETWEEN_PHASES = {1: "pick-descended", 2: "pick-closed", 4: "drop-descended", 5: "drop-opened"}  # joint, substep
+
+
+def carried(arm: TaskArm) -> str | None:
+    """The part the arm has at the start: the one it picks, holds or drops."""
+    return arm.underway.part if arm.underway is not None else arm.holding
+
+
+def owners(task: Task) -> dict[str, TaskArm]:
+    """part -> the arm that has it at the start: in its hand, or picking it (that arm alone carries it)."""
+    return {carried(a): a for a in task.arms if carried(a) is not None}
+
+
+def phases_done(arm: TaskArm) -> int:
+    """Phases of its part's pick and drop the arm has done at the start (0: empty)."""
+    job = arm.underway
+    if job is not None:
+        return job.phase + (PHASE_STEPS if job.kind == "drop" else 0)
+    return PHASE_STEPS if arm.holding is not None else 0
+
+
+def part_phases_done(task: Task, part: TaskPart) -> int:
+    """Phases of its pick and drop done at the start: its arm's, 0 where it lies, all where it is placed."""
+    if part.delivered_at_start:
+        return 2 * PHASE_STEPS
+    owner = owners(task).get(part.name)
+    return 0 if owner is None else phases_done(owner)
+
+
+def _arm_facts(arm: TaskArm) -> str:
+    """An arm at the start, in the joint and substep encodings."""
+    done, name, part = phases_done(arm), arm.name, carried(arm)
+    # between two phases it is not ready: its next step is the next phase
+    facts = [
+        f"(at {name} {waypoint_name(arm.start)})",
+        f"({BETWEEN_PHASES[done]} {name} {part})" if done in BETWEEN_PHASES else f"(ready {name})",
+    ]
+    if done == 0:
+        facts.append(f"(empty {name})")
+    elif done >= PHASE_STEPS:
+        facts.append(f"(holding {name} {part})")
+    return " ".join(facts)
+
+
+def _part_facts(task: Task, part: TaskPart) -> str:
+    """A part at the start, in the joint and substep encodings: no (lying ...) once its pick has
+    begun, no (source ...) once it is in a hand (it is never picked again)."""
+    if part.delivered_at_start:
+        return f"(delivered {part.name})"
+    facts = [f"(lying {part.name})"] if part_phases_done(task, part) == 0 else []
+    if part.pick is not None:
+        facts.append(f"(source {part.name} {waypoint_name(part.pick)})")
+    return " ".join([*facts, f"(target {part.name} {waypoint_name(part.place)})"])
+
+
+def _published_arm_facts(arm: TaskArm, position: str) -> str:
+    """An arm at the start, in the published encoding: its stage, and (holding ...) from the
+    pick's first phase on, as the pick's phases leave it."""
+    done = phases_done(arm)
+    holding = f" (holding {arm.name} {carried(arm)})" if done else ""
+    return f"(at {arm.name} {position}) (stage {arm.name} {ARM_STAGES[done]}){holding}"
+
+
+def _published_part_facts(task: Task, part: TaskPart) -> str:
+    source = "" if part.pick is None else f" (source {part.name} x{part.pick[0]} y{part.pick[1]})"
+    status = PART_STATUSES[part_phases_done(task, part)]
+    return f"(status {part.name} {status}){source} (target {part.name} x{part.place[0]} y{part.place[1]})"
+
+
+def _arm_words(task: Task, arm: TaskArm) -> str:
+    """An arm's start in words, for the comment of its line: where, and what it is doing."""
+    where = _fmt_mm(task.grid.cell_mm(arm.start))
+    job = arm.underway
+    if job is not None:
+        return f"{where}; {arm.name}: {job.kind} of {job.part} under way, {job.phase} of {PHASE_STEPS} phases done"
+    return where if arm.holding is None else f"{where}; {arm.name} holds {arm.holding}"
+
+
+def _part_words(task: Task, part: TaskPart) -> str:
+    """A part's start in words: where it lies (or whose hand it is in) and its place."""
+    place = f"place {_fmt_mm(task.grid.cell_mm(part.place)[:2])}"
+    if part.delivered_at_start:
+        return f"already at its {place}"
+    owner = owners(task).get(part.name)
+    if part.pick is None:
+        return f"in {owner.name}'s hand, {place}"
+    picking = "" if owner is None else f", {owner.name} picking it"
+    on_place = "".join(f", on {p.name}'s place" for p in task.pending if p.place == part.pick)
+    return f"pick {_fmt_mm(task.grid.cell_mm(part.pick)[:2])}{on_place}{picking}, {place}"
 
 
 def _fmt_mm(values) -> str:
@@ -380,29 +463,14 @@ def _problem_context(task: Task, with_cycle: bool) -> dict:
                 }
             )
 
-    part_facts, goal_parts = [], []
-    for p in task.parts:
-        pick_mm = _fmt_mm(grid.cell_mm(p.pick)[:2])
-        place_mm = _fmt_mm(grid.cell_mm(p.place)[:2])
-        if p.delivered_at_start:
-            facts = f"(delivered {p.name})"
-        else:
-            facts = (
-                f"(lying {p.name}) (source {p.name} {waypoint_name(p.pick)}) (target {p.name} {waypoint_name(p.place)})"
-            )
-            goal_parts.append(p.name)
-        part_facts.append({"facts": facts, "pick_mm": pick_mm, "place_mm": place_mm})
-
     return _header_context(task) | {
         "substeps": [c[0] for c in cycle],
         "cycle": cycle_facts,
         "waypoints": [{"name": names[f], "label": f"{names[f]} = {_fmt_mm(grid.cell_mm(grid.cell(f)))}"} for f in used],
-        "arm_starts": [
-            {"arm": a.name, "waypoint": waypoint_name(a.start), "mm": _fmt_mm(grid.cell_mm(a.start))} for a in task.arms
-        ],
-        "part_facts": part_facts,
+        "arm_starts": [{"facts": _arm_facts(a), "words": _arm_words(task, a)} for a in task.arms],
+        "part_facts": [{"facts": _part_facts(task, p), "words": _part_words(task, p)} for p in task.parts],
         "vacant": [waypoint_name(c) for c in task.initially_vacant_targets()],
-        "goal_parts": goal_parts,
+        "goal_parts": [p.name for p in task.pending],
         "neighbours": [f"(neighbour {names[a]} {names[b]})" for a, b in task.moves],
         "reach": [
             {
