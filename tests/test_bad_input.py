@@ -30,6 +30,17 @@ def assert_rejected(capsys, scene, out, *fragments):
     assert not out.exists() or not any(out.iterdir()), "something was written"
 
 
+def test_a_part_no_chain_of_arms_delivers(tmp_path, seed_db, capsys):
+    # (200, -450) only the right arm reaches, (200, 450) only the left: without relays, no arm delivers it
+    pieces = [{"name": "p1", "pick_mm": [200, -450], "place_mm": [200, 450]}]
+    scene = write_scene(tmp_path / "s.yaml", seed_db, pieces=pieces, relays="none")
+    assert_rejected(capsys, scene, tmp_path / "out", "pieces[0]", "no chain of arms", "right picks it", "relays: none")
+    scene = write_scene(tmp_path / "s.yaml", seed_db, pieces=pieces, relay_cells=[[900, 0]])
+    assert_rejected(capsys, scene, tmp_path / "out", "relay_cells[0]", "off the grid")
+    scene = write_scene(tmp_path / "s.yaml", seed_db, pieces=pieces, relay_cells=[[200, 450]])
+    assert_rejected(capsys, scene, tmp_path / "out", "relay_cells[0]", "fewer than two arms")
+
+
 def test_malformed_yaml(tmp_path, capsys):
     scene = tmp_path / "s.yaml"
     scene.write_text("schema: pickplan.scene/1\nmode: [2\n")
@@ -82,8 +93,6 @@ def test_missing_field(tmp_path, seed_db, capsys):
         ([{"name": "p1", "pick_mm": [350, 0], "place_mm": [400, 450]}], ["pieces[0].pick_mm", "off the grid"]),
         # (600, 450) is unreachable for both arms in the published database
         ([{"name": "p1", "pick_mm": [600, 450], "place_mm": [400, 450]}], ["pieces[0].pick_mm", "no arm can pick"]),
-        # (200, -450) only the right arm, (200, 450) only the left: a handover would be needed
-        ([{"name": "p1", "pick_mm": [200, -450], "place_mm": [200, 450]}], ["pieces[0]", "no single arm", "handing"]),
         (
             [
                 {"name": "p1", "pick_mm": [300, -250], "place_mm": [400, 450]},

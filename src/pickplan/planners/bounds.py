@@ -64,14 +64,54 @@ def makespan_lower_bound(task: Task, allocations: Allocations | None = None) -> 
         bound = allocations.bounds.min()
         return int(bound) if np.isfinite(bound) else None
     parts, finish, busy = _work(task)
+    for n, part in enumerate(parts):  # a part handed over: the chain's steps, and the work its arms share
+        if part.relayed:
+            finish[:, n], busy[:, n] = relay_steps(task, part)
     parking = max(_park_moves(task, a, [])[1] for a in range(len(task.arms)))
     return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms)), parking))
 
 
+def relay_steps(task: Task, part: TaskPart) -> tuple[float, float]:
+    """For a part that may be handed over: the least steps until it is delivered, over its routes
+    (each arm of a chain gets to the relay cell, the one before it has left: one step after its
+    drop), and the least work its arms do on it together, spread over the arms (the same route
+    alone counts as carry and pick and drop; the caller spreads it over the arms)."""
+    grid, names = task.grid, [a.name for a in task.arms]
+    best_time, best_work = np.inf, np.inf
+    for route in part.routes:
+        arms = [names.index(a) for a in route]
+        d = [move_distances(grid, task.moves, task.arms[a], np.arange(grid.n_cells)) for a in arms]
+        first = task.arms[arms[0]]
+        picked = np.full(grid.n_cells, np.inf)  # [cell]: the least step at which the part is in hand there
+        work = np.full(grid.n_cells, np.inf)  # [cell]: the least work on it until then, and its next drop
+        if part.pick is None:  # (in the first arm's hand)
+            picked[grid.flat(first.start)], work[grid.flat(first.start)] = 0, PHASE_STEPS
+        else:  # (what is left of its pick, if that is under way)
+            left = PHASE_STEPS - (first.underway.phase if first.underway is not None else 0)
+            picked[grid.flat(part.pick)] = d[0][grid.flat(first.start), grid.flat(part.pick)] + left
+            work[grid.flat(part.pick)] = left + PHASE_STEPS
+        for n, arm in enumerate(arms):
+            last = n == len(arms) - 1
+            ends = [grid.flat(part.place)] if last else task.relays_between(arm, arms[n + 1])
+            carried = (picked[:, None] + d[n][:, ends]).min(axis=0) + PHASE_STEPS  # dropped at each end
+            carry_work = (work[:, None] + d[n][:, ends]).min(axis=0)
+            if last:
+                best_time, best_work = min(best_time, carried.min()), min(best_work, carry_work.min())
+                break
+            taker = task.arms[arms[n + 1]]
+            arrive = d[n + 1][grid.flat(taker.start), ends]
+            picked = np.full(grid.n_cells, np.inf)
+            picked[ends] = np.maximum(carried + 1, arrive) + PHASE_STEPS
+            work = np.full(grid.n_cells, np.inf)
+            work[ends] = carry_work + 2 * PHASE_STEPS
+    return best_time, best_work
+
+
 def allocation_bounds(task: Task) -> Allocations | None:
-    """The tour bound of every allocation (None beyond MAX_ALLOCATIONS)."""
+    """The tour bound of every allocation (None beyond MAX_ALLOCATIONS, or where parts may be
+    handed over: their allocations are routes)."""
     parts = list(task.pending)
-    if (arm_of := _every_allocation(len(task.arms), len(parts))) is None:
+    if task.relays or (arm_of := _every_allocation(len(task.arms), len(parts))) is None:
         return None
     bits = 1 << np.arange(len(parts))
     tours = np.stack([tour_steps(task, a, parts)[(arm_of == a) @ bits] for a in range(len(task.arms))])

@@ -22,8 +22,8 @@ from pickplan.planners.outcome import Outcome, SearchResult
 
 
 def two_arms(p: Prepared) -> bool:
-    """two arms in the joint encoding"""
-    return len(p.task.arms) == 2 and p.pddl.encoding == "joint"
+    """two arms in the joint encoding, no part handed over between them"""
+    return len(p.task.arms) == 2 and p.pddl.encoding == "joint" and not p.task.relays
 
 
 def allocatable(p: Prepared) -> bool:
@@ -105,6 +105,10 @@ STRATEGIES = {
 }
 
 
+# The engines that plan parts handed over between arms (relays).
+RELAY_ENGINES: tuple[str, ...] = ()
+
+
 @dataclass(frozen=True)
 class Choice:
     planner: str
@@ -157,6 +161,12 @@ def solve_prepared(
                 f"--via {request.via}: {chosen} reads no planner input by that route; choose a Fast Downward / "
                 "SymK engine to run by it (e.g. --engine symk:bd,symk:bd-pre)"
             )
+    relayed = [p.name for p in prepared.task.parts if p.relayed]
+    if relayed and name not in RELAY_ENGINES:
+        raise InputError(
+            f"pieces: {', '.join(relayed)} may be handed over between arms (relays: {prepared.scene.relays}); "
+            f"{name} plans no relays (engines that do: {', '.join(RELAY_ENGINES) or 'none yet'})"
+        )
     if prepared.lower_bound is None:  # (every strategy would prove it the long way)
         search = SearchResult(
             Outcome.UNSOLVABLE,

@@ -103,6 +103,15 @@ class Scene(Strict):
     strict_table_reach: bool = Field(
         False, description="refuse (instead of warn) a pick/drop where the table point below is unreachable"
     )
+    relays: Literal["needed", "any", "none"] = Field(
+        "needed",
+        description="handing parts over between arms through the table: needed (only parts no single arm can "
+        "carry), any (every part, where that is faster), none",
+    )
+    relay_cells: list[Point2] | None = Field(
+        None, description="the table points where a part may wait between two arms (default: every one two arms reach)"
+    )
+    no_relay_cells: list[Point2] = Field(default_factory=list, description="table points never used for relays")
     arms: list[Arm] = Field(min_length=2)
     parts: list[Part] = Field(alias="pieces", min_length=1, description="today's parts (the file's key is `pieces`)")
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -55,6 +56,13 @@ class TaskPart:
     place: CellIndex
     carriers: tuple[str, ...]  # arms that can deliver it alone: pick it where it lies (or hold it) and drop it
     held_by: str | None = None  # the arm whose hand it is in at the start
+    # the arms that may carry it in turn: (a,) alone, (a, b) a hands it over to b through a relay cell, ...
+    routes: tuple[tuple[str, ...], ...] = ()
+
+    @property
+    def relayed(self) -> bool:
+        """Whether some route hands it over between arms."""
+        return any(len(route) > 1 for route in self.routes)
 
     @property
     def delivered_at_start(self) -> bool:
@@ -73,6 +81,22 @@ class Task:
     clear: dict[tuple[int, int], np.ndarray]  # collision-free, and no swap through it possible
     clear_unless_swap: dict[tuple[int, int], np.ndarray]  # collision-free, but a swap could end here
     warnings: tuple[str, ...] = field(default=())
+    relay_cells: np.ndarray = field(default=None)  # bool [n_cells]: where a part may wait between two arms
+
+    @property
+    def relays(self) -> bool:
+        """Whether any part may be handed over between arms."""
+        return any(p.relayed for p in self.parts)
+
+    def relays_between(self, giver: int, taker: int) -> np.ndarray:
+        """The flat relay cells where arm `giver` may leave a part for arm `taker`."""
+        both = self.relay_cells & self.arms[giver].grip & self.arms[taker].grip
+        return np.flatnonzero(both & self._connected[giver] & self._connected[taker])
+
+    @cached_property
+    def _connected(self) -> list[np.ndarray]:
+        """bool [n_cells] per arm: the cells its moves join to its start."""
+        return [move_distances(self.grid, self.moves, arm, self.grid.flat(arm.start)) < np.inf for arm in self.arms]
 
     @property
     def grid(self) -> Grid:
@@ -198,6 +222,15 @@ def build_task(scene: Scene, db: Database) -> Task:
                 f"arms[{n}].park_mm: {list(grid.cell_mm(arm.park))} is not connected to {arm.name}'s start in mode "
                 f"{scene.mode}"
             )
+    relay_cells = _relay_cells(scene, grid, arms, components)
+    hand_overs = {  # arm -> the arms it may leave a part for at some relay cell
+        a.name: [
+            b.name
+            for b, comp_b in zip(arms, components)
+            if b is not a and (relay_cells & a.grip & b.grip & comp_a & comp_b).any()
+        ]
+        for a, comp_a in zip(arms, components)
+    }
     holder = {a.holding: a for a in arms if a.holding is not None}
     picking = {a.underway.part: a for a in arms if a.underway is not None and a.underway.kind == "pick"}
     parts = []
@@ -220,36 +253,36 @@ def build_task(scene: Scene, db: Database) -> Task:
             continue
         fq = grid.flat(place)
         can_place = [a.name for a, comp in zip(arms, components) if a.grip[fq] and comp[fq]]
-        if spec.name in holder or spec.name in picking:  # its carrier is the arm that has it
+        if spec.name in holder or spec.name in picking:  # its first carrier is the arm that has it
             arm = holder.get(spec.name) or picking[spec.name]
-            if arm.name not in can_place:
-                raise InputError(
-                    f"pieces[{n}].place_mm: {arm.name} has {spec.name} in hand but cannot drop it at "
-                    f"{list(spec.place_mm)} (the waypoint above or the table point below is unreachable, or not "
-                    f"connected in mode {scene.mode})"
-                )
             if spec.name in picking and pick != arm.start:
                 raise InputError(
                     f"arms[{scene_arm(scene, arm.name)}].underway: {arm.name} picks {spec.name} at "
                     f"{list(grid.cell_mm(arm.start)[:2])}, but it lies at {list(spec.pick_mm)}"
                 )
-            parts.append(TaskPart(spec.name, pick, place, (arm.name,), arm.name if spec.name in holder else None))
-            continue
-        fp = grid.flat(pick)
-        can_pick = [a.name for a, comp in zip(arms, components) if a.grip[fp] and comp[fp]]
-        carriers = tuple(name for name in can_pick if name in can_place)
+            can_pick = [arm.name]
+        else:
+            fp = grid.flat(pick)
+            can_pick = [a.name for a, comp in zip(arms, components) if a.grip[fp] and comp[fp]]
         if not can_pick or not can_place:
             what, xy = ("pick", spec.pick_mm) if not can_pick else ("place", spec.place_mm)
             raise InputError(
                 f"pieces[{n}].{what}_mm: no arm can {what} {spec.name} at {list(xy)} (the waypoint above or the "
                 f"table point below is unreachable, or not connected to the arm's start in mode {scene.mode})"
             )
-        if not carriers:
+        routes = _routes(can_pick, can_place, hand_overs, scene.relays)
+        carriers = tuple(route[0] for route in routes if len(route) == 1)
+        if not routes:
+            have = "has" if spec.name in holder or spec.name in picking else "picks"
             raise InputError(
-                f"pieces[{n}]: no single arm reaches both the pick {list(spec.pick_mm)} and the place "
-                f"{list(spec.place_mm)} of {spec.name} (picked by {', '.join(can_pick)}, placed by "
-                f"{', '.join(can_place)}); handing a part over between arms is not supported yet"
+                f"pieces[{n}]: no chain of arms reaches {spec.name}'s target {list(spec.place_mm)} ("
+                f"{' or '.join(can_pick)} {have} it, {' or '.join(can_place)} places it; "
+                + ("relays: none)" if scene.relays == "none" else "no relay cell lets them hand it over)")
             )
+        if spec.name in holder or spec.name in picking:
+            held = arm.name if spec.name in holder else None
+            parts.append(TaskPart(spec.name, pick, place, carriers, held, routes))
+            continue
         for cell in (pick, place):
             for arm_spec in scene.arms:
                 data = db.arms[arm_spec.name]
@@ -258,7 +291,7 @@ def build_task(scene: Scene, db: Database) -> Task:
                         f"part {spec.name}: the table point below {list(grid.cell_mm(cell)[:2])} is unreachable "
                         f"for arm {arm_spec.name} in the database; allowed (strict_table_reach: false)"
                     )
-        parts.append(TaskPart(spec.name, pick, place, carriers))
+        parts.append(TaskPart(spec.name, pick, place, carriers, None, routes))
     for arm in arms:  # a drop under way is at its part's place, where nothing else lies
         if arm.underway_drop:
             part = next(p for p in parts if p.name == arm.holding)
@@ -271,7 +304,52 @@ def build_task(scene: Scene, db: Database) -> Task:
             if part.place in lies:
                 raise InputError(f"{where}: {arm.name} drops {part.name} where {lies[part.place]} lies")
 
-    return Task(scene, db, layers, tuple(arms), tuple(parts), moves, clear, risky, tuple(warnings))
+    return Task(scene, db, layers, tuple(arms), tuple(parts), moves, clear, risky, tuple(warnings), relay_cells)
+
+
+def _relay_cells(scene: Scene, grid: Grid, arms: list[TaskArm], components: list[np.ndarray]) -> np.ndarray:
+    """bool [n_cells]: the bottom-layer cells where a part may wait between two arms: those the
+    scene lists (relay_cells), or every one at least two arms reach; never one the scene rules
+    out (no_relay_cells), nor a cell where a part lies at the start or must end (a relay there
+    would hold up that part)."""
+    reached = np.sum([arm.grip & comp for arm, comp in zip(arms, components)], axis=0)
+    taken = {grid.snap_xy(xy) for p in scene.parts for xy in (p.pick_mm, p.place_mm) if xy is not None}
+    taken = {(*ij, 0) for ij in taken if ij is not None}  # (parts off the grid are refused with their fields)
+    cells = np.zeros(grid.n_cells, bool)
+    if scene.relay_cells is None:
+        cells[:] = reached >= 2
+    else:
+        for n, xy in enumerate(scene.relay_cells):
+            cell = _table_cell(grid, xy, f"relay_cells[{n}]")
+            if reached[grid.flat(cell)] < 2:
+                raise InputError(f"relay_cells[{n}]: {list(xy)} is a table point fewer than two arms reach")
+            if cell in taken:
+                raise InputError(f"relay_cells[{n}]: {list(xy)} is where a part lies or must go")
+            cells[grid.flat(cell)] = True
+    for n, xy in enumerate(scene.no_relay_cells):
+        cells[grid.flat(_table_cell(grid, xy, f"no_relay_cells[{n}]"))] = False
+    for cell in taken:
+        cells[grid.flat(cell)] = False
+    return cells
+
+
+def _routes(can_pick: list[str], can_place: list[str], hand_overs: dict, policy: str) -> tuple[tuple[str, ...], ...]:
+    """The chains of arms that may carry a part in turn (scene.relays): alone, an arm that picks
+    it and places it; handed over, from an arm that picks it, on through arms that may hand it to
+    each other (hand_overs: arm -> the arms it may leave a part for), each arm once, to one that
+    places it. needed: handed over only where no arm carries it alone."""
+    alone = tuple((a,) for a in can_pick if a in can_place)
+    if policy == "none" or (policy == "needed" and alone):
+        return alone
+    chains, paths = [], [(a,) for a in can_pick]
+    while paths:
+        path = paths.pop(0)
+        for taker in hand_overs[path[-1]]:
+            if taker not in path:
+                paths.append(path + (taker,))
+                if taker in can_place:
+                    chains.append(path + (taker,))
+    return alone + tuple(chains)
 
 
 def _table_cell(grid: Grid, xy, where: str) -> CellIndex:
