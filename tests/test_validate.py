@@ -4,12 +4,16 @@ a broken one (step, arm, rule); `pickplan validate` exits 2 on it."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 from conftest import open_db, open_scene, write_scene
 
 import pickplan
 from pickplan.cli import main
+from pickplan.plan.model import PlannerInfo, plan_from_steps
+from pickplan.scene.scene import Scene
+from pickplan.task.task import build_task
 
 
 @pytest.fixture(scope="module")
@@ -207,3 +211,189 @@ def test_two_parts_for_one_place(tmp_path):
     with pytest.raises(pickplan.ValidationError) as info:
         pickplan.check(pickplan.Plan.model_validate(data), scene, pickplan.load_database(scene.database))
     assert info.value.rule == "pieces" and "share a place waypoint" in info.value.detail
+
+
+# --- frame 0: the scene's moment ------------------------------------------------------------------
+# On the open 2 x 4 cell in mode 2: the right arm starts at (0, 0) with its pick of a under way (phase 1
+# done), a going to (0, 1); the left arm starts at (1, 3) with b in its hand, b going to (1, 2); c lies at
+# its place (1, 0) already.
+
+STARTED = dict(
+    arms=[
+        {"name": "right", "start_mm": [200, -100, 180], "underway": {"action": "pick", "phase": 1, "piece": "a"}},
+        {"name": "left", "start_mm": [300, 200, 180], "holding": "b"},
+    ],
+    pieces=[
+        {"name": "a", "pick_mm": [200, -100], "place_mm": [200, 0]},
+        {"name": "b", "pick_mm": None, "place_mm": [300, 100]},
+        {"name": "c", "pick_mm": [300, -100], "place_mm": [300, -100]},
+    ],
+)
+LEFT_DROPS_B = [("move", 0, (1, 2, 0)), ("drop", 1, (1, 2, 0)), ("drop", 2, (1, 2, 0)), ("drop", 3, (1, 2, 0))]
+RIGHT_PICKS_A = [("pick", 2, (0, 0, 0)), ("pick", 3, (0, 0, 0)), ("move", 0, (0, 1, 0))]
+RIGHT_DROPS_A = [("drop", 1, (0, 1, 0)), ("drop", 2, (0, 1, 0)), ("drop", 3, (0, 1, 0))]
+
+
+def started(folder: Path, **edits) -> tuple[Scene, object]:
+    """(scene, database) of STARTED with some fields replaced: edits arms / pieces = {index: fields}
+    (an arm's fields replace all but its name and start)."""
+    fields = json.loads(json.dumps(STARTED))
+    for n, update in edits.get("arms", {}).items():
+        fields["arms"][n] = {key: fields["arms"][n][key] for key in ("name", "start_mm")} | update
+    for n, update in edits.get("pieces", {}).items():
+        fields["pieces"][n].update(update)
+    db_folder = folder / "db"
+    if not db_folder.exists():
+        open_db(nx=2, ny=4).write(db_folder)
+    path = folder / f"scene{len(list(folder.glob('scene*.yaml')))}.yaml"
+    scene = pickplan.load_scene(write_scene(path, db_folder, mode=2, **fields))
+    return scene, pickplan.load_database(scene.database)
+
+
+def hand_plan(task, right: list, left: list):
+    """plan.json, by the plan writer, of the arms' steps (action, phase, cell after) from the task's start;
+    the right arm picks or drops a, the left arm b; the shorter list padded with stays."""
+    n = max(len(right), len(left))
+    per_arm = {"right": ("a", right), "left": ("b", left)}
+    steps = []
+    for t in range(n):
+        step = {}
+        for arm, (part, acts) in per_arm.items():
+            last = acts[-1][2] if acts else next(a.start for a in task.arms if a.name == arm)
+            kind, phase, cell = acts[t] if t < len(acts) else ("stay", 0, last)
+            step[arm] = (kind, phase, part if phase else None, cell)
+        steps.append(step)
+    info = PlannerInfo(engine="hand-made", config="test_validate", time_s=0.0)
+    return plan_from_steps(task, steps, optimal=False, planner=info, lower_bound=0)
+
+
+@pytest.fixture(scope="module")
+def start_moment(tmp_path_factory):
+    """STARTED and its plan: the right arm finishes its pick and delivers a, the left arm delivers b."""
+    scene, db = started(tmp_path_factory.mktemp("started"))
+    return scene, db, hand_plan(build_task(scene, db), RIGHT_PICKS_A + RIGHT_DROPS_A, LEFT_DROPS_B)
+
+
+def violation(plan, scene, db, edit=None) -> pickplan.ValidationError:
+    with pytest.raises(pickplan.ValidationError) as info:
+        pickplan.check(broken(plan, edit) if edit else plan, scene, db)
+    return info.value
+
+
+def test_plan_from_the_scenes_moment_is_valid(start_moment):
+    scene, db, plan = start_moment
+    first = plan.frames[0].arms
+    assert (first["right"].action, first["right"].phase, first["left"].holding) == ("pick", 1, "b")
+    pickplan.check(plan, scene, db)
+
+
+def above(db, arm: str, cell) -> dict:
+    """An arm frame's fields at a waypoint, not at the table below it."""
+    mm = list(db.grid.cell_mm(cell))
+    return {"cell": list(cell), "cell_mm": mm, "tcp_mm": mm, "q": db.arms[arm].q[cell].tolist()}
+
+
+def test_start_cell_differs(start_moment):
+    scene, db, plan = start_moment
+    err = violation(plan, scene, db, lambda d: d["frames"][0]["arms"]["left"].update(above(db, "left", (1, 2, 0))))
+    assert (err.step, err.arm, err.rule) == (0, "left", "start") and "starts at" in err.detail
+
+
+NO_PICK = {"action": "start", "phase": 0, "piece": None}
+
+
+@pytest.mark.parametrize(
+    "arm,fields",
+    [
+        ("left", {"holding": None}),
+        ("left", {"gripper": "open"}),
+        ("left", {"holding": "a"}),
+        ("right", {"phase": 2, "gripper": "closed"}),
+        ("right", {"piece": "c"}),
+        ("right", NO_PICK),
+    ],
+    ids=["holding-nothing", "gripper-open-on-a-part", "holding-another-part", "pick-phase-2", "picking-c", "no-pick"],
+)
+def test_start_state_differs(start_moment, arm, fields):
+    scene, db, plan = start_moment
+
+    def edit(data):
+        frame = data["frames"][0]["arms"][arm]
+        frame.update(fields)
+        if fields is NO_PICK:  # not at the table: the gripper at the waypoint above it
+            frame.update(above(db, arm, tuple(frame["cell"])))
+
+    err = violation(plan, scene, db, edit)
+    assert (err.step, err.arm, err.rule) == (0, arm, "start"), err
+
+
+@pytest.mark.parametrize(
+    "right",
+    [
+        [("move", 0, (0, 1, 0))],
+        [("stay", 0, (0, 0, 0))],
+        [("pick", 1, (0, 0, 0)), *RIGHT_PICKS_A],
+        [("pick", 3, (0, 0, 0)), ("move", 0, (0, 1, 0))],
+    ],
+    ids=["moves", "stays", "begins-again", "skips-phase-2"],
+)
+def test_pick_under_way_not_finished_first(tmp_path, right):
+    scene, db = started(tmp_path)
+    err = violation(hand_plan(build_task(scene, db), right + RIGHT_DROPS_A, LEFT_DROPS_B), scene, db)
+    assert (err.step, err.arm, err.rule) == (1, "right", "phase-order"), err
+
+
+def b_on_the_table(data):
+    data["pieces"][1].update(pick_mm=[300, 200, 110], pick_cell=[1, 3, 0])
+
+
+def b_held_by_nobody(data):
+    data["pieces"][1]["held_by"] = None
+
+
+def b_held_by_right(data):
+    data["pieces"][1]["held_by"] = "right"
+
+
+def a_in_rights_hand(data):
+    data["pieces"][0].update(pick_mm=None, pick_cell=None, held_by="right")
+
+
+@pytest.mark.parametrize("edit", [b_on_the_table, b_held_by_nobody, b_held_by_right, a_in_rights_hand])
+def test_part_in_hand_differs(start_moment, edit):
+    scene, db, plan = start_moment
+    err = violation(plan, scene, db, edit)
+    assert (err.step, err.rule) == (0, "start"), err
+
+
+def test_plan_against_a_scene_with_another_start(start_moment, tmp_path):
+    """The plan, judged against the scene of the same parts with b on the table and the arms empty."""
+    _, db, plan = start_moment
+    other, _ = started(tmp_path, arms={0: {}, 1: {}}, pieces={1: {"pick_mm": [300, 200]}})
+    err = violation(plan, other, db)
+    assert (err.step, err.rule) == (0, "start") and "b lies at [300.0, 200.0] at the start" in err.detail
+
+
+def test_pick_under_way_where_the_part_does_not_lie(start_moment, tmp_path):
+    """A scene (pickplan rejects it) whose right arm picks a where a does not lie, and a plan whose frame 0
+    follows it: the validator does not trust the rejection."""
+    _, db, plan = start_moment
+    scene, _ = started(tmp_path, pieces={0: {"pick_mm": [200, 100]}})
+    err = violation(plan, scene, db, lambda d: d["pieces"][0].update(pick_mm=[200, 100, 110], pick_cell=[0, 2, 0]))
+    assert (err.step, err.arm, err.rule) == (0, "right", "start") and "a does not lie there" in err.detail
+
+
+def test_drop_under_way(tmp_path):
+    """The right arm starts with its drop of a at a's place under way (phase 1 done): phases 2 and 3 first;
+    a scene where c lies at that place is no moment of any plan."""
+    drop = {0: {"start_mm": [200, 0, 180], "underway": {"action": "drop", "phase": 1, "piece": "a"}}}
+    scene, db = started(tmp_path, arms=drop, pieces={0: {"pick_mm": None}})
+    task = build_task(scene, db)
+    plan = hand_plan(task, RIGHT_DROPS_A[1:], LEFT_DROPS_B)
+    assert (plan.frames[0].arms["right"].gripper, plan.frames[0].arms["right"].holding) == ("closed", "a")
+    pickplan.check(plan, scene, db)
+    err = violation(hand_plan(task, [("stay", 0, (0, 1, 0)), *RIGHT_DROPS_A[1:]], LEFT_DROPS_B), scene, db)
+    assert (err.step, err.arm, err.rule) == (1, "right", "phase-order")
+    crowded, _ = started(tmp_path, arms=drop, pieces={0: {"pick_mm": None}, 2: {"pick_mm": [200, 0]}})
+    err = violation(plan, crowded, db, lambda d: d["pieces"][2].update(pick_mm=[200, 0, 110], pick_cell=[0, 1, 0]))
+    assert (err.step, err.arm, err.rule) == (0, "right", "start") and "where another part lies" in err.detail

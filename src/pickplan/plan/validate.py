@@ -2,6 +2,11 @@
 and the step model. It never looks at the PDDL, the task compiler or the
 planner, so an encoding bug cannot hide behind its own checker.
 
+Frame 0 is the scene's moment, exactly: each arm at its start, holding the part in its hand,
+with its pick or drop under way and the phases done; each part where the scene says it lies,
+or in the hand the scene puts it in (pick_cell null, held_by that arm). A part being picked at
+the start lies below the arm until the pick's phase 3; a drop under way holds its place.
+
 check(plan, scene, db) raises ValidationError with the first violation
 (step, arm, rule); it returns None for a valid plan.
 """
@@ -15,7 +20,7 @@ import numpy as np
 from pickplan.database.model import Database
 from pickplan.errors import ValidationError
 from pickplan.files import MAX_PLAN_BYTES, load_model
-from pickplan.plan.model import Plan, plan_arm
+from pickplan.plan.model import GRIPPER, Plan, plan_arm
 from pickplan.scene.scene import Scene
 
 Q_TOLERANCE = 1e-6  # radians
@@ -77,21 +82,38 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
     # --- parts: recompute where each one starts and ends from the scene ---
     if [p.name for p in plan.parts] != [p.name for p in scene.parts]:
         fail(0, None, "pieces", "plan pieces differ from scene pieces")
-    source, target = {}, {}
+    holders = scene.holders
+    source, target = {}, {}  # source: the cell where the part lies at the start, None in a hand
     for spec, part in zip(scene.parts, plan.parts):
-        pick, place = grid.snap_xy(spec.pick_mm), grid.snap_xy(spec.place_mm)
-        if pick is None or place is None:
+        pick = None if spec.pick_mm is None else grid.snap_xy(spec.pick_mm)
+        place = grid.snap_xy(spec.place_mm)
+        if place is None or (spec.pick_mm is not None and pick is None):
             fail(0, None, "pieces", f"{spec.name} is off the grid")
-        if tuple(part.pick_cell) != (*pick, 0) or tuple(part.place_cell) != (*place, 0):
+        holder = holders.get(spec.name)
+        in_hand = (part.held_by, part.pick_cell is None, part.pick_mm is None)
+        if in_hand != (holder, holder is not None, holder is not None):
+            now = f"is in {holder}'s hand" if holder else f"lies at {list(spec.pick_mm)}"
+            fail(
+                0,
+                None,
+                "start",
+                f"{spec.name} {now} at the start (scene); the plan has held_by {part.held_by}, "
+                f"pick_cell {part.pick_cell and list(part.pick_cell)}",
+            )
+        source[spec.name] = None if pick is None else (*pick, 0)
+        target[spec.name] = (*place, 0)
+        plan_pick = None if part.pick_cell is None else tuple(part.pick_cell)
+        if (plan_pick, tuple(part.place_cell)) != (source[spec.name], target[spec.name]):
             fail(0, None, "pieces", f"{spec.name}: cells differ from the scene's positions")
-        at = [(*grid.cell_mm(cell)[:2], grid.table_z_mm) for cell in (part.pick_cell, part.place_cell)]
-        if not np.allclose([part.pick_mm, part.place_mm], at):
+        cells = [c for c in (part.pick_cell, part.place_cell) if c is not None]
+        at = [(*grid.cell_mm(cell)[:2], grid.table_z_mm) for cell in cells]
+        if not np.allclose([mm for mm in (part.pick_mm, part.place_mm) if mm is not None], at):
             fail(0, None, "pieces", f"{spec.name}: pick_mm or place_mm differ from its cells' table points")
-        source[spec.name], target[spec.name] = (*pick, 0), (*place, 0)
-    for cells, what in ((source, "pick"), (target, "place")):
-        if len(set(cells.values())) != len(cells):
+    lies = [c for c in source.values() if c is not None]
+    for cells, what in ((lies, "pick"), (list(target.values()), "place")):
+        if len(set(cells)) != len(cells):
             fail(0, None, "pieces", f"two parts share a {what} waypoint")
-    lying = {p: c for p, c in source.items() if c != target[p]}  # part -> cell where it lies, not yet picked
+    lying = {p: c for p, c in source.items() if c not in (None, target[p])}  # part -> cell where it lies, not picked
     delivered = {p for p in source if source[p] == target[p]}
 
     prev = None
@@ -119,12 +141,8 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
                 fail(t, name, "q", "joint values differ from the database configuration of this waypoint")
 
         if t == 0:
-            for name, spec in zip(names, scene.arms):
-                f = frame.arms[name]
-                if tuple(f.cell) != grid.snap_xyz(spec.start_mm):
-                    fail(0, name, "start", f"starts at {list(f.cell_mm)}, scene says {list(spec.start_mm)}")
-                if (f.action, f.phase, f.gripper, f.holding) != ("start", 0, "open", None):
-                    fail(0, name, "start", "frame 0 must be action start, phase 0, gripper open, holding nothing")
+            for spec in scene.arms:
+                _check_start(spec, frame.arms[spec.name], scene, db, lying, target, source)
         else:
             if all(frame.arms[n].action == "stay" for n in names):
                 fail(t, None, "idle-step", "no arm does anything in this step")
@@ -164,6 +182,35 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
     missing = sorted(set(source) - delivered)
     if missing:
         fail(plan.makespan, None, "goal", f"not delivered: {', '.join(missing)}")
+
+
+def _check_start(spec, f, scene, db, lying, target, source):
+    """Frame 0 of one arm against the scene: its start, the part in its hand, its pick or drop under way."""
+
+    def fail(detail):
+        raise ValidationError(0, spec.name, "start", detail)
+
+    grid = db.grid
+    cell, job = tuple(f.cell), spec.underway
+    if cell != grid.snap_xyz(spec.start_mm):
+        fail(f"starts at {list(f.cell_mm)}, scene says {list(spec.start_mm)}")
+    if job is None:
+        expected = ("start", 0, None, "closed" if spec.in_hand else "open", spec.in_hand)
+    else:
+        expected = (job.action, job.phase, job.piece, GRIPPER[(job.action, job.phase)], spec.in_hand)
+    found = (f.action, f.phase, f.part, f.gripper, f.holding)
+    if found != expected:
+        fields = "action, phase, piece, gripper, holding"
+        fail(f"frame 0 is ({fields}) = {found}, the scene's start is {expected}")
+    if job is not None:
+        at = (source if job.action == "pick" else target)[job.piece]
+        if cell != at:
+            where = "does not lie there" if job.action == "pick" else f"goes to {at and list(grid.cell_mm(at)[:2])}"
+            fail(f"{job.action} of {job.piece} under way at {list(grid.cell_mm(cell)[:2])}, but {job.piece} {where}")
+        if job.action == "drop" and cell in lying.values():
+            fail(f"drop of {job.piece} under way where another part lies")
+        if scene.strict_table_reach and not db.arms[spec.name].table_reach[cell[:2]]:
+            fail(f"{job.action} under way at a table point the arm does not reach (strict_table_reach)")
 
 
 def _check_transition(t, name, before, after, scene, db, lying, delivered, target, source):
@@ -211,14 +258,7 @@ def _check_transition(t, name, before, after, scene, db, lying, delivered, targe
     if not reach_here:
         fail(after.action, "pick/drop only from a reachable bottom-layer waypoint")
 
-    expected_gripper = {
-        ("pick", 1): "open",
-        ("pick", 2): "closed",
-        ("pick", 3): "closed",
-        ("drop", 1): "closed",
-        ("drop", 2): "open",
-        ("drop", 3): "open",
-    }[(after.action, after.phase)]
+    expected_gripper = GRIPPER[(after.action, after.phase)]
     if after.gripper != expected_gripper:
         fail("gripper", f"gripper {after.gripper} in {after.action} phase {after.phase}, expected {expected_gripper}")
     if after.action == "pick":
