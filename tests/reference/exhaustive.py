@@ -1,7 +1,12 @@
 """An exhaustive breadth-first search over joint states, written from the step model
 (README.md, "The step model"; pickplan.task.step_model) and nothing else of pickplan: it reads the scene and
 the raw database, never the task compiler, the PDDL or the planner. Only for
-small synthetic grids."""
+small synthetic grids.
+
+It searches from the scene's moment: arms where they start, a part in an arm's hand carried
+by that arm (arms[].holding), a pick or drop under way (arms[].underway) continued with its
+next phases, a part being picked lying below the arm until its pick's phase 3, a part at its
+place delivered."""
 
 from __future__ import annotations
 
@@ -39,12 +44,23 @@ def optimal_makespan(scene, db, max_states=3_000_000):
     arms = [a.name for a in scene.arms]
     reach = {a: db.arms[a].reach for a in arms}
     grip = {a: db.arms[a].reach[:, :, 0] & (db.arms[a].table_reach | (not scene.strict_table_reach)) for a in arms}
-    source = [(snap(p.pick_mm[0], grid.xs_mm), snap(p.pick_mm[1], grid.ys_mm), 0) for p in scene.parts]
-    target = [(snap(p.place_mm[0], grid.xs_mm), snap(p.place_mm[1], grid.ys_mm), 0) for p in scene.parts]
+
+    def cell(xy):
+        return None if xy is None else (snap(xy[0], grid.xs_mm), snap(xy[1], grid.ys_mm), 0)
+
+    source = [cell(p.pick_mm) for p in scene.parts]  # None: in an arm's hand at the start
+    target = [cell(p.place_mm) for p in scene.parts]
 
     def free(a, ca, b, cb):
         d = db.distance(a, b)[grid.flat(ca), grid.flat(cb)]
         return ca != cb and d > 0 and d >= scene.min_distance_mm
+
+    def lies_at(cell, status):
+        """A part lies on the table below the cell: not yet picked, or at its place already."""
+        return any(
+            (source[q] == cell and s in (LYING, PICKING)) or (target[q] == cell and s == DELIVERED)
+            for q, s in enumerate(status)
+        )
 
     def options(n, pos, busy, hold, status):
         """(new cell, new busy, kind) for arm n."""
@@ -62,18 +78,41 @@ def optimal_makespan(scene, db, max_states=3_000_000):
                 ]
             else:
                 p = hold[n]
-                blocked = any(source[q] == here and status[q] in (LYING, PICKING) for q in range(len(status)))
-                if target[p] == here and not blocked:
+                if target[p] == here and not lies_at(here, status):
                     opts.append((here, ("drop", 1, p), "drop"))
         return opts
 
     start_pos = tuple(grid.snap_xyz(a.start_mm) for a in scene.arms)
-    if not all(reach[a][c] for a, c in zip(arms, start_pos)) or not all(
-        free(arms[i], start_pos[i], arms[j], start_pos[j]) for i, j in itertools.combinations(range(len(arms)), 2)
+    index = {p.name: n for n, p in enumerate(scene.parts)}
+    start_hold = tuple(None if a.in_hand is None else index[a.in_hand] for a in scene.arms)
+    start_busy = tuple(
+        a.underway and (a.underway.action, a.underway.phase, index[a.underway.piece]) for a in scene.arms
+    )
+    status = [DELIVERED if s == t else LYING if s is not None else CARRIED for s, t in zip(source, target)]
+    for b in start_busy:
+        if b is not None:
+            status[b[2]] = PICKING if b[0] == "pick" else DROPPING
+    start_status = tuple(status)
+
+    def job_fits(n):
+        """An arm's pick or drop under way is over its part's cell, at a table point it may use, and a drop's
+        place is free."""
+        if start_busy[n] is None:
+            return True
+        kind, _, p = start_busy[n]
+        here = start_pos[n]
+        at = source[p] if kind == "pick" else target[p]
+        return here == at and grip[arms[n]][here[:2]] and not (kind == "drop" and lies_at(here, start_status))
+
+    if (
+        not all(reach[a][c] for a, c in zip(arms, start_pos))
+        or not all(
+            free(arms[i], start_pos[i], arms[j], start_pos[j]) for i, j in itertools.combinations(range(len(arms)), 2)
+        )
+        or not all(job_fits(n) for n in range(len(arms)))
     ):
         return None  # no valid first state
-    start_status = tuple(DELIVERED if s == t else LYING for s, t in zip(source, target))
-    start = (start_pos, (None,) * len(arms), (None,) * len(arms), start_status)
+    start = (start_pos, start_busy, start_hold, start_status)
     seen = {start: 0}
     queue = deque([start])
     while queue:
