@@ -12,7 +12,7 @@ facts, and facts that others imply folded into them:
     pos[arm]        one value per usable cell   (at arm w); the first arm's value
                                                  during a step is its (next arm w)
     hand[arm]       empty | busy | holding p    (empty arm) / (holding arm p), p among the
-                                                 parts this arm may pick
+                                                 parts this arm may pick (or has at the start)
     stage[arm]      none | pick-descended | pick-closed | drop-descended | drop-opened
                     (ready arm) is stage none, and the part is implied: the arm stays at
                     the part's pick waypoint while picking (picks are distinct) and holds
@@ -32,7 +32,8 @@ facts, and facts that others imply folded into them:
 Operator names are the PDDL ground actions (with grouped cells, a second-arm
 operator names the first arm's column or pillar where the PDDL names a waypoint),
 so plans decode the same way, and tests check that both routes give the same
-optimal makespans.
+optimal makespans. Both start from the scene's start state (pickplan.encodings.pddl, "the
+start state"): the values of a part in a hand, a pick or drop under way, parts already placed.
 """
 
 from __future__ import annotations
@@ -42,8 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pickplan.encodings.pddl import waypoint_name
-from pickplan.task.step_model import BUSY_KINDS
+from pickplan.encodings.pddl import BETWEEN_PHASES, carried, owners, phases_done, waypoint_name
+from pickplan.task.step_model import BUSY_KINDS, KINDS, PHASE_STEPS
 from pickplan.task.task import Task, arm_moves
 
 
@@ -123,7 +124,8 @@ COST_PER_STEP = 2  # every operator costs 1, and a step is one operator per arm:
 PATTERN_MAX_SIZE = 1_000_000  # abstract states of one arm pattern: built in well under a second
 
 
-STAGES = ("pick-descended", "pick-closed", "drop-descended", "drop-opened")
+STAGES = tuple(BETWEEN_PHASES.values())
+PHASE_KINDS = tuple(kind for kind in KINDS if kind not in ("move", "stay"))  # a pick's phases, then a drop's
 
 
 FollowStep = tuple[str, "str | None", int]  # (PDDL action kind, part or None, flat cell after the step)
@@ -155,9 +157,14 @@ def joint_sas(
     may wait (not between the phases of a pick or drop): its position variable becomes the
     number of steps done, and the first arm plans around it (tests/reference/around_astar.py:
     the reference for prioritized planning's searches around a tour). Not with swap guards.
+    The second arm's tour starts from its start state: with the phases left of a pick or drop
+    under way, if it has one.
     `pickers`, if given, names for every part the only arm (index) that may pick it: the
     task of one allocation of the parts to the arms (allocation-fd,
-    pickplan.planners.allocation.fast_downward). Not with `follow`."""
+    pickplan.planners.allocation.fast_downward). Not with `follow`.
+    The task starts from the scene's start state: a part in an arm's hand, or being picked, is
+    that arm's alone (`pickers` giving it to the other arm leaves the task without a plan), and
+    only the phases left of a pick or drop under way are ground, as the translator leaves them."""
     assert len(task.arms) == 2, "the joint encoding has two arms"
     assert follow is None or pickers is None, "follow and pickers together"
     if collisions not in COLLISION_FORMS:
@@ -173,13 +180,17 @@ def joint_sas(
     others = [frozenset(p for p, n in (pickers or {}).items() if n != own) for own in range(2)]
     skips = {first.name: followed | others[0], second.name: others[1]}  # parts the arm never picks
 
-    def may_pick(arm, part) -> bool:  # as in the PDDL: any arm that can grip at the part
+    owner = {p: arm.name for p, arm in owners(task).items()}
+
+    def may_pick(arm, part) -> bool:  # as in the PDDL: any arm that can grip at the part, or the arm that has it
+        if part.name in owner:
+            return owner[part.name] == arm.name
         pick = grid.flat(part.pick)
         return not part.delivered_at_start and arm.grip[pick] and arm.usable[pick] and part.name not in skips[arm.name]
 
     def delivers(arm, part) -> bool:  # as in the PDDL: it may pick the part and grip at its place
         place = grid.flat(part.place)
-        return may_pick(arm, part) and arm.grip[place] and arm.usable[place]
+        return may_pick(arm, part) and arm.grip[place] and arm.usable[place] and part.name not in skips[arm.name]
 
     held = {arm.name: [p.name for p in task.parts if may_pick(arm, p)] for arm in task.arms}
     cells, pos, hand, stage = {}, {}, {}, {}
@@ -212,8 +223,8 @@ def joint_sas(
         assert value >= 0, "a cell the arm cannot use"
         return value
 
-    def stage_value(kind: str) -> int:
-        return 1 + STAGES.index(kind)
+    def stage_value(done: int) -> int:  # the stage after `done` phases of a pick and drop
+        return 1 + STAGES.index(BETWEEN_PHASES[done])
 
     def hold(arm: str, part: str) -> int:
         return 2 + held[arm].index(part)
@@ -226,63 +237,33 @@ def joint_sas(
         for c in cells[name]:
             yield "stay", [names[c]], c, c, [(stage[name], 0)], []
         for part in task.parts:
-            p = part.name
-            pick, place = grid.flat(part.pick), grid.flat(part.place)
-            if not may_pick(arm, part):  # only an arm that could pick a part can ever drop it
-                continue
-            at_pick, at_place = [p, waypoint_name(part.pick)], [p, waypoint_name(part.place)]
+            if may_pick(arm, part):  # only an arm that could pick a part can ever drop it
+                yield from phases(arm, part)
+
+    def phases(arm, part):
+        """The pick and drop phases of the part, in order, as options(): none the arm has done at the
+        start (they never come again), no pick of a part in its hand, no drop where it cannot grip."""
+        name, p = arm.name, part.name
+        steps = {}  # kind -> (arguments, cell, prevail, effects)
+        descended, closed, dropping, opened = (stage_value(done) for done in BETWEEN_PHASES)
+        if part.pick is not None:
+            pick, at = grid.flat(part.pick), [p, waypoint_name(part.pick)]
             # the pick frees the part's source waypoint, which may be another part's target
             freed = [(vacant[pick], -1, YES)] if pick in vacant else []
-            yield (
-                "pick-descend",
-                at_pick,
-                pick,
-                pick,
-                [],
-                [(hand[name], 0, 1), (lying[p], YES, NO), (stage[name], 0, stage_value("pick-descended"))],
-            )
-            yield (
-                "pick-close",
-                at_pick,
-                pick,
-                pick,
-                [],
-                [(stage[name], stage_value("pick-descended"), stage_value("pick-closed"))],
-            )
-            yield (
-                "pick-rise",
-                at_pick,
-                pick,
-                pick,
-                [],
-                [(stage[name], stage_value("pick-closed"), 0), (hand[name], 1, hold(name, p)), *freed],
-            )
-            if not delivers(arm, part):
-                continue
-            yield (
-                "drop-descend",
-                at_place,
-                place,
-                place,
-                [(hand[name], hold(name, p))],
-                [(vacant[place], YES, NO), (stage[name], 0, stage_value("drop-descended"))],
-            )
-            yield (
-                "drop-open",
-                at_place,
-                place,
-                place,
-                [(hand[name], hold(name, p))],
-                [(stage[name], stage_value("drop-descended"), stage_value("drop-opened"))],
-            )
-            yield (
-                "drop-rise",
-                at_place,
-                place,
-                place,
-                [],
-                [(stage[name], stage_value("drop-opened"), 0), (hand[name], hold(name, p), 0), (delivered[p], NO, YES)],
-            )
+            steps["pick-descend"] = at, pick, [], [(hand[name], 0, 1), (lying[p], YES, NO), (stage[name], 0, descended)]
+            steps["pick-close"] = at, pick, [], [(stage[name], descended, closed)]
+            steps["pick-rise"] = at, pick, [], [(stage[name], closed, 0), (hand[name], 1, hold(name, p)), *freed]
+        if delivers(arm, part):
+            place, at, holds = grid.flat(part.place), [p, waypoint_name(part.place)], [(hand[name], hold(name, p))]
+            steps["drop-descend"] = at, place, holds, [(vacant[place], YES, NO), (stage[name], 0, dropping)]
+            steps["drop-open"] = at, place, holds, [(stage[name], dropping, opened)]
+            delivering = [(stage[name], opened, 0), (hand[name], hold(name, p), 0), (delivered[p], NO, YES)]
+            steps["drop-rise"] = at, place, [], delivering
+        done = phases_done(arm) if owner.get(p) == name else 0
+        for kind in PHASE_KINDS[done:]:
+            if kind in steps:
+                args, cell, prevail, effects = steps[kind]
+                yield kind, args, cell, cell, prevail, effects
 
     a, x = first.name, second.name
     guards = task.swap_guards()
@@ -405,7 +386,8 @@ def joint_sas(
             yield kind, args, t, [*stays, *prevail], [*moved, *effects]
 
     def following_second():
-        """The same, along `follow`: step n needs n steps done; a wait after any step but a busy one."""
+        """The same, along `follow`: step n needs n steps done; a wait after any step but a busy one
+        (and at the start, unless a pick or drop is under way there)."""
         step_of = {
             (kind, f, t, args[0] if kind not in ("move", "stay") else None): (args, prevail, effects)
             for kind, args, f, t, prevail, effects in options(second)
@@ -414,8 +396,9 @@ def joint_sas(
         for n, (kind, part, _) in enumerate(follow):
             args, prevail, effects = step_of[(kind, along[n], along[n + 1], part)]
             yield kind, args, along[n + 1], prevail, [(pos[x], n, n + 1), *effects]
-        for n, cell in enumerate(along):
-            if n == 0 or follow[n - 1][0] not in BUSY_KINDS:
+        busy = [phases_done(second) in BETWEEN_PHASES, *(kind in BUSY_KINDS for kind, _, _ in follow)]
+        for n, cell in enumerate(along):  # busy[n]: between two phases after n steps
+            if not busy[n]:
                 args, prevail, effects = step_of[("stay", cell, cell, None)]
                 yield "stay", args, cell, [(pos[x], n), *prevail], effects
 
@@ -432,8 +415,14 @@ def joint_sas(
     vacant_at_start = {grid.flat(c) for c in task.initially_vacant_targets()}
     init = [0]
     for arm in task.arms:
-        init += [cell_value(arm.name, grid.flat(arm.start)) if arm is first or follow is None else 0, 0, 0]
-    init += [NO if p.delivered_at_start else YES for p in task.parts]
+        done, name = phases_done(arm), arm.name
+        hand_value = 0 if done == 0 else 1 if done < PHASE_STEPS else hold(name, carried(arm))
+        init += [
+            cell_value(name, grid.flat(arm.start)) if arm is first or follow is None else 0,
+            hand_value,
+            stage_value(done) if done in BETWEEN_PHASES else 0,
+        ]
+    init += [NO if p.delivered_at_start or p.name in owner else YES for p in task.parts]
     init += [YES if p.delivered_at_start else NO for p in task.parts]
     init += [YES if w in vacant_at_start else NO for w in targets]
     init += [0] if guards else []
@@ -444,9 +433,9 @@ def joint_sas(
     goal = [(turn, 0), *((delivered[p], YES) for p in part_names), *((hand[arm.name], 0) for arm in task.arms)]
     if follow is not None:  # implied by the parts delivered; said outright, it informs heuristics
         goal.append((pos[x], len(follow)))
-    carried = [{p.name for p in task.parts if delivers(arm, p)} for arm in task.arms]
+    delivered_by = [{p.name for p in task.parts if delivers(arm, p)} for arm in task.arms]
     if follow is not None:
-        carried[1] = followed
+        delivered_by[1] = followed
     patterns = []
     for n, arm in enumerate(task.arms):
         if arm is second and follow is not None:
@@ -455,7 +444,7 @@ def joint_sas(
         pattern = [turn, pos[arm.name], hand[arm.name], stage[arm.name]]
         for p in part_names:
             size = np.prod([len(b.vars[v].values) for v in pattern], dtype=float)
-            if p in carried[n] - carried[1 - n] and size * 2 <= PATTERN_MAX_SIZE:
+            if p in delivered_by[n] - delivered_by[1 - n] and size * 2 <= PATTERN_MAX_SIZE:
                 pattern.append(delivered[p])
         if len(pattern) > 4:
             patterns.append(tuple(pattern))
@@ -471,7 +460,7 @@ def joint_sas(
         mutexes.append(
             [
                 (vacant[w], YES),
-                *((lying[p.name], YES) for p in task.parts if grid.flat(p.pick) == w),
+                *((lying[p.name], YES) for p in task.parts if p.pick is not None and grid.flat(p.pick) == w),
                 *((delivered[p.name], YES) for p in task.parts if grid.flat(p.place) == w),
             ]
         )
