@@ -67,12 +67,26 @@ def write_case(case: Case, folder: Path) -> Path:
         min_distance_mm=case.min_distance_mm,
         strict_table_reach=case.strict_table_reach,
         step_duration_s=STEP_DURATION_S,
-        arms=[{"name": arm, "start_mm": db.xyz(*cell)} for arm, cell in zip(ARMS, case.arms, strict=True)],
-        pieces=[{"name": name, "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)} for name, pick, place in case.parts],
+        arms=[_arm(case, arm, db.xyz(*cell)) for arm, cell in zip(ARMS, case.arms, strict=True)],
+        pieces=[
+            {"name": name, "pick_mm": pick and db.xy(*pick), "place_mm": db.xy(*place)}
+            for name, pick, place in case.parts
+        ],
     )
     if case.layers is not None:
         fields["layers"] = case.layers
     return write_scene(folder / "scene.yaml", folder / "db", **fields)
+
+
+def _arm(case: Case, arm: str, start_mm: list[int]) -> dict:
+    """The scene's entry for an arm: its start, the part in its hand, its pick or drop under way."""
+    entry = {"name": arm, "start_mm": start_mm}
+    holding, job = case.arm_start(arm)
+    if job is not None:
+        entry["underway"] = dict(zip(("action", "phase", "piece"), job))
+    elif holding is not None:
+        entry["holding"] = holding
+    return entry
 
 
 @dataclass
@@ -111,32 +125,41 @@ def steps(case: Case, program: Program) -> list[Step]:
 
 
 def _actions(case: Case, arm: str, start, program: str) -> list:
-    cell, holding, out = tuple(start), None, []
+    holding, job = case.arm_start(arm)
+    # the part of the pick under way, from its first phase to its last
+    hand = {"cell": tuple(start), "holding": holding, "picking": job[2] if job and job[0] == "pick" else None}
+    out = []
     for token in _TOKEN.findall(program):
         if token.startswith("("):
             values = tuple(int(v) for v in token.strip("()").split(","))
-            cell = values if len(values) == 3 else (*values, 0)
-            out.append(("move", 0, None, cell))
+            hand["cell"] = values if len(values) == 3 else (*values, 0)
+            out.append(("move", 0, None, hand["cell"]))
         elif token == "s":
-            out.append(("stay", 0, None, cell))
+            out.append(("stay", 0, None, hand["cell"]))
         elif token in ("P", "D"):
             for phase in (1, 2, 3):
-                holding = _phase(case, token.lower(), phase, cell, holding, out)
+                _phase(case, token.lower(), phase, hand, out)
         elif re.fullmatch(r"[pd][123]", token):
-            holding = _phase(case, token[0], int(token[1]), cell, holding, out)
+            _phase(case, token[0], int(token[1]), hand, out)
         else:
             raise ValueError(f"{case.name}: unknown token {token!r} in {program!r}")
     return out
 
 
-def _phase(case: Case, kind: str, phase: int, cell, holding, out) -> str | None:
+def _phase(case: Case, kind: str, phase: int, hand: dict, out) -> None:
+    cell = hand["cell"]
     if kind == "p":
-        part = next((name for name, pick, _ in case.parts if (*pick, 0) == cell), None)
+        below = next((name for name, pick, _ in case.parts if pick is not None and (*pick, 0) == cell), None)
+        part = below if phase == 1 else hand["picking"] or below
         out.append(("pick", phase, part, cell))
-        return part if phase == 3 else holding
-    part = holding or next((name for name, _, place in case.parts if (*place, 0) == cell), None)
+        hand["picking"] = None if phase == 3 else part
+        if phase == 3:
+            hand["holding"] = part
+        return
+    part = hand["holding"] or next((name for name, _, place in case.parts if (*place, 0) == cell), None)
     out.append(("drop", phase, part, cell))
-    return None if phase == 3 else holding
+    if phase == 3:
+        hand["holding"] = None
 
 
 # --- steps -> plan.json ---------------------------------------------------------------------------
@@ -154,10 +177,11 @@ def plan_json(loaded: Loaded, plan_steps: list[Step]) -> dict:
     def table_mm(ij) -> list[float]:
         return [*mm((*ij, 0))[:2], float(grid.table_z_mm)]
 
-    state = {arm: {"gripper": "open", "holding": None} for arm in ARMS}
+    state = {}
 
-    def arm_frame(arm, action, phase, part, cell):
-        data = db.arms[arm]
+    def advance(arm, action, phase, part):
+        """The gripper and the hand after a step (README's plan.json: closed from pick phase 2 until drop
+        phase 2 opens it; holding from the end of the pick until the end of the drop)."""
         s = state[arm]
         if (action, phase) == ("pick", 2):
             s["gripper"] = "closed"
@@ -167,6 +191,10 @@ def plan_json(loaded: Loaded, plan_steps: list[Step]) -> dict:
             s["gripper"] = "open"
         if (action, phase) == ("drop", 3):
             s["holding"] = None
+
+    def arm_frame(arm, action, phase, part, cell):
+        data = db.arms[arm]
+        s = state[arm]
         at_table = action in ("pick", "drop") and phase in (1, 2)
         ij = tuple(cell[:2])
         q = data.table_q[ij] if at_table and data.table_reach[ij] else data.q[tuple(cell)]
@@ -182,15 +210,24 @@ def plan_json(loaded: Loaded, plan_steps: list[Step]) -> dict:
             "q": [float(v) for v in q],
         }
 
-    frames = [
-        {
-            "t": 0,
-            "arms": {arm: arm_frame(arm, "start", 0, None, cell) for arm, cell in zip(ARMS, case.arms, strict=True)},
-        }
-    ]
+    def start_frame(arm, cell):
+        """Frame 0: the part in the arm's hand closes its gripper; a pick or drop under way has its phases done."""
+        holding, job = case.arm_start(arm)
+        state[arm] = {"gripper": "closed" if holding else "open", "holding": holding}
+        if job is None:
+            return arm_frame(arm, "start", 0, None, cell)
+        kind, done, part = job
+        for phase in range(1, done + 1):
+            advance(arm, kind, phase, part)
+        return arm_frame(arm, kind, done, part, cell)
+
+    frames = [{"t": 0, "arms": {arm: start_frame(arm, cell) for arm, cell in zip(ARMS, case.arms, strict=True)}}]
     for t, step in enumerate(plan_steps, start=1):
+        for arm in ARMS:
+            advance(arm, *step[arm][:3])
         frames.append({"t": t, "arms": {arm: arm_frame(arm, *step[arm]) for arm in ARMS}})
     makespan = len(plan_steps)
+    holders = {held: arm for arm in ARMS if (held := case.arm_start(arm)[0]) is not None}
     return {
         "schema": "pickplan.plan/1",
         "mode": case.mode,
@@ -217,10 +254,11 @@ def plan_json(loaded: Loaded, plan_steps: list[Step]) -> dict:
         "pieces": [
             {
                 "name": name,
-                "pick_mm": table_mm(pick),
+                "pick_mm": pick and table_mm(pick),
                 "place_mm": table_mm(place),
-                "pick_cell": [*pick, 0],
+                "pick_cell": pick and [*pick, 0],
                 "place_cell": [*place, 0],
+                "held_by": holders.get(name),
             }
             for name, pick, place in case.parts
         ],

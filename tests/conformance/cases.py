@@ -16,6 +16,16 @@ Plans are written per arm as programs, one token a step unless said otherwise:
 A pick takes the part lying below the arm, a drop the part the arm holds. An arm not named
 stays where it starts; a shorter program is padded with stays.
 
+A case starts from any moment: `start` gives, per arm, what it has at the start, in the same
+words:
+
+    a                  part a is in the arm's hand (its pick is None in `parts`)
+    p1 a / p2 a        a pick of a under way, its first 1 / 2 phases done (a lies below the arm)
+    d1 a / d2 a        a drop of a under way, its first 1 / 2 phases done (a is in the arm's hand)
+
+and the arm's program goes on from there: an arm with a pick or drop under way writes its
+next phases first (p2 p3, d3).
+
 Grid cells are (i, j, k) as in the database: on a 1 x N bench the arms move along j. In
 every bench, each pair of distinct waypoints is 100 mm apart unless `distances` says
 otherwise, and min_distance_mm is 50 unless the case says otherwise. Swaps are forbidden
@@ -40,7 +50,9 @@ RULES = {
     "swap": "where the scene forbids swaps, two arms never trade waypoints within one step",
     "place after pick": "a part is dropped at its place only once no other part lies there",
     "table reach": "a pick or drop happens at a table point the arm reaches (strict_table_reach)",
-    "carrier": "the arm that drops a part is the arm that picked it",
+    "carrier": "the arm that drops a part is the arm that picked it, or the arm whose hand it is in at the start",
+    "start": "a plan starts from the scene's moment: each arm where it starts, with the part in its hand and its "
+    "pick or drop under way; each part where it lies, in a hand, or already at its place",
 }
 
 
@@ -67,6 +79,7 @@ class Violation:
     rule: str
     step: int
     arm: str | None = None
+    made_for: str | None = None  # the plan is written from this other case's start (on the same bench)
 
 
 @dataclass(frozen=True)
@@ -77,7 +90,7 @@ class Case:
     bench: Bench
     mode: int
     arms: tuple[Cell, Cell]  # start waypoints of the right and the left arm
-    parts: tuple[tuple[str, Cell, Cell], ...]  # (name, pick (i, j), place (i, j))
+    parts: tuple[tuple[str, Cell | None, Cell], ...]  # (name, pick (i, j) or None in a hand, place (i, j))
     optimum: int | None  # the least makespan; None: no plan exists
     witness: Program | None = None  # a plan of `optimum` steps
     violations: tuple[Violation, ...] = ()
@@ -86,11 +99,25 @@ class Case:
     min_distance_mm: float = 50
     strict_table_reach: bool = False
     layers: int | None = None
+    start: tuple[tuple[str, str], ...] = ()  # (arm, what it has at the start: see the top)
 
     def __post_init__(self):
         assert self.rule in RULES, self.rule
         assert (self.witness is None) == (self.optimum is None), f"{self.name}: a witness exactly where a plan exists"
         assert self.rejects is None or self.optimum is None, self.name
+        in_hand = {self.arm_start(arm)[0] for arm, _ in self.start} - {None}
+        assert in_hand == {name for name, pick, _ in self.parts if pick is None}, (
+            f"{self.name}: a part in a hand has no pick"
+        )
+
+    def arm_start(self, arm: str) -> tuple[str | None, tuple[str, int, str] | None]:
+        """(the part in the arm's hand, (action, phases done, part) of its pick or drop under way) at the start."""
+        words = dict(self.start).get(arm, "").split()
+        if len(words) == 2:
+            kind, phase = {"p": "pick", "d": "drop"}[words[0][0]], int(words[0][1])
+            assert phase in (1, 2), f"{self.name}: {words}"
+            return (words[1] if kind == "drop" else None), (kind, phase, words[1])
+        return (words[0] if words else None), None
 
 
 def corridor(*js: int) -> tuple[Cell, ...]:
@@ -128,6 +155,10 @@ PARKED_2X4_AROUND = (("right", "P (1,0) (1,1) (1,2) (0,2) D"),)
 
 # 1 x 4, the left arm parked at the far end (0, 3).
 LONE_1X4 = Bench(1, 4, reach_only=(("left", corridor(3)),))
+
+# 1 x 4, the right arm at j 0-2, the left arm between j 2 and 3 (so that a broken plan's step
+# where the right arm stays is no idle step).
+PHASES_1X4 = Bench(1, 4, reach_only=(("right", corridor(0, 1, 2)), ("left", corridor(2, 3))))
 
 CASES: tuple[Case, ...] = (
     # --- move: the navigation modes ------------------------------------------------------------
@@ -360,8 +391,7 @@ CASES: tuple[Case, ...] = (
         "pick-and-drop-phases",
         "phases",
         "pick at the start (3 steps, in place), one move (1), drop (3 steps, in place)",
-        # the left arm moves between j 2 and 3, so that a broken plan's step is no idle step
-        Bench(1, 4, reach_only=(("right", corridor(0, 1, 2)), ("left", corridor(2, 3)))),
+        PHASES_1X4,
         mode=1,
         arms=((0, 0, 0), (0, 3, 0)),
         parts=(("a", (0, 0), (0, 1)),),
@@ -383,6 +413,89 @@ CASES: tuple[Case, ...] = (
             ),
             Violation("move-mid-drop", (("right", "P (0,1) d1 (0,0) d2 d3"),), "phase-order", 6, "right"),
             Violation("drop-unfinished", (("right", "P (0,1) d1 d2"),), "goal", 6, "right"),
+            Violation(
+                "plan-for-a-pick-under-way",
+                (("right", "p2 p3 (0,1) D"),),
+                "start",
+                0,
+                "right",
+                made_for="pick-under-way-finishes-first",
+            ),
+        ),
+    ),
+    Case(
+        "pick-under-way-finishes-first",
+        "phases",
+        "the right arm starts with the pick of a under way, its phase 1 done: phases 2 and 3 (2), "
+        "one move (1), drop (3)",
+        PHASES_1X4,
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", (0, 0), (0, 1)),),
+        start=(("right", "p1 a"),),
+        optimum=6,
+        witness=(("right", "p2 p3 (0,1) D"),),
+        violations=(
+            Violation("move-before-the-pick-ends", (("right", "(0,1) p2 p3 D"),), "phase-order", 1, "right"),
+            Violation(
+                "stay-before-the-pick-ends",
+                (("right", "s p2 p3 (0,1) D"), ("left", "(0,2)")),
+                "phase-order",
+                1,
+                "right",
+            ),
+            Violation("pick-begun-again", (("right", "P (0,1) D"),), "phase-order", 1, "right"),
+            Violation("pick-phase-skipped", (("right", "p3 (0,1) D"),), "phase-order", 1, "right"),
+            Violation(
+                "plan-for-empty-hands", (("right", "P (0,1) D"),), "start", 0, "right", made_for="pick-and-drop-phases"
+            ),
+        ),
+    ),
+    Case(
+        "drop-under-way-finishes",
+        "phases",
+        "the right arm starts with the drop of a at its place under way, 2 of its 3 phases done: phase 3 (1)",
+        LONE_1X4,
+        mode=1,
+        arms=((0, 1, 0), (0, 3, 0)),
+        parts=(("a", None, (0, 1)),),
+        start=(("right", "d2 a"),),
+        optimum=1,
+        witness=(("right", "d3"),),
+        violations=(
+            Violation("drop-begun-again", (("right", "D"),), "phase-order", 1, "right"),
+            Violation("move-before-the-drop-ends", (("right", "(0,0)"),), "phase-order", 1, "right"),
+            Violation("drop-left-unfinished", (), "goal", 0, "right"),
+        ),
+    ),
+    Case(
+        "drop-under-way-then-out-of-the-way",
+        "phases",
+        "the right arm finishes its drop of a at (0,1) (2), then steps aside to (1,1) (step 3); the left "
+        "arm picks b where it stands (3), goes through (0,1) to (0,2) (2) and drops it (3): 8, its own "
+        "tour (around by (1,0) (1,1) (1,2): 10)",
+        Bench(2, 3),
+        mode=1,
+        arms=((0, 1, 0), (0, 0, 0)),
+        parts=(("a", None, (0, 1)), ("b", (0, 0), (0, 2))),
+        start=(("right", "d1 a"),),
+        optimum=8,
+        witness=(("right", "d2 d3 (1,1)"), ("left", "P (0,1) (0,2) D")),
+        violations=(
+            Violation(
+                "through-the-dropping-arm",
+                (("right", "d2 d3"), ("left", "P (0,1) (0,2) D")),
+                "collision",
+                4,
+                "right/left",
+            ),
+            Violation(
+                "aside-before-the-drop-ends",
+                (("right", "d2 (1,1) d3"), ("left", "P (0,1) (0,2) D")),
+                "phase-order",
+                2,
+                "right",
+            ),
         ),
     ),
     # --- placing where a part lies -------------------------------------------------------------
@@ -436,6 +549,44 @@ CASES: tuple[Case, ...] = (
                 "drop",
                 6,
                 "right",
+            ),
+        ),
+    ),
+    Case(
+        "place-of-a-part-in-hand-where-a-part-lies",
+        "place after pick",
+        "the right arm holds b, whose place (0,1) is where a lies, and only the left arm carries a: it "
+        "steps onto a (1), picks it (3), goes on to (0,3) (2) and drops it (3): 9; the right arm steps "
+        "onto (0,1) as the left one leaves it (step 5) and drops b (6-8)",
+        Bench(1, 4, reach_only=(("right", corridor(0, 1)), ("left", corridor(1, 2, 3)))),
+        mode=1,
+        arms=((0, 0, 0), (0, 2, 0)),
+        parts=(("a", (0, 1), (0, 3)), ("b", None, (0, 1))),
+        start=(("right", "b"),),
+        optimum=9,
+        witness=(("right", "s s s s (0,1) D"), ("left", "(0,1) P (0,2) (0,3) D")),
+        violations=(Violation("drop-before-the-pick", (("right", "(0,1) D"),), "drop", 2, "right"),),
+    ),
+    Case(
+        "place-of-a-part-in-hand-where-its-arms-part-lies",
+        "place after pick",
+        "the right arm holds a, whose place (0,1) is where b lies, and the left arm is parked: with a in "
+        "its hand the right arm can neither pick b nor drop a onto it",
+        LONE_1X4,
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", None, (0, 1)), ("b", (0, 1), (0, 2))),
+        start=(("right", "a"),),
+        optimum=None,
+        violations=(
+            Violation("drop-onto-a-lying-part", (("right", "(0,1) D"),), "drop", 2, "right"),
+            Violation("pick-with-a-part-in-hand", (("right", "(0,1) P (0,2) D"),), "pick", 2, "right"),
+            Violation(
+                "plan-for-a-part-lying",
+                (("right", "(0,1) P (0,2) D (0,1) (0,0) P (0,1) D"),),
+                "start",
+                0,
+                made_for="place-where-a-part-lies",
             ),
         ),
     ),
@@ -520,7 +671,82 @@ CASES: tuple[Case, ...] = (
         rejects=r"no single arm reaches both .* of a ",
         violations=(Violation("drop-out-of-reach", (("right", "(0,1) P (0,2) D"),), "drop", 6, "right"),),
     ),
+    Case(
+        "part-in-hand-dropped-at-its-place",
+        "carrier",
+        "the right arm starts with a in its hand: two moves to a's place (2), drop (3); the left arm, "
+        "which reaches the place, cannot drop a part it does not hold",
+        Bench(1, 4, reach_only=(("left", corridor(2, 3)),)),
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", None, (0, 2)),),
+        start=(("right", "a"),),
+        optimum=5,
+        witness=(("right", "(0,1) (0,2) D"),),
+        violations=(
+            Violation("dropped-by-the-other-arm", (("left", "(0,2) D"),), "drop", 2, "left"),
+            Violation("dropped-elsewhere", (("right", "(0,1) D"),), "drop", 2, "right"),
+        ),
+    ),
+    # --- the start: any moment -----------------------------------------------------------------
+    Case(
+        "part-at-its-place-stays",
+        "start",
+        "a lies at its place already; the right arm carries b over it: pick (3), two moves (2), drop (3)",
+        LONE_1X4,
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", (0, 1), (0, 1)), ("b", (0, 0), (0, 2))),
+        optimum=8,
+        witness=(("right", "P (0,1) (0,2) D"),),
+        violations=(Violation("pick-of-a-delivered-part", (("right", "(0,1) P (0,2) D"),), "pick", 2, "right"),),
+    ),
+    Case(
+        "every-part-at-its-place",
+        "start",
+        "the only part lies at its place already and both hands are empty: nothing to do (0)",
+        LONE_1X4,
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", (0, 1), (0, 1)),),
+        optimum=0,
+        witness=(),
+        violations=(Violation("pick-of-a-delivered-part", (("right", "(0,1) P (0,0) D"),), "pick", 2, "right"),),
+    ),
+    Case(
+        "pick-under-way-where-the-part-does-not-lie",
+        "start",
+        "the scene has the right arm picking a at (0,0), where a does not lie: no such moment",
+        LONE_1X4,
+        mode=1,
+        arms=((0, 0, 0), (0, 3, 0)),
+        parts=(("a", (0, 1), (0, 2)),),
+        start=(("right", "p1 a"),),
+        optimum=None,
+        rejects=r"right picks a at .*, but it lies at",
+        violations=(Violation("pick-of-a-part-elsewhere", (("right", "p2 p3 (0,1) (0,2) D"),), "start", 0, "right"),),
+    ),
+    Case(
+        "drop-under-way-onto-a-lying-part",
+        "start",
+        "the scene has the right arm dropping a at its place (0,1), where b lies: no such moment (a drop "
+        "begins only where nothing lies)",
+        LONE_1X4,
+        mode=1,
+        arms=((0, 1, 0), (0, 3, 0)),
+        parts=(("a", None, (0, 1)), ("b", (0, 1), (0, 2))),
+        start=(("right", "d1 a"),),
+        optimum=None,
+        rejects=r"right drops a where b lies",
+        violations=(Violation("drop-onto-b", (("right", "d2 d3 P (0,2) D"),), "start", 0, "right"),),
+    ),
 )
 
 BY_NAME = {case.name: case for case in CASES}
 assert len(BY_NAME) == len(CASES), "case names are unique"
+assert all(
+    BY_NAME[v.made_for].bench == c.bench and BY_NAME[v.made_for].arms == c.arms
+    for c in CASES
+    for v in c.violations
+    if v.made_for is not None
+), "a plan written from another case's start is on the same bench, from the same waypoints"

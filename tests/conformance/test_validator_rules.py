@@ -71,7 +71,8 @@ def test_plan_of_the_optimum_is_valid(bench, name, validator, tmp_path, capsys):
 @pytest.mark.parametrize("name,violation,validator", VIOLATIONS)
 def test_broken_plan_is_rejected_with_its_rule(bench, name, violation: Violation, validator, tmp_path, capsys):
     loaded = bench(name)
-    plan = plan_json(loaded, steps(loaded.case, violation.program))
+    written = bench(violation.made_for) if violation.made_for else loaded  # the start it is written from
+    plan = plan_json(written, steps(written.case, violation.program))
     found = VALIDATORS[validator](loaded, plan, tmp_path, capsys)
     assert found is not None, "accepted"
     rule, step, arm = found
