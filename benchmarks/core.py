@@ -110,8 +110,8 @@ def random_scene(
             ],
         }
         try:
-            for mode in (1, 2, 3, 4):
-                pickplan.build_task(pickplan.Scene.model_validate(data | {"mode": mode}), db)
+            for mode in (1, 2, 3, 4):  # (every part one arm carries alone: no relays)
+                pickplan.build_task(pickplan.Scene.model_validate(data | {"mode": mode, "relays": "none"}), db)
         except pickplan.InputError:
             continue
         return pickplan.Scene.model_validate(data)

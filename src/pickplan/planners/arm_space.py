@@ -9,6 +9,13 @@ A column is where the arm is at a step end: one of its W waypoints, or a phase d
 pick (W + 2 k + phases - 1, at part k's pick) or of a drop (W + 2 m + phases - 1, at the
 place of the part in hand). The third phase of a pick or drop ends it: the arm is at that
 waypoint again with the next load.
+
+Where parts are handed over between arms, the arm's "parts" are legs (pickplan.task.task.Leg):
+a leg picked where the arm before it left it has, instead of its pick columns, two per relay
+cell j (relay_pick_column(j) + phases - 1: which part, the relay cell's says, so the arm's
+legs share them); a leg left at a relay cell for the arm after it is dropped at any of them
+(relay_drop_column(j) + phases - 1). The relay cells are the arm's R waypoints relay_w, those
+of all its legs.
 """
 
 from __future__ import annotations
@@ -45,9 +52,20 @@ class ArmSpace:
         if in_order and first is not None:  # (the part it has must be delivered first)
             self.parts = parts = [parts[names.index(first)], *(p for p in parts if p.name != first)]
         W, m = len(cells), len(parts)
-        in_hand = [p.pick is None for p in parts]  # never picked: it starts in the arm's hand
+        self.from_relay = np.array([bool(p.pick_relays) for p in parts], bool)  # picked where another arm left it
+        self.to_relay = np.array([bool(p.place_relays) for p in parts], bool)  # left for another arm
+        in_hand = np.array([p.pick is None for p in parts], bool) & ~self.from_relay  # never picked: in its hand
+        self.fixed_pick = ~in_hand & ~self.from_relay
+        self.relay_w = number[sorted({c for p in parts for c in (*p.pick_relays, *p.place_relays)})]
         self.pick_w = np.array([0 if p.pick is None else number[grid.flat(p.pick)] for p in parts], dtype=np.intp)
-        self.place_w = np.array([number[grid.flat(p.place)] for p in parts], dtype=np.intp)
+        self.place_w = np.array([0 if p.place is None else number[grid.flat(p.place)] for p in parts], dtype=np.intp)
+        # [leg, relay cell]: where a leg may be picked up, or left
+        at = {w: j for j, w in enumerate(self.relay_w)}
+        self.pick_at = np.zeros((m, len(self.relay_w)), bool)
+        self.drop_at = np.zeros((m, len(self.relay_w)), bool)
+        for k, p in enumerate(parts):
+            self.pick_at[k, [at[number[c]] for c in p.pick_relays]] = True
+            self.drop_at[k, [at[number[c]] for c in p.place_relays]] = True
         self._number_loads(m, in_order)
         self.after_pick[:, in_hand] = -1
         k = names.index(first) if first is not None and not in_order else 0
@@ -63,12 +81,21 @@ class ArmSpace:
         self.moves[number[own[:, 0]], number[own[:, 1]]] = 1
         np.fill_diagonal(self.moves, 1)
         # [column, column]: the moves and stays, and the second phases of a pick or drop
-        self.n_columns = W + 2 * m + 2
+        R = len(self.relay_w)
+        self.n_columns = W + 2 * m + 2 + 4 * R
         self.steps = np.zeros((self.n_columns, self.n_columns), np.float32)
         self.steps[:W, :W] = self.moves
-        first_phase = W + np.arange(0, 2 * m + 2, 2)
+        first_phase = W + np.arange(0, 2 * m + 2 + 4 * R, 2)
         self.steps[first_phase, first_phase + 1] = 1
         self._steps_left_alone(task, spec, in_order)
+
+    def relay_pick_column(self, j):
+        """The column of the first phase of a pick at relay cell j (the second is the next)."""
+        return len(self.cells) + 2 * len(self.parts) + 2 + 2 * np.asarray(j)
+
+    def relay_drop_column(self, j):
+        """The column of the first phase of a drop at relay cell j."""
+        return len(self.cells) + 2 * len(self.parts) + 2 + 2 * len(self.relay_w) + 2 * np.asarray(j)
 
     def _number_loads(self, m: int, in_order: bool) -> None:
         """delivered[load], carried[load]; load_of[delivered, carried + 1] -> load (-1: none);
@@ -131,25 +158,46 @@ class ArmSpace:
         in hand (not yet dropped) to the end. With the order given the rest follows it; with
         the order free it comes from a Held-Karp table: onward[R, k], the least steps from
         k's place to deliver the set R, one part after another."""
-        m, cells = len(self.parts), self.cells
+        m, cells, R = len(self.parts), self.cells, len(self.relay_w)
         park = [] if spec.park is None else [task.grid.flat(spec.park)]
-        targets = np.concatenate([cells[self.pick_w], cells[self.place_w], park]).astype(np.intp)
+        targets = np.concatenate([cells[self.pick_w], cells[self.place_w], cells[self.relay_w], park]).astype(np.intp)
         to = move_distances(task.grid, task.moves[:, ::-1], spec, targets)[:, cells]  # (moves into the targets)
-        self.to_park = to[2 * m] if park else np.zeros(len(cells))  # the moves left at the end
-        self.to_pick, self.to_place = to[:m], to[m:]
-        carry = 2 * 3 + self.to_place[np.arange(m), self.pick_w]  # the pick's three phases, the carry, the drop's
-        in_hand = np.array([p.pick is None for p in self.parts], bool)
+        self.to_park = to[2 * m + R] if park else np.zeros(len(cells))  # the moves left at the end
+        to_relay = to[2 * m : 2 * m + R]  # [relay cell, w]
+
+        def nearest(at: np.ndarray) -> np.ndarray:  # [leg, w]: moves from w to the nearest relay cell `at` allows
+            return np.where(at[:, :, None], to_relay[None], np.inf).min(axis=1, initial=np.inf)
+
+        self.to_pick = np.where(self.from_relay[:, None], nearest(self.pick_at), to[:m])
+        self.to_place = np.where(self.to_relay[:, None], nearest(self.drop_at), to[m : 2 * m])
+        # the pick's three phases, the carry (from the nearest place of a relay cell it is picked at), the drop's
+        picked_at = np.where(self.from_relay[:, None], self.pick_at, np.arange(R)[None] < 0)
+        carry = 2 * 3 + np.where(
+            self.from_relay,
+            np.where(picked_at, self.to_place[:, self.relay_w], np.inf).min(axis=1, initial=np.inf),
+            self.to_place[np.arange(m), self.pick_w],
+        )
+        in_hand = ~self.fixed_pick & ~self.from_relay
         self.to_pick[in_hand], carry[in_hand] = np.inf, np.inf  # (never picked)
-        between = self.to_pick[:, self.place_w].T  # [k, j]: from k's place to j's pick
+        # [k, j]: from k's place (the nearest relay cell it may be left at) to j's pick
+        between = self.to_pick[:, self.place_w].T
+        if R:
+            via = np.where(self.drop_at[:, :, None], self.to_pick[:, self.relay_w].T[None], np.inf).min(axis=1)
+            between = np.where(self.to_relay[:, None], via, between)
+        parked = np.where(
+            self.to_relay,
+            np.where(self.drop_at, self.to_park[self.relay_w][None], np.inf).min(axis=1, initial=np.inf),
+            self.to_park[self.place_w],
+        )  # [k]: from k's place on to the park
         if in_order:  # after the drop of parts[n], the rest in order
             rest = np.append(np.cumsum((between[np.arange(m - 1), np.arange(1, m)] + carry[1:])[::-1])[::-1], 0)
-            rest += self.to_park[self.place_w[-1]] if m else 0
+            rest += parked[-1] if m else 0
             onward = lambda left, k: rest[k]  # noqa: E731  (the set left is the order's tail)
         else:
             sets, bits = np.arange(1 << m), 1 << np.arange(m)
             has = (sets[:, None] & bits) > 0  # [set, k]
             table = np.zeros((1 << m, m))
-            table[0] = self.to_park[self.place_w]  # (after the last drop, on to the park)
+            table[0] = parked  # (after the last drop, on to the park)
             size = has.sum(axis=1)
             for r in range(1, m + 1):
                 done = sets[size == r]
@@ -178,10 +226,20 @@ class ArmSpace:
             left[held, :W] = self.to_place[self.carried[new[held]]] + self.held_left[new[held], None]
             left[held, W + 2 * m] = self.held_left[new[held]] - 1
             left[held, W + 2 * m + 1] = self.held_left[new[held]] - 2
+            R = len(self.relay_w)
+            drops = self.relay_drop_column(np.arange(R))
+            left[np.ix_(held, drops)] = self.held_left[new[held], None] - 1
+            left[np.ix_(held, drops + 1)] = self.held_left[new[held], None] - 2
             idle = ~held
             left[idle, :W] = (self.to_pick[None] + self.idle_left[new[idle]][:, :, None]).min(axis=1, initial=np.inf)
             left[idle, W : W + 2 * m : 2] = self.idle_left[new[idle]] - 1
             left[idle, W + 1 : W + 2 * m : 2] = self.idle_left[new[idle]] - 2
+            picks = self.relay_pick_column(np.arange(R))  # (whichever of the legs that may lie there)
+            per_pick = np.where(self.pick_at.T[None], self.idle_left[new[idle]][:, None, :], np.inf).min(
+                axis=2, initial=np.inf
+            )
+            left[np.ix_(idle, picks)] = per_pick - 1
+            left[np.ix_(idle, picks + 1)] = per_pick - 2
             left[new == self.done, :W] = self.to_park
             self._left_at[new] = left
             self._left_known[new] = True

@@ -1,25 +1,27 @@
 """A cheap admissible lower bound on the makespan, from the task alone (no search).
 
-Every argument ignores the other arms' obstruction (so it can only underestimate). A part
-is picked by the arm that delivers it (drops happen only at the part's place), so every
-plan allocates the parts to the arms (a division of the parts between them: Allocations), and
-each arm then does by itself at least the work of the best tour over its parts:
+Every argument ignores the other arms' obstruction (so it can only underestimate). Every
+plan allocates the parts to the arms: a route for each part (pickplan.task.task.TaskPart.routes:
+the arm that carries it alone, or the arms that hand it over in turn through relay cells), so
+that each arm carries its legs (a part, or its share of a route: pickplan.task.task.Leg).
+Each arm then does by itself at least the work of the best tour over its legs:
 
-- the tour bound (at most MAX_ALLOCATIONS allocations, so 12 parts on two arms): an arm alone
-  delivers its parts one after another (it holds one at a time): from its start to the
-  first part's pick, 3 steps to pick it, its carry to the place, 3 steps to drop it, on
-  to the next part's pick, and so on. The least such tour for every set of parts comes
-  from one Held-Karp dynamic programme per arm (2^n sets x n last parts), which also
-  keeps the one precedence an arm alone must obey: a part lying at another part's place
-  is picked before that part is dropped. The makespan is at least the longest of the
-  arms' least tours, for the best allocation.
+- the tour bound (at most MAX_ALLOCATIONS allocations, and MAX_TOUR_PARTS legs an arm may
+  carry): an arm alone delivers its legs one after another (it holds one at a time): from
+  its start to the first leg's pick, 3 steps to pick it, its carry to the place, 3 steps to
+  drop it, on to the next leg's pick, and so on (where a leg is picked or dropped at a relay
+  cell, the nearest one counts). The least such tour for every set of legs comes from one
+  Held-Karp dynamic programme per arm (2^n sets x n last legs), which also keeps the one
+  precedence an arm alone must obey: a part lying at another part's place is picked before
+  that part is dropped. The makespan is at least the longest of the arms' least tours, for
+  the best allocation.
 - beyond that, a looser one: every part p is carried by one arm a, which must reach p,
   pick it, carry it and drop it (at least min_a d_a(start_a, pick) + 3 + d_a(pick, place)
   + 3 steps); before picking p it arrives at p's pick from its start or from the place
   of another part, so it spends at least approach_a(p) = min(d_a(start_a, pick_p), min
   over other parts q of d_a(place_q, pick_p)) moving there, then 3 + d_a(pick, place) + 3
   steps on p itself, and the busiest arm's sum of these is at least the total divided
-  by the number of arms.
+  by the number of arms. A part handed over counts its chain (relay_steps).
 
 d_a is the number of moves between two waypoints in arm a's reachable grid.
 """
@@ -33,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pickplan.task.step_model import PHASE_STEPS
-from pickplan.task.task import Task, TaskPart, move_distances
+from pickplan.task.task import Task, TaskPart, move_distances, route_legs
 
 MAX_ALLOCATIONS = 4096
 
@@ -43,16 +45,25 @@ MAX_TOUR_PARTS = 16  # tour_order's Held-Karp table: 2^n sets x n parts (8 MB at
 
 @dataclass(frozen=True)
 class Allocations:
-    """Every allocation of the parts still to deliver to the arms, with its tour bound."""
+    """Every allocation of the parts still to deliver to the arms (a route for each: the arm that
+    carries it alone, or the arms that hand it over in turn), with its tour bound."""
 
     parts: list[TaskPart]
-    arm_of: np.ndarray  # int [allocation, part]: the arm that carries the part
-    tours: np.ndarray  # float [arm, allocation]: the arm's least tour over its parts (inf: it cannot carry one)
+    arm_of: np.ndarray  # int [allocation, part]: the arm that carries the part alone (-1: handed over)
+    tours: np.ndarray  # float [arm, allocation]: the arm's least tour over its legs (inf: it cannot carry one)
+    legs: list[list] = None  # per arm, every leg it may carry (a part, or a Leg of a route handing it over)
+    leg_bits: np.ndarray = None  # int [arm, allocation]: the arm's legs in each (bit k: legs[arm][k])
+    chains: np.ndarray = None  # float [allocation]: the longest chain of its routes that hand a part over
 
     @property
     def bounds(self) -> np.ndarray:
         """float [allocation]: no plan that allocates the parts so is shorter."""
-        return self.tours.max(axis=0)
+        return np.maximum(self.tours.max(axis=0), self.chains)
+
+    def legs_of(self, arm: int, allocation: int) -> list:
+        """The legs the arm carries in the allocation."""
+        bits = int(self.leg_bits[arm, allocation])
+        return [leg for k, leg in enumerate(self.legs[arm]) if bits >> k & 1]
 
 
 def makespan_lower_bound(task: Task, allocations: Allocations | None = None) -> int | None:
@@ -72,50 +83,71 @@ def makespan_lower_bound(task: Task, allocations: Allocations | None = None) -> 
 
 
 def relay_steps(task: Task, part: TaskPart) -> tuple[float, float]:
-    """For a part that may be handed over: the least steps until it is delivered, over its routes
-    (each arm of a chain gets to the relay cell, the one before it has left: one step after its
-    drop), and the least work its arms do on it together, spread over the arms (the same route
-    alone counts as carry and pick and drop; the caller spreads it over the arms)."""
+    """For a part that may be handed over: the least steps until it is delivered, and the least
+    work its arms do on it together, over its routes (route_steps)."""
+    steps = [route_steps(task, part, route) for route in part.routes]
+    return min(t for t, _ in steps), min(w for _, w in steps)
+
+
+def route_steps(task: Task, part: TaskPart, route: tuple[str, ...]) -> tuple[float, float]:
+    """The least steps until the part is delivered along the route (each arm of a chain gets to
+    the relay cell once the one before it has left: one step after its drop), and the least work
+    its arms do on it together (carries, picks and drops; the caller spreads it over the arms)."""
     grid, names = task.grid, [a.name for a in task.arms]
-    best_time, best_work = np.inf, np.inf
-    for route in part.routes:
-        arms = [names.index(a) for a in route]
-        d = [move_distances(grid, task.moves, task.arms[a], np.arange(grid.n_cells)) for a in arms]
-        first = task.arms[arms[0]]
-        picked = np.full(grid.n_cells, np.inf)  # [cell]: the least step at which the part is in hand there
-        work = np.full(grid.n_cells, np.inf)  # [cell]: the least work on it until then, and its next drop
-        if part.pick is None:  # (in the first arm's hand)
-            picked[grid.flat(first.start)], work[grid.flat(first.start)] = 0, PHASE_STEPS
-        else:  # (what is left of its pick, if that is under way)
-            left = PHASE_STEPS - (first.underway.phase if first.underway is not None else 0)
-            picked[grid.flat(part.pick)] = d[0][grid.flat(first.start), grid.flat(part.pick)] + left
-            work[grid.flat(part.pick)] = left + PHASE_STEPS
-        for n, arm in enumerate(arms):
-            last = n == len(arms) - 1
-            ends = [grid.flat(part.place)] if last else task.relays_between(arm, arms[n + 1])
-            carried = (picked[:, None] + d[n][:, ends]).min(axis=0) + PHASE_STEPS  # dropped at each end
-            carry_work = (work[:, None] + d[n][:, ends]).min(axis=0)
-            if last:
-                best_time, best_work = min(best_time, carried.min()), min(best_work, carry_work.min())
-                break
-            taker = task.arms[arms[n + 1]]
-            arrive = d[n + 1][grid.flat(taker.start), ends]
-            picked = np.full(grid.n_cells, np.inf)
-            picked[ends] = np.maximum(carried + 1, arrive) + PHASE_STEPS
-            work = np.full(grid.n_cells, np.inf)
-            work[ends] = carry_work + 2 * PHASE_STEPS
-    return best_time, best_work
+    arms = [names.index(a) for a in route]
+    d = [move_distances(grid, task.moves, task.arms[a], np.arange(grid.n_cells)) for a in arms]
+    first = task.arms[arms[0]]
+    picked = np.full(grid.n_cells, np.inf)  # [cell]: the least step at which the part is in hand there
+    work = np.full(grid.n_cells, np.inf)  # [cell]: the least work on it until then, and its next drop
+    if part.pick is None:  # (in the first arm's hand)
+        picked[grid.flat(first.start)], work[grid.flat(first.start)] = 0, PHASE_STEPS
+    else:  # (what is left of its pick, if that is under way)
+        left = PHASE_STEPS - (first.underway.phase if first.underway is not None else 0)
+        picked[grid.flat(part.pick)] = d[0][grid.flat(first.start), grid.flat(part.pick)] + left
+        work[grid.flat(part.pick)] = left + PHASE_STEPS
+    for n, arm in enumerate(arms):
+        last = n == len(arms) - 1
+        ends = [grid.flat(part.place)] if last else task.relays_between(arm, arms[n + 1])
+        carried = (picked[:, None] + d[n][:, ends]).min(axis=0) + PHASE_STEPS  # dropped at each end
+        carry_work = (work[:, None] + d[n][:, ends]).min(axis=0)
+        if last:
+            return float(carried.min()), float(carry_work.min())
+        taker = task.arms[arms[n + 1]]
+        arrive = d[n + 1][grid.flat(taker.start), ends]
+        picked = np.full(grid.n_cells, np.inf)
+        picked[ends] = np.maximum(carried + 1, arrive) + PHASE_STEPS
+        work = np.full(grid.n_cells, np.inf)
+        work[ends] = carry_work + 2 * PHASE_STEPS
+    raise AssertionError("a route ends with the arm that places the part")
 
 
 def allocation_bounds(task: Task) -> Allocations | None:
-    """The tour bound of every allocation (None beyond MAX_ALLOCATIONS, or where parts may be
-    handed over: their allocations are routes)."""
+    """The tour bound of every allocation (None beyond MAX_ALLOCATIONS, or beyond MAX_TOUR_PARTS
+    legs an arm may carry)."""
     parts = list(task.pending)
-    if task.relays or (arm_of := _every_allocation(len(task.arms), len(parts))) is None:
+    names = [a.name for a in task.arms]
+    routes = [p.routes for p in parts]
+    if math.prod(len(r) for r in routes) > MAX_ALLOCATIONS:
         return None
-    bits = 1 << np.arange(len(parts))
-    tours = np.stack([tour_steps(task, a, parts)[(arm_of == a) @ bits] for a in range(len(task.arms))])
-    return Allocations(parts, arm_of, tours)
+    route_of = np.array(list(itertools.product(*(range(len(r)) for r in routes))), np.intp).reshape(-1, len(parts))
+    legs: list[list] = [[] for _ in task.arms]
+    leg_bits = np.zeros((len(task.arms), len(route_of)), np.int64)
+    for n, part in enumerate(parts):
+        for r, route in enumerate(part.routes):
+            for arm, leg in zip(route, route_legs(task, part, route)):
+                a = names.index(arm)
+                if leg not in legs[a]:
+                    legs[a].append(leg)
+                leg_bits[a, route_of[:, n] == r] |= 1 << legs[a].index(leg)
+    if max(len(arm_legs) for arm_legs in legs) > MAX_TOUR_PARTS:
+        return None
+    tours = np.stack([tour_steps(task, a, legs[a])[leg_bits[a]] for a in range(len(task.arms))])
+    alone = [[names.index(route[0]) if len(route) == 1 else -1 for route in r] for r in routes]
+    arm_of = np.array([[alone[n][r] for n, r in enumerate(row)] for row in route_of], np.intp).reshape(route_of.shape)
+    # (a part handed over: its chain of arms, each waiting for the one before it, which no tour sees)
+    chain = [[route_steps(task, p, route)[0] if len(route) > 1 else 0 for route in p.routes] for p in parts]
+    chains = np.array([max([chain[n][r] for n, r in enumerate(row)], default=0) for row in route_of], float)
+    return Allocations(parts, arm_of, tours, legs, leg_bits, chains.reshape(len(route_of)))
 
 
 @dataclass(frozen=True)
@@ -162,15 +194,6 @@ def candidate_allocations(task: Task, count: int = 1, allocations: Allocations |
         )
         for arms, bound in chosen
     ]
-
-
-def _every_allocation(n_arms: int, n_parts: int) -> np.ndarray | None:
-    """int [allocation, part] -> arm: every allocation; None beyond MAX_ALLOCATIONS."""
-    if n_arms**n_parts > MAX_ALLOCATIONS:
-        return None
-    return np.array(list(itertools.product(range(n_arms), repeat=n_parts)), dtype=np.intp).reshape(
-        n_arms**n_parts, n_parts
-    )
 
 
 def tour_steps(task: Task, arm: int, parts: list[TaskPart]) -> np.ndarray:
@@ -244,7 +267,7 @@ def first_part_steps(task: Task, arm: int, parts: list[TaskPart], from_start, ca
         steps[k] = PHASE_STEPS - job.phase
     else:  # (what is left of the pick, if under way), the carry from the start, the drop
         grid, left_of_pick = task.grid, 0 if job is None else PHASE_STEPS - job.phase
-        moves = move_distances(grid, task.moves, spec, grid.flat(spec.start))[grid.flat(parts[k].place)]
+        moves = move_distances(grid, task.moves, spec, grid.flat(spec.start))[_ends(grid, parts[k])[1]].min()
         steps[k] = left_of_pick + moves + PHASE_STEPS
     return steps
 
@@ -256,7 +279,7 @@ def _park_moves(task: Task, arm: int, parts: list[TaskPart]) -> tuple[np.ndarray
     if spec.park is None:
         return np.zeros(len(parts)), 0.0
     into = move_distances(grid, task.moves[:, ::-1], spec, grid.flat(spec.park))  # (moves into the park)
-    return into[[grid.flat(p.place) for p in parts]], float(into[grid.flat(spec.start)])
+    return np.array([into[_ends(grid, p)[1]].min() for p in parts]), float(into[grid.flat(spec.start)])
 
 
 def _first_part(task: Task, arm: int, parts: list[TaskPart]) -> int | None:
@@ -270,24 +293,40 @@ def _first_part(task: Task, arm: int, parts: list[TaskPart]) -> int | None:
 
 
 def _distances(task: Task, arm: int, parts: list[TaskPart]):
-    """Per part, for one arm: moves from its start to the pick, steps to carry it (pick, move,
-    drop), and [q, n] moves from q's place to n's pick (inf on the diagonal and for parts
-    it cannot carry; a part in a hand at the start is never picked: inf to its pick)."""
+    """Per part (or leg), for one arm: moves from its start to the pick, steps to carry it
+    (pick, move, drop), and [q, n] moves from q's place to n's pick (inf on the diagonal and
+    for parts it cannot carry; a part in a hand at the start is never picked: inf to its pick;
+    where a leg is picked or dropped at one of several relay cells, the nearest counts)."""
     grid, spec = task.grid, task.arms[arm]
-    in_hand = np.array([p.pick is None for p in parts], bool)
-    picks = np.array([grid.flat(p.place if p.pick is None else p.pick) for p in parts], dtype=np.intp)
-    places = np.array([grid.flat(p.place) for p in parts], dtype=np.intp)
-    every = np.arange(len(parts))
-    # one breadth-first search from the start, every pick and every place
-    rows = move_distances(grid, task.moves, spec, np.concatenate([[grid.flat(spec.start)], picks, places]))
+    picks, places = zip(*(_ends(grid, p) for p in parts)) if parts else ((), ())
+    in_hand = np.array([not cells for cells in picks], bool)
+    cells = sorted({grid.flat(spec.start), *(c for ends in picks + places for c in ends)})
+    column = {c: n for n, c in enumerate(cells)}
+    d = move_distances(grid, task.moves, spec, cells)[:, cells]  # [from, to] among these cells
+
+    def least(rows: list[list[int]], cols: list[list[int]]) -> np.ndarray:  # [row set, col set]: the least moves
+        out = np.full((len(rows), len(cols)), np.inf)
+        for n, a in enumerate(rows):
+            for k, b in enumerate(cols):
+                if a and b:
+                    out[n, k] = d[np.ix_([column[c] for c in a], [column[c] for c in b])].min()
+        return out
+
     carried = np.array([spec.name in p.carriers for p in parts], dtype=bool)
-    from_start = np.where(carried & ~in_hand, rows[0, picks], np.inf)
-    carry = np.where(in_hand, np.inf, 2 * PHASE_STEPS + rows[1 + every, places])
-    between = rows[1 + len(parts) + every][:, picks]
+    from_start = np.where(carried & ~in_hand, least([[grid.flat(spec.start)]], list(picks))[0], np.inf)
+    carry = np.where(in_hand, np.inf, 2 * PHASE_STEPS + np.diagonal(least(list(picks), list(places))))
+    between = least(list(places), list(picks))
     np.fill_diagonal(between, np.inf)
     between[~carried] = np.inf
     between[:, ~carried | in_hand] = np.inf
     return from_start, carry, between
+
+
+def _ends(grid, part) -> tuple[list[int], list[int]]:
+    """The flat cells where a part (or leg) may be picked (none: it is in the arm's hand) and dropped."""
+    picks = [grid.flat(part.pick)] if part.pick is not None else list(part.pick_relays)
+    places = [grid.flat(part.place)] if part.place is not None else list(part.place_relays)
+    return picks, places
 
 
 def _work(task: Task):

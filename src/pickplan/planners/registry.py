@@ -21,14 +21,29 @@ from pickplan.planners.fast_downward.configs import CONFIGS, SearchConfig, portf
 from pickplan.planners.outcome import Outcome, SearchResult
 
 
+def joint(p: Prepared) -> bool:
+    """two arms in the joint encoding"""
+    return len(p.task.arms) == 2 and p.pddl.encoding == "joint"
+
+
 def two_arms(p: Prepared) -> bool:
     """two arms in the joint encoding, no part handed over between them"""
-    return len(p.task.arms) == 2 and p.pddl.encoding == "joint" and not p.task.relays
+    return joint(p) and not p.task.relays
 
 
 def allocatable(p: Prepared) -> bool:
     """two arms in the joint encoding, and few enough parts to bound every allocation (bounds.MAX_ALLOCATIONS)"""
-    return two_arms(p) and p.allocations is not None
+    return joint(p) and p.allocations is not None
+
+
+def allocatable_alone(p: Prepared) -> bool:
+    """two arms in the joint encoding, few enough parts to bound every allocation, none handed over"""
+    return allocatable(p) and not p.task.relays
+
+
+def relayed(p: Prepared) -> bool:
+    """two arms in the joint encoding, some part handed over, few enough to bound every allocation"""
+    return allocatable(p) and p.task.relays
 
 
 def any_task(p: Prepared) -> bool:
@@ -59,7 +74,7 @@ STRATEGIES = {
             strategies.allocation_fd,
             "the same proof with Fast Downward's A* per allocation (the reference for allocation)",
             routes=("sas",),
-            needs=allocatable,
+            needs=allocatable_alone,
         ),
         Strategy(
             "anytime-allocation",
@@ -106,7 +121,7 @@ STRATEGIES = {
 
 
 # The engines that plan parts handed over between arms (relays).
-RELAY_ENGINES: tuple[str, ...] = ()
+RELAY_ENGINES: tuple[str, ...] = ("allocation", "anytime-allocation", "best-allocations")
 
 
 @dataclass(frozen=True)
@@ -119,6 +134,7 @@ class Choice:
 
 CHOICES = (
     Choice("optimal", allocatable, "allocation", "exact, and fastest by far: no planner process, numpy searches"),
+    Choice("fast", relayed, "best-allocations", "parts handed over: the joint search over the best allocations"),
     Choice("optimal", any_task, "symk:bd,symk:bd-pre", "proves the most; two variable orders, as either can be slow"),
     Choice("fast", two_arms, "fast-two-arms", "prioritized plans are near-optimal within a second; LAMA's are not"),
     Choice("fast", any_task, "fd:lama-first", "a satisficing search that takes any task"),

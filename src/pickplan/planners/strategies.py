@@ -197,6 +197,11 @@ def _fast_plan(prepared: Prepared, time_limit: float | None, memory_limit_mb: in
     FAST_JOINT_SLACK times the lower bound (and every allocation has its bound), the joint search
     over the best allocations' shorter one, within FAST_JOINT_S. on_plan gets each as it comes."""
     started = time.perf_counter()
+    if prepared.task.relays:  # (a tour planned alone cannot wait for a part another arm hands over)
+        solution = _best_allocations(prepared, None, time_limit, memory_limit_mb, started)
+        if solution.plan is not None and on_plan is not None:
+            on_plan(solution.plan)
+        return solution
     solution = _prioritized_or_batches(prepared, time_limit, on_plan)
     plan = solution.plan
     if prepared.allocations is None or (plan is not None and plan.makespan <= FAST_JOINT_SLACK * prepared.lower_bound):
@@ -329,6 +334,8 @@ def _allocation_proof(
         head = _fast_plan(prepared, request.left(), request.memory_limit_mb, on_plan)
         if head.plan is None:  # fast's last resort as well: anytime holds every plan fast gives
             head = portfolio(prepared, request, [CONFIGS["fd:lama-first"]])
+    elif own and prepared.task.relays:  # (prioritized planning hands no part over: the proof alone)
+        head = combined_failure(prepared, Outcome.NO_PLAN, "allocation", "no plan to beat", started, {})
     elif own:
         half = None if request.deadline is None else request.left() / 2
         head = _prioritized_or_none(prepared, half, OPTIMAL_HEAD_ALLOCATIONS, prepared.lower_bound + 1, on_plan)

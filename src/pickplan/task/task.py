@@ -68,6 +68,42 @@ class TaskPart:
     def delivered_at_start(self) -> bool:
         return self.pick == self.place
 
+    # as a leg (Leg): the whole route of one arm, from where it lies to its place
+    pick_relays = place_relays = ()
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One arm's share of a part's route of several arms: from where the part lies (or the arm's
+    hand), or from the relay cell where the arm before it leaves it, to its place, or to a relay
+    cell for the arm after it. It reads like the part (name, pick, place) where those are fixed;
+    pick_relays / place_relays are the flat relay cells where it may be picked / dropped instead."""
+
+    name: str  # the part's
+    pick: CellIndex | None  # None: in the arm's hand at the start, or at a relay cell (pick_relays)
+    place: CellIndex | None  # None: at a relay cell (place_relays)
+    carriers: tuple[str, ...]  # the arm
+    pick_relays: tuple[int, ...] = ()
+    place_relays: tuple[int, ...] = ()
+    held_by: str | None = None
+    delivered_at_start = False
+
+
+def route_legs(task: Task, part: TaskPart, route: tuple[str, ...]) -> list[TaskPart | Leg]:
+    """The legs of a part's route, one per arm in turn (the part itself for a route of one arm)."""
+    if len(route) == 1:
+        return [part]
+    index = {a.name: n for n, a in enumerate(task.arms)}
+    legs = []
+    for n, arm in enumerate(route):
+        into = tuple(task.relays_between(index[route[n - 1]], index[arm]).tolist()) if n else ()
+        out = tuple(task.relays_between(index[arm], index[route[n + 1]]).tolist()) if n < len(route) - 1 else ()
+        pick = part.pick if n == 0 else None
+        place = part.place if n == len(route) - 1 else None
+        held = part.held_by if n == 0 else None
+        legs.append(Leg(part.name, pick, place, (arm,), into, out, held))
+    return legs
+
 
 @dataclass(frozen=True)
 class Task:

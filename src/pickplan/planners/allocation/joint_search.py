@@ -58,7 +58,11 @@ class ArmStates(ArmSpace):
         cell = np.full((self.n_loads, C), -1, np.int64)  # where each state is (a flat cell; -1: no state)
         cell[:, :W] = self.cells
         cell[:, W : W + 2 * m] = np.repeat(self.cells[self.pick_w], 2)
-        cell[held, W + 2 * m :] = self.cells[self.place_w[in_hand]][:, None]
+        cell[held, W + 2 * m : W + 2 * m + 2] = self.cells[self.place_w[in_hand]][:, None]
+        R = len(self.relay_w)
+        relay_cells = np.repeat(self.cells[self.relay_w], 2)
+        cell[:, self.relay_pick_column(0) : self.relay_pick_column(0) + 2 * R] = relay_cells
+        cell[held, self.relay_drop_column(0) : self.relay_drop_column(0) + 2 * R] = relay_cells
         self.cell = cell.ravel()
         self.column = np.tile(np.arange(C), self.n_loads)
         self.left = self.left_at(loads).ravel()  # least steps left alone
@@ -69,17 +73,20 @@ class ArmStates(ArmSpace):
         within = np.argwhere(self.steps > 0)
         frm = [(loads[:, None] * C + within[None, :, 0]).ravel()]
         to = [(loads[:, None] * C + within[None, :, 1]).ravel()]
-        idle, k = np.nonzero(self.after_pick >= 0)
-        frm += [idle * C + self.pick_w[k], idle * C + W + 2 * k + 1, held * C + W + 2 * m + 1]
+        idle, k = np.nonzero((self.after_pick >= 0) & self.fixed_pick)
+        fixed = ~self.to_relay[in_hand]  # (the drops at the place of the part in hand)
+        frm += [idle * C + self.pick_w[k], idle * C + W + 2 * k + 1, held[fixed] * C + W + 2 * m + 1]
         to += [
             idle * C + W + 2 * k,
             self.after_pick[idle, k] * C + self.pick_w[k],
-            self.after_drop[held] * C + self.place_w[in_hand],
+            self.after_drop[held[fixed]] * C + self.place_w[in_hand[fixed]],
         ]
+        pending = [p.name for p in task.pending]
+        self._relay_steps(pending, held, in_hand, frm, to)
         # the starts of drops: onto a part of its own once that is delivered, onto one of the
         # other arm's gated on its pick, else free
-        pending = [p.name for p in task.pending]
         may_drop, others = self.drops_alone(task)
+        held, in_hand = held[fixed], in_hand[fixed]
         drop_from, drop_to = held * C + self.place_w[in_hand], held * C + W + 2 * m
         allowed = may_drop[held]
         waits_for = (
@@ -96,6 +103,45 @@ class ArmStates(ArmSpace):
         bits = [self.picked(k).astype(np.int64) << pending.index(p.name) for k, p in enumerate(self.parts)]
         self.picked_bits = np.repeat(np.sum(bits, axis=0, dtype=np.int64) if m else np.zeros(self.n_loads, np.int64), C)
 
+    def _relay_steps(self, pending: list[str], held: np.ndarray, in_hand: np.ndarray, frm: list, to: list) -> None:
+        """The steps of picks and drops at relay cells: their second phases join `frm`/`to`; the
+        steps that depend on which part lies at which relay cell (pickplan.planners.allocation.
+        relay_search) are matrices of their own. leave: a drop's first phase at relay cell j
+        (it needs j free; the part lies there from then on), leaving[state] = (the part's index in
+        task.pending, j's flat cell); take: a pick's first phase at j (some part this arm picks next
+        lies there), taking[state] = j's flat cell; taken: a pick's last phase, which takes the part
+        lying at j into the arm's hand (taken[to state] = (part, cell))."""
+        C, n, R = self.n_columns, self.n_loads * self.n_columns, len(self.relay_w)
+        self.leaving = np.full((n, 2), -1, np.int64)
+        self.taking = np.full(n, -1, np.int64)
+        self.take_bits = np.zeros(n, np.int64)  # at a take: the parts (bits of task.pending) it may pick there
+        self.taken = np.full((n, 2), -1, np.int64)
+        none = np.zeros(0, np.int64)
+        leave, take, taken = (none, none), (none, none), (none, none)
+        if R:
+            index = np.array([pending.index(p.name) for p in self.parts], np.int64)
+            flat = self.cells[self.relay_w]
+            # drops at relay cells: the part in hand is left for the next arm
+            rows, j = np.nonzero(self.drop_at[in_hand])
+            loads = held[rows]
+            start = loads * C + self.relay_drop_column(j)
+            leave = (loads * C + self.relay_w[j], start)
+            self.leaving[start] = np.stack([index[in_hand[rows]], flat[j]], axis=1)
+            frm.append(start + 1)
+            to.append(self.after_drop[loads] * C + self.relay_w[j])
+            # picks at relay cells: any leg it may pick next that may lie there
+            idle, k = np.nonzero((self.after_pick >= 0) & self.from_relay)
+            at, j = np.nonzero(self.pick_at[k])
+            loads, k = idle[at], k[at]
+            start = loads * C + self.relay_pick_column(j)
+            take = (loads * C + self.relay_w[j], start)
+            self.taking[start] = flat[j]
+            np.bitwise_or.at(self.take_bits, start, np.int64(1) << index[k])
+            end = self.after_pick[loads, k] * C + self.relay_w[j]
+            taken = (start + 1, end)
+            self.taken[end] = np.stack([index[k], flat[j]], axis=1)
+        self.leave_steps, self.take_steps, self.taken_steps = (_matrix(*pair, n) for pair in (leave, take, taken))
+
     def step(self, frm: int, to: int) -> Step:
         """The arm's step from state `frm` to state `to`."""
         W, m, C = len(self.cells), len(self.parts), self.n_columns
@@ -106,6 +152,10 @@ class ArmStates(ArmSpace):
         if load_to != load:  # the last phase: of a pick (the part now in hand) or of a drop
             k, kind = (self.carried[load_to], "pick") if self.carried[load_to] >= 0 else (self.carried[load], "drop")
             return (kind, 3, self.parts[k].name, where)
+        if column_to >= self.relay_drop_column(0):
+            return ("drop", (column_to - W) % 2 + 1, self.parts[self.carried[load]].name, where)
+        if column_to >= self.relay_pick_column(0):  # (the part: the one its last phase takes, said then)
+            return ("pick", (column_to - W) % 2 + 1, None, where)
         if column_to >= W + 2 * m:
             return ("drop", column_to - W - 2 * m + 1, self.parts[self.carried[load]].name, where)
         return ("pick", (column_to - W) % 2 + 1, self.parts[(column_to - W) // 2].name, where)
@@ -134,11 +184,18 @@ class _Stack:
 
         self.cell, self.column, self.left, self.goal = (stacked(k) for k in ("cell", "column", "left", "goal"))
         self.waits_for, self.picked_bits = stacked("waits_for"), stacked("picked_bits")
+        self.leaving, self.taking, self.take_bits, self.taken = (
+            stacked(k) for k in ("leaving", "taking", "take_bits", "taken")
+        )
         self.waypoint = np.where(self.column < np.repeat([len(m.cells) for m in models], sizes), self.column, -1)
         self.number = np.stack([m.number for m in models])  # [allocation, flat cell] -> its waypoint (-1: none)
         self.load = np.concatenate([np.arange(m.n_states) // m.n_columns for m in models])
         self.steps = sp.block_diag([m.state_steps for m in models], format="csr")
         self.gated = sp.block_diag([m.gated_steps for m in models], format="csr")
+        relay = ("leave_steps", "take_steps", "taken_steps")
+        self.leave, self.take, self.taken_steps = (
+            sp.block_diag([getattr(m, k) for m in models], format="csr") for k in relay
+        )
 
     @property
     def n_bytes(self) -> int:

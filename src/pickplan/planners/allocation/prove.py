@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pickplan.planners.allocation.joint_search import AllocationSearch, ArmStates
+from pickplan.planners.allocation.relay_search import RelaySearch
 from pickplan.planners.bounds import Allocations
 from pickplan.planners.fast_downward.process import cores
 from pickplan.task.task import Task
@@ -148,18 +149,18 @@ def ranked(allocations: Allocations) -> list[int]:
 
 
 class ArmModels:
-    """Each arm's states in each allocation, made once per set of parts (allocations that give an
-    arm the same parts share its model)."""
+    """Each arm's states in each allocation, made once per set of legs (allocations that give an
+    arm the same legs share its model)."""
 
     def __init__(self, task: Task, allocations: Allocations):
         self.task, self.allocations = task, allocations
         self.models: dict[tuple, ArmStates] = {}
 
     def __call__(self, arm: int, d: int) -> ArmStates:
-        indices = tuple(np.flatnonzero(self.allocations.arm_of[d] == arm))
-        if (arm, indices) not in self.models:
-            self.models[(arm, indices)] = ArmStates(self.task, arm, [self.allocations.parts[k] for k in indices])
-        return self.models[(arm, indices)]
+        legs = int(self.allocations.leg_bits[arm, d])
+        if (arm, legs) not in self.models:
+            self.models[(arm, legs)] = ArmStates(self.task, arm, self.allocations.legs_of(arm, d))
+        return self.models[(arm, legs)]
 
 
 def run_pass(
@@ -184,7 +185,8 @@ def run_pass(
 
     def search(group) -> AllocationSearch:
         allocations = [d for d, *_ in group]
-        search = AllocationSearch(task, [(one, other) for _, one, other in group], max_bytes)
+        kind = RelaySearch if task.relays else AllocationSearch
+        search = kind(task, [(one, other) for _, one, other in group], max_bytes)
         try:
             result = search.run(lambda: 0 if stop.is_set() else shortest[0], deadline)
         except BaseException:
