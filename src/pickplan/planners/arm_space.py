@@ -189,6 +189,7 @@ class ArmSpace:
             np.where(self.drop_at, self.to_park[self.relay_w][None], np.inf).min(axis=1, initial=np.inf),
             self.to_park[self.place_w],
         )  # [k]: from k's place on to the park
+        self.carry, self.between = carry, between
         if in_order:  # after the drop of parts[n], the rest in order
             rest = np.append(np.cumsum((between[np.arange(m - 1), np.arange(1, m)] + carry[1:])[::-1])[::-1], 0)
             rest += parked[-1] if m else 0

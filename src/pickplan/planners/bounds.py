@@ -95,7 +95,7 @@ def route_steps(task: Task, part: TaskPart, route: tuple[str, ...]) -> tuple[flo
     its arms do on it together (carries, picks and drops; the caller spreads it over the arms)."""
     grid, names = task.grid, [a.name for a in task.arms]
     arms = [names.index(a) for a in route]
-    d = [move_distances(grid, task.moves, task.arms[a], np.arange(grid.n_cells)) for a in arms]
+    d = [task.arm_distances(a) for a in arms]
     first = task.arms[arms[0]]
     picked = np.full(grid.n_cells, np.inf)  # [cell]: the least step at which the part is in hand there
     work = np.full(grid.n_cells, np.inf)  # [cell]: the least work on it until then, and its next drop
@@ -129,7 +129,8 @@ def allocation_bounds(task: Task) -> Allocations | None:
     routes = [p.routes for p in parts]
     if math.prod(len(r) for r in routes) > MAX_ALLOCATIONS:
         return None
-    route_of = np.array(list(itertools.product(*(range(len(r)) for r in routes))), np.intp).reshape(-1, len(parts))
+    choices = list(itertools.product(*(range(len(r)) for r in routes)))  # (one, empty, where no part is left)
+    route_of = np.array(choices, np.intp).reshape(len(choices), len(parts))
     legs: list[list] = [[] for _ in task.arms]
     leg_bits = np.zeros((len(task.arms), len(route_of)), np.int64)
     for n, part in enumerate(parts):
@@ -141,7 +142,18 @@ def allocation_bounds(task: Task) -> Allocations | None:
                 leg_bits[a, route_of[:, n] == r] |= 1 << legs[a].index(leg)
     if max(len(arm_legs) for arm_legs in legs) > MAX_TOUR_PARTS:
         return None
-    tours = np.stack([tour_steps(task, a, legs[a])[leg_bits[a]] for a in range(len(task.arms))])
+    tables = [tour_steps(task, a, legs[a]) for a in range(len(task.arms))]
+    tours = np.stack([tables[a][leg_bits[a]] for a in range(len(task.arms))])
+    # an arm's parts handed over still need the arms after it once the last is dropped (its tour
+    # over those alone, then their least tail; not where the arm goes on to a park after them)
+    for a, arm in enumerate(task.arms):
+        out = sum(1 << k for k, leg in enumerate(legs[a]) if leg.place_relays)
+        if out and arm.park is None:
+            tails = np.array([leg.tail if leg.place_relays else np.inf for leg in legs[a]])
+            bits = leg_bits[a] & out
+            has = (bits[:, None] >> np.arange(len(legs[a]))) & 1 > 0
+            least = np.where(has, tails[None], np.inf).min(axis=1)
+            tours[a] = np.maximum(tours[a], np.where(bits > 0, tables[a][bits] + least, 0))
     alone = [[names.index(route[0]) if len(route) == 1 else -1 for route in r] for r in routes]
     arm_of = np.array([[alone[n][r] for n, r in enumerate(row)] for row in route_of], np.intp).reshape(route_of.shape)
     # (a part handed over: its chain of arms, each waiting for the one before it, which no tour sees)

@@ -18,7 +18,7 @@ import numpy as np
 from pickplan.database.model import Database, Grid
 from pickplan.errors import InputError
 from pickplan.scene.scene import Scene
-from pickplan.task.step_model import MOVES_BY_MODE
+from pickplan.task.step_model import MOVES_BY_MODE, PHASE_STEPS
 
 CellIndex = tuple[int, int, int]  # (i, j, k) of a waypoint: i along X, j along Y, k the layer
 
@@ -86,6 +86,7 @@ class Leg:
     pick_relays: tuple[int, ...] = ()
     place_relays: tuple[int, ...] = ()
     held_by: str | None = None
+    tail: float = 0  # the least steps the route takes after this leg's drop (the next arms' picks, carries, drops)
     delivered_at_start = False
 
 
@@ -102,6 +103,15 @@ def route_legs(task: Task, part: TaskPart, route: tuple[str, ...]) -> list[TaskP
         place = part.place if n == len(route) - 1 else None
         held = part.held_by if n == 0 else None
         legs.append(Leg(part.name, pick, place, (arm,), into, out, held))
+    # what each hand-over leaves to the arms after it: one step for the giver to leave the cell, then
+    # each next arm's pick, carry and drop, the carries at least the moves between the nearest cells
+    tail = 0.0
+    for n in range(len(route) - 1, 0, -1):
+        leg = legs[n]
+        ends = [task.grid.flat(leg.place)] if leg.place is not None else list(leg.place_relays)
+        moves = task.arm_distances(index[route[n]])[np.ix_(list(leg.pick_relays), ends)].min()
+        tail += 1 + 2 * PHASE_STEPS + moves
+        legs[n - 1] = replace(legs[n - 1], tail=tail)
     return legs
 
 
@@ -128,6 +138,18 @@ class Task:
         """The flat relay cells where arm `giver` may leave a part for arm `taker`."""
         both = self.relay_cells & self.arms[giver].grip & self.arms[taker].grip
         return np.flatnonzero(both & self._connected[giver] & self._connected[taker])
+
+    def arm_distances(self, arm: int) -> np.ndarray:
+        """float [from, to] over flat cells: the moves between them in the arm's reachable grid
+        (inf: none), made once per arm."""
+        if arm not in self._distances:
+            everywhere = np.arange(self.grid.n_cells)
+            self._distances[arm] = move_distances(self.grid, self.moves, self.arms[arm], everywhere)
+        return self._distances[arm]
+
+    @cached_property
+    def _distances(self) -> dict[int, np.ndarray]:
+        return {}
 
     @cached_property
     def _connected(self) -> list[np.ndarray]:

@@ -66,6 +66,7 @@ class ArmStates(ArmSpace):
         self.cell = cell.ravel()
         self.column = np.tile(np.arange(C), self.n_loads)
         self.left = self.left_at(loads).ravel()  # least steps left alone
+        self.left = np.maximum(self.left + np.repeat(self._handed_on(task), C), self._hand_over_times().ravel())
         self.goal = np.zeros(n, bool)
         self.goal[self.done * C + self.end_columns(task)] = True
         self.start_state = self.start_load * C + self.start
@@ -102,6 +103,53 @@ class ArmStates(ArmSpace):
         # bits of task.pending: the parts of its own it has picked
         bits = [self.picked(k).astype(np.int64) << pending.index(p.name) for k, p in enumerate(self.parts)]
         self.picked_bits = np.repeat(np.sum(bits, axis=0, dtype=np.int64) if m else np.zeros(self.n_loads, np.int64), C)
+
+    def _handed_on(self, task: Task) -> np.ndarray:
+        """float [load]: the steps the arms after it need at least once the arm's last drop is done,
+        where all it has left is parts to hand over (and no park to go to after them): its legs'
+        least tail."""
+        m = len(self.parts)
+        extra = np.zeros(self.n_loads)
+        if not self.to_relay.any() or task.arms[[a.name for a in task.arms].index(self.name)].park is not None:
+            return extra
+        tails = np.array([p.tail for p in self.parts], float)
+        left = ((1 << m) - 1) & ~self.delivered  # (the part in hand is not delivered yet)
+        out = int(np.sum(1 << np.flatnonzero(self.to_relay)))
+        only_out = (left != 0) & ((left & ~out) == 0)
+        has = (left[:, None] >> np.arange(m)) & 1 > 0
+        extra[only_out] = np.where(has[only_out], tails[None], np.inf).min(axis=1)
+        return extra
+
+    def _hand_over_times(self) -> np.ndarray:
+        """float [load, column]: the least steps until the arm has left every part it still hands
+        over for the next arm, then that part's tail: no plan ends sooner. A part in hand: to the
+        nearest relay cell and the drop (what is left of it); one not picked yet: what is left of
+        the leg in hand, if any (its carry and drop), then on to it and its pick, carry and drop."""
+        W, C = len(self.cells), self.n_columns
+        out = np.flatnonzero(self.to_relay)
+        times = np.zeros((self.n_loads, C))
+        if not len(out):
+            return times
+        tail = np.array([p.tail for p in self.parts], float)
+        drops = self.relay_drop_column(np.arange(len(self.relay_w)))
+        for k in out:
+            done = self.has(k)
+            held = self.carried == k
+            other = (self.carried >= 0) & ~held
+            j = np.maximum(self.carried, 0)
+            t = np.zeros((self.n_loads, C))
+            # at a waypoint
+            t[:, :W] = self.to_pick[k][None] + self.carry[k]
+            t[held, :W] = self.to_place[k][None] + 3
+            via = self.to_place[j[other]] + 3 + self.between[j[other], k][:, None] + self.carry[k]
+            t[other, :W] = via
+            # in the phases of a pick (at least what is left of this part's), or of its drop at a relay cell
+            t[:, W:] = self.carry[k] - 2
+            t[np.ix_(held, drops)], t[np.ix_(held, drops + 1)] = 2, 1
+            t[~done] += tail[k]
+            t[done] = 0
+            times = np.maximum(times, t)
+        return times
 
     def _relay_steps(self, pending: list[str], held: np.ndarray, in_hand: np.ndarray, frm: list, to: list) -> None:
         """The steps of picks and drops at relay cells: their second phases join `frm`/`to`; the
