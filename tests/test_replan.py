@@ -4,6 +4,8 @@ Workcell: on the published database and the published instances."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 import threading
 
 import pytest
@@ -220,3 +222,11 @@ def test_a_workcell_plans_from_many_threads_at_once(db):
         assert [p.name for p in job.plan.parts] == [p.name for p in batches[n]]
         assert later.plan.makespan == job.plan.makespan - 4
         check(later.plan, later.prepared.scene, db)
+
+
+def test_the_line_controller_example_runs():
+    done = subprocess.run(
+        [sys.executable, str(REPO / "examples" / "line_controller.py")], capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    assert "replanned after step 9" in done.stdout and done.stdout.strip().splitlines()[-1].startswith("done:")

@@ -90,7 +90,7 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     replan = sub.add_parser(
-        "replan", help="plan again from a step of a plan, after parts were taken, moved or added (docs/replanning.md)"
+        "replan", help="plan again from a step of a plan, after parts were taken, moved or added (docs/live-cell.md)"
     )
     replan.add_argument("plan", help="the plan.json running now")
     replan.add_argument("--scene", required=True, help="the scene that plan was made for")

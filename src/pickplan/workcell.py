@@ -8,7 +8,7 @@ and replans in memory, from as many threads as the controller runs.
 
 Each Solution carries the scene it was made for (solution.prepared.scene), the start of the
 next replan. Nothing is written to disk unless asked (Solution.plan.to_json()). The loop a
-line controller runs: examples/line_controller.py; docs/replanning.md.
+line controller runs: examples/line_controller.py; docs/live-cell.md.
 """
 
 from __future__ import annotations
