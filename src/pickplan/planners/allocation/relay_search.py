@@ -322,9 +322,14 @@ class RelaySearch:
         # the relays before: each frame state whose arms' states fit, whatever its relays
         _, fa, fb = self._split(frame)
         candidates = frame[np.isin(fa * self.nB + fb, a0 * self.nB + b0)]
-        for before in candidates:
-            r0, x, y = self._split(before)
-            ahead, _ = self._step(np.array([r0]), np.array([x]), np.array([y]), 0, float("inf"))
-            if key in ahead:
-                return int(before)
-        raise AssertionError("the search's frames hold no way to this state")
+
+        def leads(group: np.ndarray) -> bool:  # whether one step from some state of the group reaches key
+            ahead, _ = self._step(*self._split(group), 0, float("inf"))
+            return bool(np.isin(key, ahead))
+
+        if not len(candidates) or not leads(candidates):
+            raise AssertionError("the search's frames hold no way to this state")
+        while len(candidates) > 1:  # (halving: a step's products cost the same for one state or many)
+            half = candidates[: len(candidates) // 2]
+            candidates = half if leads(half) else candidates[len(candidates) // 2 :]
+        return int(candidates[0])
