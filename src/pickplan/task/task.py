@@ -68,8 +68,9 @@ class TaskPart:
     def delivered_at_start(self) -> bool:
         return self.pick == self.place
 
-    # as a leg (Leg): the whole route of one arm, from where it lies to its place
+    # as a leg (Leg): the whole route of one arm, from where it lies to its place, nothing after it
     pick_relays = place_relays = ()
+    tail = 0
 
 
 @dataclass(frozen=True)
