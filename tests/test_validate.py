@@ -3,15 +3,18 @@ a broken one (step, arm, rule); `pickplan validate` exits 2 on it."""
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import open_db, open_scene, write_scene
 
 import pickplan
 from pickplan.cli import main
 from pickplan.plan.model import PlannerInfo, plan_from_steps
+from pickplan.plan.validate import _Handovers
 from pickplan.scene.scene import Scene
 from pickplan.task.task import build_task
 
@@ -251,8 +254,9 @@ def started(folder: Path, **edits) -> tuple[Scene, object]:
 
 
 def hand_plan(task, right: list, left: list):
-    """plan.json, by the plan writer, of the arms' steps (action, phase, cell after) from the task's start;
-    the right arm picks or drops a, the left arm b; the shorter list padded with stays."""
+    """plan.json, by the plan writer, of the arms' steps (action, phase, cell after[, part]) from the task's
+    start; a pick or drop whose part is not named is of a by the right arm, of b by the left arm; the shorter
+    list padded with stays."""
     n = max(len(right), len(left))
     per_arm = {"right": ("a", right), "left": ("b", left)}
     steps = []
@@ -260,8 +264,8 @@ def hand_plan(task, right: list, left: list):
         step = {}
         for arm, (part, acts) in per_arm.items():
             last = acts[-1][2] if acts else next(a.start for a in task.arms if a.name == arm)
-            kind, phase, cell = acts[t] if t < len(acts) else ("stay", 0, last)
-            step[arm] = (kind, phase, part if phase else None, cell)
+            kind, phase, cell, *named = acts[t] if t < len(acts) else ("stay", 0, last)
+            step[arm] = (kind, phase, (named or [part])[0] if phase else None, cell)
         steps.append(step)
     info = PlannerInfo(engine="hand-made", config="test_validate", time_s=0.0)
     return plan_from_steps(task, steps, optimal=False, planner=info, lower_bound=0)
@@ -397,3 +401,165 @@ def test_drop_under_way(tmp_path):
     crowded, _ = started(tmp_path, arms=drop, pieces={0: {"pick_mm": None}, 2: {"pick_mm": [200, 0]}})
     err = violation(plan, crowded, db, lambda d: d["pieces"][2].update(pick_mm=[200, 0, 110], pick_cell=[0, 1, 0]))
     assert (err.step, err.arm, err.rule) == (0, "right", "start") and "where another part lies" in err.detail
+
+
+# --- relays, parks, stopped arms ------------------------------------------------------------------
+# On the open 2 x 4 cell in mode 2 with relays: any: a lies at (0, 0) below the right arm and goes to
+# (0, 3); the right arm leaves it at (0, 1) and steps aside to (1, 0), the left arm comes from (1, 3),
+# picks it there and delivers it.
+
+
+def phases(kind: str, cell, part: str = "a") -> list:
+    return [(kind, phase, cell, part) for phase in (1, 2, 3)]
+
+
+def stays(n: int, cell) -> list:
+    return [("stay", 0, cell)] * n
+
+
+RIGHT_LEAVES_A = [*phases("pick", (0, 0, 0)), ("move", 0, (0, 1, 0)), *phases("drop", (0, 1, 0))]
+LEFT_COMES_FOR_A = [*stays(6, (1, 3, 0)), ("move", 0, (1, 2, 0)), ("move", 0, (0, 1, 0)), *phases("pick", (0, 1, 0))]
+LEFT_TAKES_A = [*LEFT_COMES_FOR_A, ("move", 0, (0, 2, 0)), ("move", 0, (0, 3, 0)), *phases("drop", (0, 3, 0))]
+HANDED_OVER = (RIGHT_LEAVES_A + [("move", 0, (1, 0, 0))], LEFT_TAKES_A)
+
+
+def handover_scene(folder: Path, left_reach=None, mode=2, pieces=(((0, 0), (0, 3)),), **fields):
+    """(scene, database): the open 2 x 4 cell, the left arm reaching only `left_reach` if given; the right
+    arm at (0, 0), the left arm at (1, 3); pieces a, b, ... as (pick, place); relays: any unless fields say."""
+    db = open_db(nx=2, ny=4)
+    if left_reach is not None:
+        db.reach["left"][:] = False
+        for cell in left_reach:
+            db.reach["left"][cell] = True
+    n = len(list(folder.glob("scene*.yaml")))
+    fields = {
+        "relays": "any",
+        "arms": [{"name": "right", "start_mm": db.xyz(0, 0, 0)}, {"name": "left", "start_mm": db.xyz(1, 3, 0)}],
+        "pieces": [
+            {"name": chr(ord("a") + k), "pick_mm": db.xy(*pick), "place_mm": db.xy(*place)}
+            for k, (pick, place) in enumerate(pieces)
+        ],
+    } | fields
+    scene = pickplan.load_scene(
+        write_scene(folder / f"scene{n}.yaml", db.write(folder / f"db{n}"), mode=mode, **fields)
+    )
+    return scene, pickplan.load_database(scene.database)
+
+
+def test_part_handed_over_through_a_relay_cell(tmp_path):
+    scene, db = handover_scene(tmp_path)
+    plan = hand_plan(build_task(scene, db), *HANDED_OVER)
+    assert plan.frames[7].arms["right"].holding is None and plan.frames[11].arms["left"].holding == "a"
+    pickplan.check(plan, scene, db)
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"relays": "needed"},  # either arm carries a alone
+        {"relays": "none"},
+        {"relay_cells": [[300, 0]]},  # (1, 1) only
+        {"no_relay_cells": [[200, 0]]},  # (0, 1) ruled out
+    ],
+    ids=["relays-needed", "relays-none", "another-cell-listed", "cell-ruled-out"],
+)
+def test_drop_at_a_cell_that_is_no_relay_cell(tmp_path, fields):
+    scene, db = handover_scene(tmp_path, **fields)
+    err = violation(hand_plan(build_task(scene, db), *HANDED_OVER), scene, db)
+    assert (err.step, err.arm, err.rule) == (5, "right", "relay") and "[0, 1, 0] is neither a's place" in err.detail
+
+
+def test_relay_cell_joined_to_both_starts(tmp_path):
+    """The left arm reaches (0, 1) and its corner (1, 2), (1, 3): a diagonal joins them in mode 2, nothing in
+    mode 1, where (0, 1) is no relay cell."""
+    reach, pieces = [(0, 1, 0), (1, 2, 0), (1, 3, 0)], (((0, 0), (1, 2)),)
+    scene, db = handover_scene(tmp_path, reach, pieces=pieces)
+    left = [*LEFT_COMES_FOR_A, ("move", 0, (1, 2, 0)), *phases("drop", (1, 2, 0))]
+    plan = hand_plan(build_task(scene, db), HANDED_OVER[0], left)
+    pickplan.check(plan, scene, db)
+    scene, db = handover_scene(tmp_path, reach, mode=1, pieces=pieces)
+    err = violation(plan, scene, db, lambda data: data.update(mode=1))
+    assert (err.step, err.arm, err.rule) == (5, "right", "relay"), err
+
+
+def test_picked_at_the_relay_cell_by_the_arm_that_left_it(tmp_path):
+    scene, db = handover_scene(tmp_path)
+    err = violation(hand_plan(build_task(scene, db), RIGHT_LEAVES_A + phases("pick", (0, 1, 0)), []), scene, db)
+    assert (err.step, err.arm, err.rule) == (8, "right", "relay") and "carried a already" in err.detail, err
+
+
+def test_drop_at_a_relay_cell_where_a_part_waits(tmp_path):
+    """The right arm leaves a at (0, 1), picks b at (1, 0) and would leave it at (0, 1) too."""
+    scene, db = handover_scene(tmp_path, pieces=(((0, 0), (0, 3)), ((1, 0), (1, 2))))
+    right = RIGHT_LEAVES_A + [("move", 0, (1, 0, 0)), *phases("pick", (1, 0, 0), "b"), ("move", 0, (0, 1, 0))]
+    err = violation(hand_plan(build_task(scene, db), right + phases("drop", (0, 1, 0), "b"), []), scene, db)
+    assert (err.step, err.arm, err.rule) == (13, "right", "drop") and "another part lies" in err.detail, err
+
+
+def test_part_left_at_a_relay_cell_is_not_delivered(tmp_path):
+    scene, db = handover_scene(tmp_path)
+    err = violation(hand_plan(build_task(scene, db), RIGHT_LEAVES_A, []), scene, db)
+    assert (err.step, err.rule) == (7, "goal") and "not delivered: a" in err.detail, err
+
+
+def test_park(tmp_path):
+    """The right arm's park is (1, 0): the plan that ends it there is valid, one that ends it at (1, 1) is not."""
+    parked = {"name": "right", "start_mm": [200, -100, 180], "park_mm": [300, -100, 180]}
+    scene, db = handover_scene(tmp_path, arms=[parked, {"name": "left", "start_mm": [300, 200, 180]}])
+    pickplan.check(hand_plan(build_task(scene, db), *HANDED_OVER), scene, db)
+    err = violation(
+        hand_plan(build_task(scene, db), RIGHT_LEAVES_A + [("move", 0, (1, 1, 0))], LEFT_TAKES_A), scene, db
+    )
+    assert (err.step, err.arm, err.rule) == (16, "right", "park") and "not at its park" in err.detail, err
+
+
+@pytest.mark.parametrize("park", [None, [300, 100, 180]], ids=["no-park", "park"])
+def test_stopped_arm(tmp_path, park):
+    """The left arm is out of service and the right arm delivers a and b. Without a park the left arm never
+    moves; with one, (1, 2), it may, and must end there; it never picks."""
+    left = {"name": "left", "start_mm": [300, 200, 180], "stopped": True} | ({"park_mm": park} if park else {})
+    arms = [{"name": "right", "start_mm": [200, -100, 180]}, left]
+    scene, db = handover_scene(tmp_path, pieces=(((0, 0), (0, 2)), ((1, 2), (1, 1))), arms=arms)
+    task = build_task(scene, db)
+    right = [*phases("pick", (0, 0, 0)), ("move", 0, (0, 1, 0)), ("move", 0, (0, 2, 0)), *phases("drop", (0, 2, 0))]
+    right += [("move", 0, (1, 2, 0)), *phases("pick", (1, 2, 0), "b"), ("move", 0, (1, 1, 0))]
+    right += phases("drop", (1, 1, 0), "b")
+    to_park = [*stays(12, (1, 3, 0)), ("move", 0, (1, 2, 0))]  # as the right arm leaves (1, 2)
+    if park is None:
+        pickplan.check(hand_plan(task, right, []), scene, db)
+        err = violation(hand_plan(task, right, to_park), scene, db)
+        assert (err.step, err.arm, err.rule) == (13, "left", "stopped") and "has no park" in err.detail, err
+    else:
+        pickplan.check(hand_plan(task, right, to_park), scene, db)
+        err = violation(hand_plan(task, right, []), scene, db)
+        assert (err.step, err.arm, err.rule) == (len(right), "left", "park"), err
+    picks = [("move", 0, (1, 2, 0)), *phases("pick", (1, 2, 0), "b")]
+    err = violation(hand_plan(task, phases("pick", (0, 0, 0)), picks), scene, db)
+    assert (err.step, err.arm, err.rule) == (1 if park is None else 2, "left", "stopped"), err
+
+
+@pytest.mark.parametrize("relays", ["needed", "any", "none"])
+@pytest.mark.parametrize("mode", [1, 2, 4])
+@pytest.mark.parametrize("strict", [False, True])
+def test_relay_cells_and_routes_are_the_tasks(relays, mode, strict):
+    """The validator's own relay cells, hand-overs and routes (worked out from the scene and the database)
+    are the task compiler's, on the published cell with parts only a chain of arms delivers."""
+    scene = pickplan.load_scene(Path(__file__).parents[1] / "examples" / "yumi_2parts_published_db.yaml")
+    db = pickplan.load_database(scene.database)
+    pieces = [((300, -250), (400, 450)), ((400, 50), (300, -350))]  # one arm alone carries these
+    pieces += [((200, -450), (200, 450))] if relays != "none" else []  # no arm alone this
+    pieces = [{"name": f"p{n}", "pick_mm": pick, "place_mm": place} for n, (pick, place) in enumerate(pieces)]
+    fields = {"relays": relays, "mode": mode, "strict_table_reach": strict, "pieces": pieces}
+    scene = Scene.model_validate(scene.model_dump(by_alias=True) | fields)
+    task = build_task(scene, db)
+    source, target = {p.name: p.pick for p in task.parts}, {p.name: p.place for p in task.parts}
+    mine = _Handovers(scene, db, task.layers, source, target)
+    assert np.array_equal(mine.relay.ravel(), task.relay_cells.reshape(db.grid.shape)[:, :, 0].ravel())
+    assert {p.name: sorted(p.routes) for p in task.parts} == {p: sorted(r) for p, r in mine.routes.items()}
+    for (a, giver), (b, taker) in itertools.permutations(enumerate(task.arms), 2):
+        assert set(task.relays_between(a, b)) == {
+            db.grid.flat((i, j, 0)) for i, j in np.argwhere(mine.between(giver.name, taker.name))
+        }
+    assert [p.name for p in task.parts if p.relayed] == {"needed": ["p2"], "any": ["p0", "p1", "p2"], "none": []}[
+        relays
+    ]

@@ -7,12 +7,19 @@ with its pick or drop under way and the phases done; each part where the scene s
 or in the hand the scene puts it in (pick_cell null, held_by that arm). A part being picked at
 the start lies below the arm until the pick's phase 3; a drop under way holds its place.
 
+A drop anywhere but at the part's place is a relay: the validator works out the relay cells and
+each part's routes from the scene and the database itself (_Handovers), and the part then lies
+at the relay cell until the next arm of its route picks it there. An arm with a park ends the
+plan at it; a stopped arm picks and drops nothing and, without a park, never moves.
+
 check(plan, scene, db) raises ValidationError with the first violation
 (step, arm, rule); it returns None for a valid plan.
 """
 
 from __future__ import annotations
 
+import itertools
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -113,8 +120,7 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
     for cells, what in ((lies, "pick"), (list(target.values()), "place")):
         if len(set(cells)) != len(cells):
             fail(0, None, "pieces", f"two parts share a {what} waypoint")
-    lying = {p: c for p, c in source.items() if c not in (None, target[p])}  # part -> cell where it lies, not picked
-    delivered = {p for p in source if source[p] == target[p]}
+    parts = _Parts(scene, db, layers, source, target)
 
     prev = None
     for t, frame in enumerate(plan.frames):
@@ -142,14 +148,12 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
 
         if t == 0:
             for spec in scene.arms:
-                _check_start(spec, frame.arms[spec.name], scene, db, lying, target, source)
+                _check_start(spec, frame.arms[spec.name], scene, db, parts)
         else:
             if all(frame.arms[n].action == "stay" for n in names):
                 fail(t, None, "idle-step", "no arm does anything in this step")
-            for name in names:
-                _check_transition(
-                    t, name, prev.arms[name], frame.arms[name], scene, db, lying, delivered, target, source
-                )
+            for spec in scene.arms:
+                _check_transition(t, spec, prev.arms[spec.name], frame.arms[spec.name], scene, db, parts)
             if scene.swaps == "forbid":
                 for i, a in enumerate(names):
                     for b in names[i + 1 :]:
@@ -175,16 +179,18 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
         prev = frame
 
     last = plan.frames[-1]
-    for name in names:
-        f = last.arms[name]
+    for spec in scene.arms:
+        f = last.arms[spec.name]
         if f.holding is not None or (f.action in ("pick", "drop") and f.phase != 3):
-            fail(plan.makespan, name, "goal", "arm is not empty and idle at the end")
-    missing = sorted(set(source) - delivered)
+            fail(plan.makespan, spec.name, "goal", "arm is not empty and idle at the end")
+        if spec.park_mm is not None and tuple(f.cell) != grid.snap_xyz(spec.park_mm):
+            fail(plan.makespan, spec.name, "park", f"ends at {list(f.cell_mm)}, not at its park {list(spec.park_mm)}")
+    missing = sorted(set(source) - parts.delivered)
     if missing:
         fail(plan.makespan, None, "goal", f"not delivered: {', '.join(missing)}")
 
 
-def _check_start(spec, f, scene, db, lying, target, source):
+def _check_start(spec, f, scene, db, parts):
     """Frame 0 of one arm against the scene: its start, the part in its hand, its pick or drop under way."""
 
     def fail(detail):
@@ -203,22 +209,28 @@ def _check_start(spec, f, scene, db, lying, target, source):
         fields = "action, phase, piece, gripper, holding"
         fail(f"frame 0 is ({fields}) = {found}, the scene's start is {expected}")
     if job is not None:
-        at = (source if job.action == "pick" else target)[job.piece]
+        at = (parts.source if job.action == "pick" else parts.target)[job.piece]
         if cell != at:
             where = "does not lie there" if job.action == "pick" else f"goes to {at and list(grid.cell_mm(at)[:2])}"
             fail(f"{job.action} of {job.piece} under way at {list(grid.cell_mm(cell)[:2])}, but {job.piece} {where}")
-        if job.action == "drop" and cell in lying.values():
+        if job.action == "drop" and cell in parts.lying.values():
             fail(f"drop of {job.piece} under way where another part lies")
         if scene.strict_table_reach and not db.arms[spec.name].table_reach[cell[:2]]:
             fail(f"{job.action} under way at a table point the arm does not reach (strict_table_reach)")
 
 
-def _check_transition(t, name, before, after, scene, db, lying, delivered, target, source):
+def _check_transition(t, spec, before, after, scene, db, parts):
+    name = spec.name
+
     def fail(rule, detail):
         raise ValidationError(t, name, rule, detail)
 
     grid = db.grid
     c0, c1 = tuple(before.cell), tuple(after.cell)
+    if spec.stopped and after.action in ("pick", "drop"):
+        fail("stopped", f"{name} is out of service: it picks and drops nothing")
+    if spec.stopped and spec.park_mm is None and c1 != c0:
+        fail("stopped", f"{name} is out of service and has no park: it stays at {list(grid.cell_mm(c0))}")
     busy_before = before.action in ("pick", "drop") and before.phase in (1, 2)
     if busy_before and (after.action != before.action or after.phase != before.phase + 1 or after.part != before.part):
         fail("phase-order", f"{before.action} phase {before.phase} must be followed by phase {before.phase + 1}")
@@ -235,7 +247,8 @@ def _check_transition(t, name, before, after, scene, db, lying, delivered, targe
         return
 
     part = after.part
-    if part not in source:
+    lying, target = parts.lying, parts.target
+    if part not in target:
         fail(after.action, f"unknown part {part!r}")
     if after.phase > 1 and (before.action, before.phase, before.part) != (after.action, after.phase - 1, part):
         fail("phase-order", f"{after.action} phase {after.phase} of {part} without phase {after.phase - 1} before it")
@@ -245,12 +258,24 @@ def _check_transition(t, name, before, after, scene, db, lying, delivered, targe
                 fail("pick", f"already holding {before.holding}")
             if lying.get(part) != c1:
                 fail("pick", f"{part} does not lie below {list(grid.cell_mm(c1))}")
+            carried = parts.carried[part]
+            if c1 != parts.source[part]:  # at a relay cell: by the next arm of one of its routes only
+                if name in carried:
+                    fail("relay", f"{name} has carried {part} already (an arm carries a part once)")
+                takers = parts.handovers.takers(part, carried, c1)
+                if name not in takers:
+                    fail("relay", f"{part} waits at {list(c1)} for {' or '.join(takers) or 'no arm'}, not for {name}")
         else:
             if before.holding != part:
                 fail("drop", f"drops {part} but holds {before.holding}")
-            if target[part] != c1:
-                fail("drop", f"{part}'s target is {list(target[part])}, not {list(c1)}")
-            if c1 in lying.values() or any(target[q] == c1 for q in delivered):
+            if target[part] != c1 and not parts.handovers.takers(part, parts.carried[part], c1):
+                routes = ", ".join(" > ".join(route) for route in parts.handovers.routes[part]) or "none"
+                fail(
+                    "relay",
+                    f"{list(c1)} is neither {part}'s place {list(target[part])} nor a relay cell where {name} may "
+                    f"leave it for the next arm of one of its routes ({routes}; relays: {scene.relays})",
+                )
+            if parts.taken(c1):
                 fail("drop", f"another part lies at {list(c1)}")
         if scene.strict_table_reach and not db.arms[name].table_reach[c1[:2]]:
             fail(after.action, "table point below is unreachable (strict_table_reach)")
@@ -264,10 +289,127 @@ def _check_transition(t, name, before, after, scene, db, lying, delivered, targe
     if after.action == "pick":
         if after.phase == 3:  # the part leaves the table with the rising gripper
             del lying[part]
+            parts.carried[part] += (name,)
         expected_holding = part if after.phase == 3 else None
     else:
-        if after.phase == 3:
-            delivered.add(part)
+        if after.phase == 3 and c1 == target[part]:
+            parts.delivered.add(part)
+        elif after.phase == 3:  # left at a relay cell for the next arm
+            lying[part] = c1
         expected_holding = None if after.phase == 3 else part
     if after.holding != expected_holding:
         fail("holding", f"holding {after.holding} in {after.action} phase {after.phase}, expected {expected_holding}")
+
+
+class _Parts:
+    """Where the parts are as the plan goes on: lying (part -> the cell where it waits for a pick:
+    where it lies at the start, or a relay cell), delivered, and carried (the arms that have carried
+    it, in turn)."""
+
+    def __init__(self, scene: Scene, db: Database, layers: int, source: dict, target: dict):
+        self.scene, self.db, self.layers, self.source, self.target = scene, db, layers, source, target
+        self.lying = {p: c for p, c in source.items() if c not in (None, target[p])}
+        self.delivered = {p for p in source if source[p] == target[p]}
+        holders = scene.holders
+        self.carried = {p: (holders[p],) if p in holders else () for p in source}
+
+    def taken(self, cell) -> bool:
+        """A part lies at the cell (a drop there must wait)."""
+        return cell in self.lying.values() or any(self.target[q] == cell for q in self.delivered)
+
+    @cached_property
+    def handovers(self) -> _Handovers:
+        return _Handovers(self.scene, self.db, self.layers, self.source, self.target)
+
+
+class _Handovers:
+    """The relays the scene allows, from the scene and the database alone. An arm grips a table
+    cell where it reaches the bottom waypoint above it (and its table point, under
+    strict_table_reach), joined to its start by the mode's moves within the travel layers; a
+    stopped arm grips none. The relay cells are the table cells at least two arms grip (those of
+    scene.relay_cells, if it lists them), none of scene.no_relay_cells, never a cell where a part
+    lies at the start or must end. A part's routes are the chains of arms that may carry it in
+    turn, each arm once: the first grips it where it lies (or has it), the last grips its place,
+    and each leaves it for the next at a relay cell both grip; scene.relays: needed (chains of two
+    or more arms only where no arm carries it alone), any, none."""
+
+    def __init__(self, scene: Scene, db: Database, layers: int, source: dict, target: dict):
+        grid = db.grid
+        self.grips = {}
+        for spec in scene.arms:
+            data = db.arms[spec.name]
+            usable = data.reach.copy()
+            usable[:, :, layers:] = False
+            joined = _connected(scene.mode, usable, grid.snap_xyz(spec.start_mm))[:, :, 0]
+            grip = data.reach[:, :, 0] & (data.table_reach | (not scene.strict_table_reach)) & (not spec.stopped)
+            self.grips[spec.name] = grip & joined
+        self.relay = np.sum(list(self.grips.values()), axis=0) >= 2
+        if scene.relay_cells is not None:
+            self.relay &= _table_cells(grid, scene.relay_cells)
+        lies_or_ends = [cell[:2] for cell in (*source.values(), *target.values()) if cell is not None]
+        self.relay &= ~_table_cells(grid, scene.no_relay_cells, lies_or_ends)
+        names = list(self.grips)
+        gives_to = {a: [b for b in names if b != a and self.between(a, b).any()] for a in names}
+        picking = {a.underway.piece: a.name for a in scene.arms if a.underway and a.underway.action == "pick"}
+        has = scene.holders | picking  # a part in a hand or being picked: that arm's first
+        self.routes = {}
+        for p in source:
+            first = [has[p]] if p in has else [a for a in names if self.grips[a][source[p][:2]]]
+            last = {a for a in names if self.grips[a][target[p][:2]]}
+            self.routes[p] = _routes(first, last, gives_to, scene.relays)
+
+    def between(self, giver: str, taker: str) -> np.ndarray:
+        """bool [nx, ny]: the relay cells where the giver may leave a part for the taker."""
+        return self.relay & self.grips[giver] & self.grips[taker]
+
+    def takers(self, part: str, carried: tuple, cell) -> list[str]:
+        """The arms that may pick the part at `cell` after the arms `carried` carried it in turn:
+        the next arm of each of its routes that begins so, where the cell is a relay cell between them."""
+        n = len(carried)
+        routes = [r for r in self.routes[part] if len(r) > n and r[:n] == carried]
+        return sorted({r[n] for r in routes if self.between(carried[-1], r[n])[cell[:2]]})
+
+
+def _routes(first: list, last: set, gives_to: dict, policy: str) -> list[tuple[str, ...]]:
+    """The chains of arms from one of `first` to one of `last`, each arm once, each handing over to
+    an arm it gives to (arm -> the arms it may leave a part for), as the policy allows."""
+    alone = [(a,) for a in first if a in last]
+    if policy == "none" or (policy == "needed" and alone):
+        return alone
+    routes, chains = list(alone), [(a,) for a in first]
+    while chains:
+        chain = chains.pop()
+        for b in gives_to[chain[-1]]:
+            if b not in chain:
+                chains.append((*chain, b))
+                if b in last:
+                    routes.append((*chain, b))
+    return routes
+
+
+def _table_cells(grid, points_mm, cells=()) -> np.ndarray:
+    """bool [nx, ny]: the table cells of these points (X, Y, mm; those off the grid left out) and cells (i, j)."""
+    out = np.zeros(grid.shape[:2], bool)
+    for ij in [grid.snap_xy(xy) for xy in points_mm] + list(cells):
+        if ij is not None:
+            out[tuple(ij)] = True
+    return out
+
+
+def _connected(mode: int, usable: np.ndarray, start) -> np.ndarray:
+    """bool [nx, ny, nz]: the usable waypoints the mode's moves join to the start (through usable ones)."""
+    steps = [d for d in itertools.product((-1, 0, 1), repeat=3) if _is_move(mode, (0, 0, 0), d)]
+    reached = np.zeros_like(usable)
+    if start is None or not usable[start]:
+        return reached
+    reached[start] = True
+    while True:
+        grown = reached.copy()
+        for d in steps:  # the waypoints one move d from a reached one
+            to = tuple(slice(max(x, 0), n + min(x, 0)) for x, n in zip(d, usable.shape))
+            frm = tuple(slice(max(-x, 0), n + min(-x, 0)) for x, n in zip(d, usable.shape))
+            grown[to] |= reached[frm]
+        grown &= usable
+        if (grown == reached).all():
+            return reached
+        reached = grown
