@@ -39,8 +39,13 @@ SIX_PARTS = {
 def tours_of_the_first_allocation(prepared):
     task = prepared.task
     allocation = candidate_allocations(task, 1, prepared.allocations)[0]
-    parts = [[name for name, arm in allocation.arm_of.items() if arm == n] for n in (0, 1)]
+    parts = [[p for p in task.parts if allocation.arm_of.get(p.name) == n] for n in (0, 1)]
     return [prioritized._tour(task, n, parts[n]) for n in (0, 1)]
+
+
+def named(task, *names):
+    """The task's parts of these names."""
+    return [p for p in task.parts if p.name in names]
 
 
 def checked(prepared, steps):
@@ -57,7 +62,7 @@ def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_ano
     by_name = {p.name: p for p in task.parts}
     a_stars_order = [by_name[s["left"][2]] for s in planned if s["left"][:2] == ("pick", 1)]
     swept = around_in_order(task, 0, tours[0], a_stars_order)
-    alone = around_in_order(task, 0, tours[0], prioritized._order(task, tours[1]))
+    alone = around_in_order(task, 0, tours[0], prioritized._order(task.parts, tours[1]))
     best = around_in_any_order(task, 0, tours[0], a_stars_order[::-1])  # (the order given does not matter)
     assert len(swept) == len(best) == len(planned) == 41 and len(alone) == 58
     for steps in (swept, alone, best):
@@ -78,7 +83,7 @@ def test_in_any_order_the_search_gives_a_stars_makespan_around_every_tour(tmp_pa
     compared = 0
     for allocation in candidate_allocations(task, 3, prepared.allocations):
         parts = [[p for p in task.parts if allocation.arm_of[p.name] == n] for n in (0, 1)]
-        tours = [prioritized._tour(task, n, [p.name for p in parts[n]]) for n in (0, 1)]
+        tours = [prioritized._tour(task, n, parts[n]) for n in (0, 1)]
         for leader in (0, 1):
             planned, result = reference_around(task, leader, tours[leader], 120, None)
             assert result.outcome in (pickplan.Outcome.SOLVED_OPTIMALLY, pickplan.Outcome.UNSOLVABLE)
@@ -125,8 +130,8 @@ def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(t
         )
         prepared = pickplan.prepare(path)
         task = prepared.task
-        tours = [prioritized._tour(task, 0, ["a"]), prioritized._tour(task, 1, ["b"])]
-        order = prioritized._order(task, tours[1])
+        tours = [prioritized._tour(task, 0, named(task, "a")), prioritized._tour(task, 1, named(task, "b"))]
+        order = prioritized._order(task.parts, tours[1])
         for search in (around_in_order, around_in_any_order):
             steps = search(task, 0, tours[0], order)
             checked(prepared, steps)  # (the check rejects a swap where the scene forbids them)
@@ -153,9 +158,9 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
     )
     prepared = pickplan.prepare(path)
     task = prepared.task
-    tours = [prioritized._tour(task, 0, ["a", "c"]), prioritized._tour(task, 1, ["b"])]
+    tours = [prioritized._tour(task, 0, named(task, "a", "c")), prioritized._tour(task, 1, named(task, "b"))]
     for leader, search in itertools.product((0, 1), (around_in_order, around_in_any_order)):
-        steps = search(task, leader, tours[leader], prioritized._order(task, tours[1 - leader]))
+        steps = search(task, leader, tours[leader], prioritized._order(task.parts, tours[1 - leader]))
         plan = checked(prepared, steps)  # (the check rejects a drop onto a part that still lies there)
 
         def end_of(arm, kind, part, phase, plan=plan):
@@ -169,7 +174,7 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
         assert end_of("left", "drop", "b", 1) > end_of("right", "pick", "c", 3)
     # the left arm with b and c: b's drop onto c, which it picks only later, is no plan
     by_name = {p.name: p for p in task.parts}
-    a_alone = prioritized._tour(task, 0, ["a"])
+    a_alone = prioritized._tour(task, 0, named(task, "a"))
     assert around_in_order(task, 0, a_alone, [by_name["b"], by_name["c"]]) is None
     c_first = around_in_order(task, 0, a_alone, [by_name["c"], by_name["b"]])
     assert len(around_in_any_order(task, 0, a_alone, [by_name["b"], by_name["c"]])) == len(c_first)

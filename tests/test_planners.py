@@ -265,10 +265,10 @@ def test_prioritized_planning_skips_only_tours_that_no_plan_can_follow(tmp_path,
     skipped = followed = 0
     for leader in (0, 1):
         for parts in ([], ["p0"], ["p1"], ["p0", "p1"]):  # the leader's
-            tour = _tour(task, leader, parts)
+            tour = _tour(task, leader, [p for p in task.parts if p.name in parts])
             if tour is None:
                 continue
-            others = [p for p in ("p0", "p1") if p not in parts]
+            others = [p for p in task.parts if p.name not in parts]
             around, result = reference_around(task, leader, tour, 60, 2000)
             if not _leaves_room(task, leader, tour, others):
                 assert around is None and result.outcome == pickplan.Outcome.UNSOLVABLE, (leader, parts)
@@ -527,7 +527,7 @@ def test_prioritized_planning_tours_are_each_arms_least_tour_alone(tmp_path, see
         carried = [p.name for p in task.parts if spec.name in p.carriers]
         for size in range(1, len(carried) + 1):
             for parts in itertools.combinations(carried, size):
-                steps = _tour(task, arm, list(parts))
+                steps = _tour(task, arm, [pieces[name] for name in parts])
                 here, held, picked, dropped = spec.start, None, [], []
                 for kind, phase, part, cell in steps:
                     if kind == "move":

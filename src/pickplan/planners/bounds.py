@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -166,9 +166,10 @@ def allocation_bounds(task: Task) -> Allocations | None:
 class Candidate:
     """An allocation of the parts still to deliver to the arms, worth planning."""
 
-    arm_of: dict[str, int]  # part name -> the arm (index) that carries it
+    arm_of: dict[str, int]  # part name -> the arm (index) that carries it (-1: handed over)
     work: list[float]  # each arm's approaches and carries, as in the looser bound
     bound: float | None  # no plan that allocates the parts so is shorter (None: beyond MAX_ALLOCATIONS)
+    legs: list[list] | None = None  # where parts are handed over: each arm's legs, the relay cells chosen
 
 
 def candidate_allocations(task: Task, count: int = 1, allocations: Allocations | None = None) -> list[Candidate]:
@@ -206,6 +207,58 @@ def candidate_allocations(task: Task, count: int = 1, allocations: Allocations |
         )
         for arms, bound in chosen
     ]
+
+
+# How prioritized planning picks a relay cell for each part handed over, one way per candidate:
+# the least carries in all (the more even split first), or the cell nearest the taker's side (the
+# giver's carry the longer: the arms meet less where the taker works), or nearest the giver's.
+RELAY_CHOICES = (
+    lambda give, take: (give + take, abs(give - take)),
+    lambda give, take: (give + take, -give),
+    lambda give, take: (give + take, give),
+)
+
+
+def relay_candidates(task: Task, allocations: Allocations, count: int) -> list[Candidate]:
+    """Up to `count` candidates from the allocations of the least bounds where parts are handed
+    over once (routes of two arms), each part handed over given one relay cell, in turn, a free
+    one, by each of RELAY_CHOICES, so that prioritized planning plans its legs like parts (the
+    follower's pick of a leg left for it waits for the leader's drop: Leg.handed)."""
+    grid = task.grid
+    order = sorted(np.flatnonzero(np.isfinite(allocations.bounds)), key=lambda d: allocations.bounds[d])
+    chosen = []
+    for d in order:
+        legs = [allocations.legs_of(a, d) for a in range(len(task.arms))]
+        if any(leg.pick_relays and leg.place_relays for arm_legs in legs for leg in arm_legs):
+            continue  # (a part handed over twice)
+        for rank in RELAY_CHOICES:
+            cell_of: dict[str, int] = {}
+            for a, arm_legs in enumerate(legs):
+                for leg in (leg for leg in arm_legs if leg.place_relays):
+                    taker = next(b for b in range(len(legs)) if b != a and any(x.name == leg.name for x in legs[b]))
+                    start = grid.flat(task.arms[a].start if leg.pick is None else leg.pick)
+                    end = grid.flat(next(x for x in legs[taker] if x.name == leg.name).place)
+                    cells = [c for c in leg.place_relays if c not in cell_of.values()] or list(leg.place_relays)
+                    give, take = task.arm_distances(a)[start, cells], task.arm_distances(taker)[cells, end]
+                    cell_of[leg.name] = cells[min(range(len(cells)), key=lambda n: rank(give[n], take[n]))]
+            fixed = [[_fixed(leg, cell_of, grid) for leg in arm_legs] for arm_legs in legs]
+            if any(c.legs == fixed for c in chosen):
+                continue
+            work = [float(allocations.tours[a, d]) for a in range(len(task.arms))]
+            arm_of = {p.name: int(allocations.arm_of[d, n]) for n, p in enumerate(allocations.parts)}
+            chosen.append(Candidate(arm_of, work, float(allocations.bounds[d]), fixed))
+            if len(chosen) == count:
+                return chosen
+    return chosen
+
+
+def _fixed(leg, cell_of: dict[str, int], grid):
+    """The leg with the relay cell chosen for its part: dropped there, or picked there once left."""
+    if leg.place_relays:
+        return replace(leg, place=grid.cell(cell_of[leg.name]), place_relays=())
+    if leg.pick_relays:
+        return replace(leg, pick=grid.cell(cell_of[leg.name]), pick_relays=(), handed=True)
+    return leg
 
 
 def tour_steps(task: Task, arm: int, parts: list[TaskPart]) -> np.ndarray:

@@ -41,11 +41,6 @@ def allocatable_alone(p: Prepared) -> bool:
     return allocatable(p) and not p.task.relays
 
 
-def relayed(p: Prepared) -> bool:
-    """two arms in the joint encoding, some part handed over, few enough to bound every allocation"""
-    return allocatable(p) and p.task.relays
-
-
 def any_task(p: Prepared) -> bool:
     return True
 
@@ -92,7 +87,7 @@ STRATEGIES = {
             "prioritized",
             strategies.prioritized,
             "prioritized planning: one arm's least tour alone, the other arm's least plan around it",
-            needs=two_arms,
+            needs=joint,
         ),
         Strategy(
             "batches",
@@ -107,7 +102,7 @@ STRATEGIES = {
             "above 1.1x the lower bound; up to 8 parts at most 1 s of allocation's proof; LAMA's first plan where "
             "none finds one",
             routes=ROUTES,
-            needs=two_arms,
+            needs=joint,
         ),
         Strategy(
             "anytime-two-arms",
@@ -121,7 +116,13 @@ STRATEGIES = {
 
 
 # The engines that plan parts handed over between arms (relays).
-RELAY_ENGINES: tuple[str, ...] = ("allocation", "anytime-allocation", "best-allocations")
+RELAY_ENGINES: tuple[str, ...] = (
+    "allocation",
+    "anytime-allocation",
+    "best-allocations",
+    "prioritized",
+    "fast-two-arms",
+)
 
 
 @dataclass(frozen=True)
@@ -134,9 +135,8 @@ class Choice:
 
 CHOICES = (
     Choice("optimal", allocatable, "allocation", "exact, and fastest by far: no planner process, numpy searches"),
-    Choice("fast", relayed, "best-allocations", "parts handed over: the joint search over the best allocations"),
     Choice("optimal", any_task, "symk:bd,symk:bd-pre", "proves the most; two variable orders, as either can be slow"),
-    Choice("fast", two_arms, "fast-two-arms", "prioritized plans are near-optimal within a second; LAMA's are not"),
+    Choice("fast", joint, "fast-two-arms", "prioritized plans are near-optimal within a second; LAMA's are not"),
     Choice("fast", any_task, "fd:lama-first", "a satisficing search that takes any task"),
     Choice("anytime", allocatable, "anytime-allocation", "fast's plans at once, then the proof's optimum"),
     Choice("anytime", two_arms, "anytime-two-arms", "fast's plans at once, then LAMA's better ones and SymK's proof"),

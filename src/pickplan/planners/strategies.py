@@ -132,10 +132,16 @@ def portfolio(
     route. `head`: a plan found before (since `started`); only shorter plans are reported, and
     it stays the answer unless the portfolio's is shorter or as short and proven."""
     started = time.perf_counter() if started is None else started
+    from pickplan.planners.registry import RELAY_ENGINES  # (the registry imports this module)
+
+    names = ",".join(m.name for m in members)
+    if prepared.task.relays and not all(m.name in RELAY_ENGINES for m in members):
+        if head is not None:
+            return head
+        return combined_failure(prepared, Outcome.NO_PLAN, names, "no relays in this encoding", started, {})
     if request.left() == 0:  # no time left to start a planner process
         if head is not None:
             return head
-        names = ",".join(m.name for m in members)
         return combined_failure(prepared, Outcome.TIMEOUT, names, "no time left", started, {})
     spent = time.perf_counter() - started
     timings = dict(prepared.timings)
@@ -197,11 +203,6 @@ def _fast_plan(prepared: Prepared, time_limit: float | None, memory_limit_mb: in
     FAST_JOINT_SLACK times the lower bound (and every allocation has its bound), the joint search
     over the best allocations' shorter one, within FAST_JOINT_S. on_plan gets each as it comes."""
     started = time.perf_counter()
-    if prepared.task.relays:  # (a tour planned alone cannot wait for a part another arm hands over)
-        solution = _best_allocations(prepared, None, time_limit, memory_limit_mb, started)
-        if solution.plan is not None and on_plan is not None:
-            on_plan(solution.plan)
-        return solution
     solution = _prioritized_or_batches(prepared, time_limit, on_plan)
     plan = solution.plan
     if prepared.allocations is None or (plan is not None and plan.makespan <= FAST_JOINT_SLACK * prepared.lower_bound):
@@ -239,7 +240,7 @@ def _best_allocations(
 def _prioritized_or_batches(prepared: Prepared, time_limit: float | None, on_plan=None) -> Solution:
     """fast's plan. on_plan gets the plans as they come: prioritized planning's allocation by
     allocation, batches' once combined."""
-    batched = len(prepared.task.pending) > FAST_PRIORITIZED_PARTS
+    batched = len(prepared.task.pending) > FAST_PRIORITIZED_PARTS and not prepared.task.relays
     if batched:
         try:
             batch_order(prepared.task)
@@ -334,8 +335,6 @@ def _allocation_proof(
         head = _fast_plan(prepared, request.left(), request.memory_limit_mb, on_plan)
         if head.plan is None:  # fast's last resort as well: anytime holds every plan fast gives
             head = portfolio(prepared, request, [CONFIGS["fd:lama-first"]])
-    elif own and prepared.task.relays:  # (prioritized planning hands no part over: the proof alone)
-        head = combined_failure(prepared, Outcome.NO_PLAN, "allocation", "no plan to beat", started, {})
     elif own:
         half = None if request.deadline is None else request.left() / 2
         head = _prioritized_or_none(prepared, half, OPTIMAL_HEAD_ALLOCATIONS, prepared.lower_bound + 1, on_plan)

@@ -71,6 +71,7 @@ class TaskPart:
     # as a leg (Leg): the whole route of one arm, from where it lies to its place, nothing after it
     pick_relays = place_relays = ()
     tail = 0
+    handed = False
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,7 @@ class Leg:
     place_relays: tuple[int, ...] = ()
     held_by: str | None = None
     tail: float = 0  # the least steps the route takes after this leg's drop (the next arms' picks, carries, drops)
+    handed: bool = False  # picked at `pick`, the relay cell where the arm before it leaves it: not before then
     delivered_at_start = False
 
 

@@ -146,8 +146,11 @@ class _Search(ArmSpace):
         (the leader's steps done, the follower's load): may_lead, the leader may take its
         next step (a drop onto a follower's part waits for its pick); may_drop, the follower
         may start the drop of the part in its hand (onto the leader's part: once the leader
-        has risen with it; onto its own: once delivered). False if a drop is onto a part no
-        arm picks (or the leader picks only later)."""
+        has risen with it; onto its own: once delivered); and by (steps done, leg) may_pick, the
+        follower may pick a leg the leader leaves for it at a relay cell (once its drop ended),
+        as the leader's pick of one the follower leaves waits for the follower's drop (may_lead).
+        False if a drop is onto a part no arm picks (or the leader picks only later), or a part
+        handed over is never left."""
         lies_at = {p.pick: p.name for p in self.task.pending if p.pick is not None}
         own = {p.name: k for k, p in enumerate(self.parts)}
         risen = {part: i + 1 for i, (kind, phase, part, _) in enumerate(self.tour) if kind == "pick" and phase == 3}
@@ -162,6 +165,14 @@ class _Search(ArmSpace):
             if lying not in risen:
                 return False
             self.may_drop[:, self.carried == k] &= steps >= risen[lying]
+        # a leg the leader leaves for the follower: picked once the leader's drop of it has ended
+        dropped = {part: i + 1 for i, (kind, phase, part, _) in enumerate(self.tour) if kind == "drop" and phase == 3}
+        self.may_pick = np.ones((self.n_steps, len(self.parts)), bool)
+        for k, leg in enumerate(self.parts):
+            if leg.handed:
+                if leg.name not in dropped:
+                    return False
+                self.may_pick[:, k] = steps[:, 0] >= dropped[leg.name]
         self.may_lead = np.ones((self.n_steps, self.n_loads), bool)
         self.may_lead[-1] = False  # (the tour's end)
         for i, (kind, phase, part, cell) in enumerate(self.tour):
@@ -171,6 +182,12 @@ class _Search(ArmSpace):
             if lying not in own:
                 return False
             self.may_lead[i] = self.picked(own[lying])
+        lies = {p.name: p.pick for p in self.task.pending}
+        for i, (kind, phase, part, cell) in enumerate(self.tour):  # a part the follower leaves for the leader
+            if kind == "pick" and phase == 1 and lies.get(part) != cell:
+                if part not in own:
+                    return False
+                self.may_lead[i] &= self.has(own[part])  # (its drop at the relay cell has ended)
         return True
 
     def run(self, shorter_than: Bound, deadline: float | None) -> list[dict] | None:
@@ -215,7 +232,7 @@ class _Search(ArmSpace):
         # the follower's step: moves, stays and a pick's or drop's next phase in one product; the
         # starts of picks and drops; the ends of picks and drops (into the next load's row)
         moved = bits.astype(np.float32) @ self.steps > 0
-        moved[:, W : W + 2 * m : 2] = bits[:, self.pick_w] & (self.after_pick[loads] >= 0)
+        moved[:, W : W + 2 * m : 2] = bits[:, self.pick_w] & (self.after_pick[loads] >= 0) & self.may_pick[led]
         if m:  # (with no parts, no drop either)
             in_hand = np.maximum(carried, 0)
             moved[:, W + 2 * m] = self.may_drop[led, loads] & bits[np.arange(len(keys)), self.place_w[in_hand]]
@@ -327,7 +344,8 @@ class _Search(ArmSpace):
             op, w = ("drop", self.place_w[k]) if dropping else ("pick", self.pick_w[k])
             if phases == 2 and holds(led_b, load, column - 1):
                 return (led_b, load, column - 1), (op, 2, self.parts[k].name, cell(w))
-            if phases == 1 and holds(led_b, load, w) and (not dropping or self.may_drop[led_b, load]):
+            may = self.may_drop[led_b, load] if dropping else self.may_pick[led_b, k]
+            if phases == 1 and holds(led_b, load, w) and may:
                 return (led_b, load, int(w)), (op, 1, self.parts[k].name, cell(w))
         raise AssertionError("the search's frames hold no way to this state")
 

@@ -40,7 +40,7 @@ import numpy as np
 
 from pickplan.errors import InputError
 from pickplan.planners.base import combined_failure, combined_solution
-from pickplan.planners.bounds import MAX_TOUR_PARTS, Candidate, candidate_allocations, tour_order
+from pickplan.planners.bounds import MAX_TOUR_PARTS, Candidate, candidate_allocations, relay_candidates, tour_order
 from pickplan.planners.fast_downward.process import cores
 from pickplan.planners.outcome import Outcome
 from pickplan.planners.prioritized.around import (
@@ -81,10 +81,16 @@ def solve_prioritized(
     if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
         raise InputError("prioritized planning plans two arms in the joint encoding (--encoding joint)")
     started = time.perf_counter()
-    allocations = candidate_allocations(task, allocations_tried or ALLOCATIONS_TRIED, prepared.allocations)
+    count = allocations_tried or ALLOCATIONS_TRIED
+    if task.relays:  # (each part handed over gets a relay cell; its legs are planned like parts)
+        if prepared.allocations is None:
+            raise InputError("prioritized planning: parts handed over need every allocation's bound (few routes)")
+        allocations = relay_candidates(task, prepared.allocations, count)
+    else:
+        allocations = candidate_allocations(task, count, prepared.allocations)
     for allocation in allocations:
         for n, arm in enumerate(task.arms):
-            if (count := sum(a == n for a in allocation.arm_of.values())) > MAX_TOUR_PARTS:
+            if (count := len(_legs(task, allocation)[n])) > MAX_TOUR_PARTS:
                 raise InputError(
                     f"prioritized planning: at most {MAX_TOUR_PARTS} parts per arm, and its allocation of "
                     f"the parts gives {arm.name} {count}"
@@ -190,8 +196,9 @@ def _plan_allocation(
     on once it has shown that it cannot beat `shortest`, or past the deadline);
     report(steps, how, tours) gets each plan it makes that is shorter than its plans before."""
     task = prepared.task
-    part_names = [[name for name, arm in allocation.arm_of.items() if arm == n] for n in range(len(task.arms))]
-    tours = [_tour(task, n, part_names[n]) for n in range(len(task.arms))]
+    legs = _legs(task, allocation)
+    tours = [_tour(task, n, legs[n]) for n in range(len(task.arms))]
+    tours = [tour if tour is None else _step_aside(task, n, tour, legs[n]) for n, tour in enumerate(tours)]
     lengths = [None if t is None else len(t) for t in tours]
     steps, how = None, ""
 
@@ -210,20 +217,24 @@ def _plan_allocation(
     busier = int(allocation.work[1] > allocation.work[0])
     for leader in (busier, 1 - busier):
         follower = 1 - leader
-        if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], part_names[follower]):
+        if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], legs[follower]):
             continue  # (no plan around this tour is shorter, or none follows it at all)
         around = f"{task.arms[follower].name}'s plan made around {task.arms[leader].name}'s tour"
         try:
             found(
                 around_in_order(
-                    task, leader, tours[leader], _order(task, tours[follower]), lambda: shortest.steps, deadline
+                    task,
+                    leader,
+                    tours[leader],
+                    _order(legs[follower], tours[follower]),
+                    lambda: shortest.steps,
+                    deadline,
                 ),
                 f"{around}, its parts in the order it would take alone",
             )
-            if (steps is None or len(steps) > max(lengths)) and len(part_names[follower]) <= MAX_ANY_ORDER_PARTS:
-                parts = [p for p in task.parts if p.name in part_names[follower]]
+            if (steps is None or len(steps) > max(lengths)) and len(legs[follower]) <= MAX_ANY_ORDER_PARTS:
                 found(
-                    around_in_any_order(task, leader, tours[leader], parts, lambda: shortest.steps, deadline),
+                    around_in_any_order(task, leader, tours[leader], legs[follower], lambda: shortest.steps, deadline),
                     f"{around}, its parts in the best order",
                 )
         except TimeoutError:
@@ -233,18 +244,24 @@ def _plan_allocation(
     return _Attempt(steps, how, lengths)
 
 
-def _order(task: Task, tour: list[Step]) -> list:
-    """The parts in the order the tour delivers them."""
-    by_name = {p.name: p for p in task.parts}
+def _legs(task: Task, allocation: Candidate) -> list[list]:
+    """Each arm's parts (or legs, where parts are handed over) in the allocation."""
+    if allocation.legs is not None:
+        return allocation.legs
+    return [[p for p in task.parts if allocation.arm_of.get(p.name) == n] for n in range(len(task.arms))]
+
+
+def _order(legs: list, tour: list[Step]) -> list:
+    """The arm's parts (legs) in the order its tour delivers them."""
+    by_name = {leg.name: leg for leg in legs}
     return [by_name[part] for kind, phase, part, _ in tour if kind == "drop" and phase == PHASE_STEPS]
 
 
-def _tour(task: Task, arm: int, part_names: list[str]) -> list[Step] | None:
-    """The arm's least tour over its parts alone (the steps an optimal search on its task
-    alone would find, the other arm parked and no collisions, without the search), as steps:
-    to each part's pick, the pick's three phases, on to its place, the drop's. None if it
-    cannot deliver them."""
-    parts = [p for p in task.parts if p.name in part_names]
+def _tour(task: Task, arm: int, parts: list) -> list[Step] | None:
+    """The arm's least tour over its parts (or legs) alone (the steps an optimal search on its
+    task alone would find, the other arm parked and no collisions, without the search), as
+    steps: to each part's pick, the pick's three phases, on to its place, the drop's. None if
+    it cannot deliver them."""
     order = tour_order(task, arm, parts)
     if order is None:
         return None
@@ -270,7 +287,30 @@ def _tour(task: Task, arm: int, part_names: list[str]) -> list[Step] | None:
     return steps
 
 
-def _leaves_room(task: Task, leader: int, tour: list[Step], part_names: list[str]) -> bool:
+def _step_aside(task: Task, arm: int, tour: list[Step], legs: list) -> list[Step]:
+    """The tour, and where it ends at a relay cell it leaves a part at, on to the nearest waypoint
+    clear of it (so that the other arm can pick the part up there)."""
+    grid, spec = task.grid, task.arms[arm]
+    if spec.park is not None or not tour:  # (a tour to a park ends there)
+        return tour
+    if not any(leg.place == tour[-1][3] and leg.place != _place_of(task, leg) for leg in legs):
+        return tour
+    here = grid.flat(tour[-1][3])
+    free = task.free(0, 1) if arm == 0 else task.free(0, 1).T  # [this arm's waypoint, the other's]
+    moves = task.arm_distances(arm)[here]
+    clear = np.flatnonzero(free[:, here] & np.isfinite(moves))
+    if not len(clear):
+        return tour
+    away = int(clear[np.argmin(moves[clear])])
+    return tour + [("move", 0, None, grid.cell(c)) for c in move_path(grid, task.moves, spec, here, away)]
+
+
+def _place_of(task: Task, leg) -> tuple:
+    """The place of the part a leg carries (where a leg ends elsewhere, it hands the part over there)."""
+    return task.part(leg.name).place
+
+
+def _leaves_room(task: Task, leader: int, tour: list[Step], parts: list) -> bool:
     """Whether the leader's tour leaves the other arm room for each pick and drop of its
     parts: an arm picking or dropping at a waypoint is there at four step ends in a row (it
     arrives, then three phases), and the leader meanwhile either waits at one waypoint of
@@ -281,10 +321,9 @@ def _leaves_room(task: Task, leader: int, tour: list[Step], part_names: list[str
     along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
     may_wait = may_wait_after(tour, task.arms[leader].underway is None)
     free = task.free(0, 1) if leader == 1 else task.free(0, 1).T  # [the other arm's waypoint, the leader's]
-    for part in task.parts:
-        if part.name in part_names:
-            for cell in (c for c in (part.pick, part.place) if c is not None):
-                clear = free[grid.flat(cell), along]
-                if not (clear & may_wait).any() and not (np.convolve(clear, np.ones(4), "valid") == 4).any():
-                    return False
+    for part in parts:
+        for cell in (c for c in (part.pick, part.place) if c is not None):
+            clear = free[grid.flat(cell), along]
+            if not (clear & may_wait).any() and not (np.convolve(clear, np.ones(4), "valid") == 4).any():
+                return False
     return True
