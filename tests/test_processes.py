@@ -19,8 +19,10 @@ import pytest
 from test_published import ARMS
 from test_published import PARTS as PUBLISHED_PARTS
 
-# 14 parts in mode 4 on the published database: beyond the allocation proof's reach, so optimal runs
-# SymK and anytime runs LAMA beside SymK (after fast's plan), each for minutes.
+# 14 parts in mode 4 on the published database, where SymK (optimal's portfolio) and LAMA beside SymK
+# (anytime's, after fast's plan) each run for minutes; named as engines, as the registry would have the
+# allocation proof prove it in pickplan's own process.
+ENGINES = {"optimal": "symk:bd,symk:bd-pre", "anytime": "anytime-two-arms"}
 PARTS = PUBLISHED_PARTS + [
     ((400, -350), (300, -450)),
     ((500, 150), (300, -50)),
@@ -46,7 +48,8 @@ class Run:
         self.tmp.mkdir()
         scene = folder / "scene.json"
         scene.write_text(json.dumps(SCENE))
-        argv = ["solve", str(scene), "-o", str(self.out), "--planner", planner, "--time-limit", str(time_limit)]
+        argv = ["solve", str(scene), "-o", str(self.out), "--planner", planner, "--engine", ENGINES[planner]]
+        argv += ["--time-limit", str(time_limit)]
         self.process = subprocess.Popen(
             [sys.executable, "-m", "pickplan.cli", *argv],
             env=os.environ | {"TMPDIR": str(self.tmp), MARK: self.token},
