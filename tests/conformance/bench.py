@@ -75,17 +75,29 @@ def write_case(case: Case, folder: Path) -> Path:
     )
     if case.layers is not None:
         fields["layers"] = case.layers
+    if case.relays != "needed":
+        fields["relays"] = case.relays
+    if case.relay_cells is not None:
+        fields["relay_cells"] = [db.xy(*ij) for ij in case.relay_cells]
+    if case.no_relay_cells:
+        fields["no_relay_cells"] = [db.xy(*ij) for ij in case.no_relay_cells]
     return write_scene(folder / "scene.yaml", folder / "db", **fields)
 
 
 def _arm(case: Case, arm: str, start_mm: list[int]) -> dict:
-    """The scene's entry for an arm: its start, the part in its hand, its pick or drop under way."""
+    """The scene's entry for an arm: its start, the part in its hand, its pick or drop under way, its park,
+    whether it is out of service."""
     entry = {"name": arm, "start_mm": start_mm}
     holding, job = case.arm_start(arm)
     if job is not None:
         entry["underway"] = dict(zip(("action", "phase", "piece"), job))
     elif holding is not None:
         entry["holding"] = holding
+    parks = dict(case.parks)
+    if arm in parks:
+        entry["park_mm"] = SyntheticDb.xyz(*parks[arm])
+    if arm in case.stopped:
+        entry["stopped"] = True
     return entry
 
 
@@ -111,55 +123,65 @@ _TOKEN = re.compile(r"\(\s*\d+\s*,\s*\d+\s*(?:,\s*\d+\s*)?\)|\S+")
 
 
 def steps(case: Case, program: Program) -> list[Step]:
-    """The steps of a hand-written plan (cases.py says how programs are written)."""
+    """The steps of a hand-written plan (cases.py says how programs are written), the arms' programs read
+    together: a pick takes the part lying below the arm at that step (where it lay at the start, or where
+    an arm left it), a drop the part in the arm's hand."""
     per_arm = dict(program)
     assert set(per_arm) <= set(ARMS), program
-    actions = {
-        arm: _actions(case, arm, start, per_arm.get(arm, "")) for arm, start in zip(ARMS, case.arms, strict=True)
-    }
+    actions = {arm: _actions(case, start, per_arm.get(arm, "")) for arm, start in zip(ARMS, case.arms, strict=True)}
     n = max(len(a) for a in actions.values())
     for arm, acts in actions.items():  # pad with stays where the arm ends
-        last = acts[-1][3] if acts else tuple(case.arms[ARMS.index(arm)])
-        acts += [("stay", 0, None, last)] * (n - len(acts))
-    return [{arm: actions[arm][t] for arm in ARMS} for t in range(n)]
+        last = acts[-1][2] if acts else tuple(case.arms[ARMS.index(arm)])
+        acts += [("stay", 0, last)] * (n - len(acts))
+    lying = {(*pick, 0): name for name, pick, _ in case.parts if pick is not None}  # cell -> the part there
+    hands = {}  # arm -> (the part it holds, the part it is picking)
+    for arm in ARMS:
+        holding, job = case.arm_start(arm)
+        hands[arm] = [holding, job[2] if job and job[0] == "pick" else None]
+    out = []
+    for t in range(n):
+        step = {}
+        for arm in ARMS:
+            action, phase, cell = actions[arm][t]
+            part = None
+            if action == "pick":
+                part = (phase > 1 and hands[arm][1]) or lying.get(cell)
+            elif action == "drop":
+                part = hands[arm][0] or next((name for name, _, place in case.parts if (*place, 0) == cell), None)
+            step[arm] = (action, phase, part, cell)
+        for arm, (action, phase, part, cell) in step.items():  # what the step's last phases change
+            if (action, phase) == ("pick", 1):
+                hands[arm][1] = part
+            if (action, phase) == ("pick", 3):
+                hands[arm] = [part, None]
+                if lying.get(cell) == part:
+                    del lying[cell]
+            if (action, phase) == ("drop", 3):
+                hands[arm][0] = None
+                if part is not None:
+                    lying[cell] = part
+        out.append(step)
+    return out
 
 
-def _actions(case: Case, arm: str, start, program: str) -> list:
-    holding, job = case.arm_start(arm)
-    # the part of the pick under way, from its first phase to its last
-    hand = {"cell": tuple(start), "holding": holding, "picking": job[2] if job and job[0] == "pick" else None}
+def _actions(case: Case, start, program: str) -> list:
+    """(action, phase, cell after) of each step of one arm's program."""
+    cell = tuple(start)
     out = []
     for token in _TOKEN.findall(program):
         if token.startswith("("):
             values = tuple(int(v) for v in token.strip("()").split(","))
-            hand["cell"] = values if len(values) == 3 else (*values, 0)
-            out.append(("move", 0, None, hand["cell"]))
+            cell = values if len(values) == 3 else (*values, 0)
+            out.append(("move", 0, cell))
         elif token == "s":
-            out.append(("stay", 0, None, hand["cell"]))
+            out.append(("stay", 0, cell))
         elif token in ("P", "D"):
-            for phase in (1, 2, 3):
-                _phase(case, token.lower(), phase, hand, out)
+            out += [({"P": "pick", "D": "drop"}[token], phase, cell) for phase in (1, 2, 3)]
         elif re.fullmatch(r"[pd][123]", token):
-            _phase(case, token[0], int(token[1]), hand, out)
+            out.append(({"p": "pick", "d": "drop"}[token[0]], int(token[1]), cell))
         else:
             raise ValueError(f"{case.name}: unknown token {token!r} in {program!r}")
     return out
-
-
-def _phase(case: Case, kind: str, phase: int, hand: dict, out) -> None:
-    cell = hand["cell"]
-    if kind == "p":
-        below = next((name for name, pick, _ in case.parts if pick is not None and (*pick, 0) == cell), None)
-        part = below if phase == 1 else hand["picking"] or below
-        out.append(("pick", phase, part, cell))
-        hand["picking"] = None if phase == 3 else part
-        if phase == 3:
-            hand["holding"] = part
-        return
-    part = hand["holding"] or next((name for name, _, place in case.parts if (*place, 0) == cell), None)
-    out.append(("drop", phase, part, cell))
-    if phase == 3:
-        hand["holding"] = None
 
 
 # --- steps -> plan.json ---------------------------------------------------------------------------

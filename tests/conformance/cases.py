@@ -26,6 +26,10 @@ words:
 and the arm's program goes on from there: an arm with a pick or drop under way writes its
 next phases first (p2 p3, d3).
 
+A part may be handed over (`relays`, `relay_cells`, `no_relay_cells`: the scene's fields): a
+D where the arm is not over the part's place leaves it there, and a P over it by the other arm
+picks it up. `parks` gives an arm's park waypoint, `stopped` the arms out of service.
+
 Grid cells are (i, j, k) as in the database: on a 1 x N bench the arms move along j. In
 every bench, each pair of distinct waypoints is 100 mm apart unless `distances` says
 otherwise, and min_distance_mm is 50 unless the case says otherwise. Swaps are forbidden
@@ -53,6 +57,10 @@ RULES = {
     "carrier": "the arm that drops a part is the arm that picked it, or the arm whose hand it is in at the start",
     "start": "a plan starts from the scene's moment: each arm where it starts, with the part in its hand and its "
     "pick or drop under way; each part where it lies, in a hand, or already at its place",
+    "relay": "a part is handed over only as its routes allow (relays: needed, any, none): the arm holding it leaves it "
+    "at a relay cell, where no part lies, for the next arm of its route, which alone picks it there",
+    "park": "an arm with a park ends the plan at its park waypoint",
+    "stopped": "a stopped arm picks and drops nothing, and without a park never moves",
 }
 
 
@@ -100,6 +108,11 @@ class Case:
     strict_table_reach: bool = False
     layers: int | None = None
     start: tuple[tuple[str, str], ...] = ()  # (arm, what it has at the start: see the top)
+    relays: str = "needed"
+    relay_cells: tuple[Cell, ...] | None = None  # (i, j) table cells
+    no_relay_cells: tuple[Cell, ...] = ()
+    parks: tuple[tuple[str, Cell], ...] = ()  # (arm, its park waypoint)
+    stopped: tuple[str, ...] = ()  # the arms out of service
 
     def __post_init__(self):
         assert self.rule in RULES, self.rule
@@ -155,6 +168,33 @@ PARKED_2X4_AROUND = (("right", "P (1,0) (1,1) (1,2) (0,2) D"),)
 
 # 1 x 4, the left arm parked at the far end (0, 3).
 LONE_1X4 = Bench(1, 4, reach_only=(("left", corridor(3)),))
+
+# 2 x 4, strict_table_reach: only the right arm reaches the table point at (0, 1), only the left
+# arm the one at (0, 2).
+SPLIT_TABLE_2X4 = Bench(2, 4, table_off=(("right", ((0, 2),)), ("left", ((0, 1),))))
+SPLIT_TABLE_HAND_OVER = (("right", "(0,1) P (1,1) D (1,0)"), ("left", "s s s s s s s (1,2) (1,1) P (0,2) D"))
+
+# 2 x 3: the right arm reaches columns j 0-1, the left arm j 1-2; (0, 1) and (1, 1) are the
+# cells both grip.
+OVERLAP_2X3 = Bench(
+    2,
+    3,
+    reach_only=(
+        ("right", ((0, 0, 0), (0, 1, 0), (1, 0, 0), (1, 1, 0))),
+        ("left", ((0, 1, 0), (0, 2, 0), (1, 1, 0), (1, 2, 0))),
+    ),
+)
+OVERLAP_2X3_NEAR = (("right", "P (0,1) D (0,0)"), ("left", "s s s s s s s (0,1) P (0,2) D"))
+OVERLAP_2X3_FAR = (("right", "P (1,0) (1,1) D (1,0)"), ("left", "s s s s s s s (1,2) (1,1) P (1,2) (0,2) D"))
+
+# 2 x 10: the left arm reaches row 0; the right arm only (0, 0), (0, 1) and (1, 0), beside it.
+LONG_2X10 = Bench(
+    2, 10, reach_only=(("right", ((0, 0, 0), (0, 1, 0), (1, 0, 0))), ("left", tuple((0, j, 0) for j in range(10))))
+)
+LONG_2X10_HAND_OVER = (
+    ("right", "P (0,1) D (0,0)"),
+    ("left", "(0,8) (0,7) (0,6) (0,5) (0,4) (0,3) (0,2) (0,1) P (0,2) (0,3) (0,4) (0,5) (0,6) (0,7) (0,8) (0,9) D"),
+)
 
 # 1 x 4, the right arm at j 0-2, the left arm between j 2 and 3 (so that a broken plan's step
 # where the right arm stays is no idle step).
@@ -658,20 +698,6 @@ CASES: tuple[Case, ...] = (
         violations=(Violation("placed-by-a-non-carrier", (("left", "(1,2) P (0,1) D"),), "reach", 5, "left"),),
     ),
     Case(
-        "no-single-carrier",
-        "carrier",
-        "strict_table_reach: only the right arm reaches the pick's table point and only the left arm "
-        "the place's; no arm hands a part to another",
-        Bench(2, 4, table_off=(("right", ((0, 2),)), ("left", ((0, 1),)))),
-        mode=2,
-        arms=((0, 0, 0), (1, 3, 0)),
-        parts=(("a", (0, 1), (0, 2)),),
-        optimum=None,
-        strict_table_reach=True,
-        rejects=r"no single arm reaches both .* of a ",
-        violations=(Violation("drop-out-of-reach", (("right", "(0,1) P (0,2) D"),), "drop", 6, "right"),),
-    ),
-    Case(
         "part-in-hand-dropped-at-its-place",
         "carrier",
         "the right arm starts with a in its hand: two moves to a's place (2), drop (3); the left arm, "
@@ -685,7 +711,7 @@ CASES: tuple[Case, ...] = (
         witness=(("right", "(0,1) (0,2) D"),),
         violations=(
             Violation("dropped-by-the-other-arm", (("left", "(0,2) D"),), "drop", 2, "left"),
-            Violation("dropped-elsewhere", (("right", "(0,1) D"),), "drop", 2, "right"),
+            Violation("dropped-elsewhere", (("right", "(0,1) D"),), "relay", 2, "right"),
         ),
     ),
     # --- the start: any moment -----------------------------------------------------------------
@@ -739,6 +765,211 @@ CASES: tuple[Case, ...] = (
         optimum=None,
         rejects=r"right drops a where b lies",
         violations=(Violation("drop-onto-b", (("right", "d2 d3 P (0,2) D"),), "start", 0, "right"),),
+    ),
+    # --- relays: parts handed over between the arms ---------------------------------------------
+    Case(
+        "handed-over-through-the-one-relay-cell",
+        "relay",
+        "right reaches j 0-2, left j 2-4: only j 2, between them, is a relay cell. Right picks a (3), "
+        "carries it to j 2 (2) and leaves it there (3); it steps back as left steps in (1); left picks "
+        "it (3), carries it on (2) and drops it at its place (3): 17",
+        Bench(1, 5, reach_only=(("right", corridor(0, 1, 2)), ("left", corridor(2, 3, 4)))),
+        mode=1,
+        arms=((0, 0, 0), (0, 4, 0)),
+        parts=(("a", (0, 0), (0, 4)),),
+        optimum=17,
+        witness=(("right", "P (0,1) (0,2) D (0,1)"), ("left", "s s s s s s s (0,3) (0,2) P (0,3) (0,4) D")),
+        violations=(
+            Violation("drop-at-a-cell-only-one-arm-grips", (("right", "P (0,1) D"),), "relay", 5, "right"),
+            Violation("picked-again-by-the-arm-that-left-it", (("right", "P (0,1) (0,2) D P"),), "relay", 9, "right"),
+        ),
+    ),
+    Case(
+        "no-single-carrier",
+        "relay",
+        "strict_table_reach: only the right arm reaches the pick's table point and only the left arm "
+        "the place's, and relays: none: no arm may hand the part to the other",
+        SPLIT_TABLE_2X4,
+        mode=2,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 1), (0, 2)),),
+        optimum=None,
+        strict_table_reach=True,
+        relays="none",
+        rejects=r"no chain of arms reaches a's target .*relays: none",
+        violations=(
+            Violation("drop-out-of-reach", (("right", "(0,1) P (0,2) D"),), "drop", 6, "right"),
+            Violation("handed-over", SPLIT_TABLE_HAND_OVER, "relay", 6, "right"),
+        ),
+    ),
+    Case(
+        "no-single-carrier-handed-over",
+        "relay",
+        "the same with relays: needed: right steps onto a (1), picks it (3), leaves it at (1,1), next to "
+        "both places, (1 + 3), steps back as left steps in (1), left picks it (3), carries it on (1) and "
+        "drops it (3): 16",
+        SPLIT_TABLE_2X4,
+        mode=2,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 1), (0, 2)),),
+        optimum=16,
+        strict_table_reach=True,
+        witness=SPLIT_TABLE_HAND_OVER,
+        violations=(
+            Violation("picked-again-by-the-arm-that-left-it", (("right", "(0,1) P (1,1) D P"),), "relay", 9, "right"),
+        ),
+    ),
+    Case(
+        "two-relay-cells-the-nearer",
+        "relay",
+        "a goes from (0,0), which only right grips, to (0,2), which only left grips; (0,1) and (1,1) are "
+        "relay cells. Through (0,1), on the way: pick (3), move (1), leave it (3), right steps back as "
+        "left steps in (1), pick (3), move (1), drop (3): 15 (through (1,1), two moves each way: 17)",
+        OVERLAP_2X3,
+        mode=1,
+        arms=((0, 0, 0), (0, 2, 0)),
+        parts=(("a", (0, 0), (0, 2)),),
+        optimum=15,
+        witness=OVERLAP_2X3_NEAR,
+    ),
+    Case(
+        "relay-cells-listed",
+        "relay",
+        "relay_cells lists (1,1) alone: the part goes the long way, through (1,1): 17",
+        OVERLAP_2X3,
+        mode=1,
+        arms=((0, 0, 0), (0, 2, 0)),
+        parts=(("a", (0, 0), (0, 2)),),
+        relay_cells=((1, 1),),
+        optimum=17,
+        witness=OVERLAP_2X3_FAR,
+        violations=(Violation("through-a-cell-not-listed", OVERLAP_2X3_NEAR, "relay", 5, "right"),),
+    ),
+    Case(
+        "relay-cell-ruled-out",
+        "relay",
+        "no_relay_cells rules out (0,1): the part goes the long way, through (1,1): 17",
+        OVERLAP_2X3,
+        mode=1,
+        arms=((0, 0, 0), (0, 2, 0)),
+        parts=(("a", (0, 0), (0, 2)),),
+        no_relay_cells=((0, 1),),
+        optimum=17,
+        witness=OVERLAP_2X3_FAR,
+        violations=(Violation("through-the-ruled-out-cell", OVERLAP_2X3_NEAR, "relay", 5, "right"),),
+    ),
+    Case(
+        "two-parts-through-two-relay-cells",
+        "relay",
+        "a from (0,0) to (0,2) and b from (1,0) to (1,2), each handed over from right to left. Right's "
+        "four picks and drops (12) need 4 moves at least, a through (0,1) and then b through (1,1): its "
+        "second drop ends at step 16; left then steps in (1), picks (3), moves (1) and drops (3): 24",
+        OVERLAP_2X3,
+        mode=1,
+        arms=((0, 0, 0), (0, 2, 0)),
+        parts=(("a", (0, 0), (0, 2)), ("b", (1, 0), (1, 2))),
+        optimum=24,
+        witness=(
+            ("right", "P (0,1) D (1,1) (1,0) P (1,1) D (1,0)"),
+            ("left", "s s s s s s s (0,1) P (0,2) D (1,2) (1,1) P (1,2) D"),
+        ),
+        violations=(
+            Violation(
+                "left-where-a-part-waits", (("right", "P (0,1) D (1,1) (1,0) P (1,1) (0,1) D"),), "drop", 15, "right"
+            ),
+        ),
+    ),
+    Case(
+        "relays-any-hands-over",
+        "relay",
+        "relays: any. Right picks a where it stands (3), leaves it at (0,1) (1 + 3) and steps back as left, "
+        "which has come down row 0, steps in (1); left picks it (3), carries it 8 moves and drops it (3): "
+        "22 (left alone: 9 moves to a, pick, 9 back, drop: 24)",
+        LONG_2X10,
+        mode=1,
+        arms=((0, 0, 0), (0, 9, 0)),
+        parts=(("a", (0, 0), (0, 9)),),
+        relays="any",
+        optimum=22,
+        witness=LONG_2X10_HAND_OVER,
+    ),
+    Case(
+        "relays-needed-carries-alone",
+        "relay",
+        "relays: needed, and left carries a alone: right steps aside (1) while left comes down row 0 (9), "
+        "picks a (3), carries it back (9) and drops it (3): 24",
+        LONG_2X10,
+        mode=1,
+        arms=((0, 0, 0), (0, 9, 0)),
+        parts=(("a", (0, 0), (0, 9)),),
+        optimum=24,
+        witness=(
+            ("right", "(1,0)"),
+            (
+                "left",
+                "(0,8) (0,7) (0,6) (0,5) (0,4) (0,3) (0,2) (0,1) (0,0) P "
+                "(0,1) (0,2) (0,3) (0,4) (0,5) (0,6) (0,7) (0,8) (0,9) D",
+            ),
+        ),
+        violations=(Violation("handed-over", LONG_2X10_HAND_OVER, "relay", 5, "right"),),
+    ),
+    # --- parks -----------------------------------------------------------------------------------
+    Case(
+        "arms-end-at-their-parks",
+        "park",
+        "right picks a (3), moves (1), drops it (3) and goes on to its park (0,3) (2); left goes to its "
+        "park (1,0) meanwhile (3): 9 (without parks: 7)",
+        Bench(2, 4),
+        mode=1,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (0, 0), (0, 1)),),
+        parks=(("right", (0, 3, 0)), ("left", (1, 0, 0))),
+        optimum=9,
+        witness=(("right", "P (0,1) D (0,2) (0,3)"), ("left", "(1,2) (1,1) (1,0)")),
+        violations=(
+            Violation("park-missed", (("right", "P (0,1) D"), ("left", "(1,2) (1,1) (1,0)")), "park", 7, "right"),
+            Violation("left-where-it-started", (("right", "P (0,1) D (0,2) (0,3)"),), "park", 9, "left"),
+            Violation(
+                "on-past-the-park",
+                (("right", "P (0,1) D (0,2) (0,3) (0,2)"), ("left", "(1,2) (1,1) (1,0)")),
+                "park",
+                10,
+                "right",
+            ),
+        ),
+    ),
+    # --- stopped arms ----------------------------------------------------------------------------
+    Case(
+        "stopped-arm-stays",
+        "stopped",
+        "left, one move from a, is out of service and stays; right comes over (2), picks a (3), moves (1) "
+        "and drops it (3): 9 (left: 1 + 3 + 1 + 3 = 8)",
+        Bench(2, 4),
+        mode=2,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (1, 2), (1, 1)),),
+        stopped=("left",),
+        optimum=9,
+        witness=(("right", "(1,1) (1,2) P (1,1) D"),),
+        violations=(Violation("stopped-arm-moves", (("left", "(1,2) P (1,1) D"),), "stopped", 1, "left"),),
+    ),
+    Case(
+        "stopped-arm-goes-to-its-park",
+        "stopped",
+        "left is out of service with a park at (1,0): it goes there by row 0 (3) while right delivers a as "
+        "without it (9)",
+        Bench(2, 4),
+        mode=2,
+        arms=((0, 0, 0), (1, 3, 0)),
+        parts=(("a", (1, 2), (1, 1)),),
+        stopped=("left",),
+        parks=(("left", (1, 0, 0)),),
+        optimum=9,
+        witness=(("right", "(1,1) (1,2) P (1,1) D"), ("left", "(0,2) (0,1) (1,0)")),
+        violations=(
+            Violation("stopped-arm-picks", (("left", "(1,2) P (1,1) D (1,0)"),), "stopped", 2, "left"),
+            Violation("stopped-arm-not-at-its-park", (("right", "(1,1) (1,2) P (1,1) D"),), "park", 9, "left"),
+        ),
     ),
 )
 

@@ -5,7 +5,9 @@ with the reason) where the case does not apply to it. Where a case states an opt
 optimal implementation gives a plan of exactly that many steps and proves it; one that is not
 optimal (prioritized planning, --planner fast) gives a plan of at least that many (on cases
 this small it finds one); every plan passes the validator. Where a case states that no plan
-exists, an optimal implementation proves it and no implementation gives a plan.
+exists, an optimal implementation proves it and no implementation gives a plan. An engine
+or encoding that refuses a task whose parts may be handed over between the arms (pickplan's
+InputError: it plans no relays) is skipped on that case, the refusal its reason.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import importlib
 import re
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import pytest
@@ -23,6 +26,8 @@ from conformance.bench import Loaded, plan_of
 from pickplan.planners.bounds import allocation_bounds
 from pickplan.planners.fast_downward.configs import CONFIGS
 from pickplan.planners.fast_downward.portfolio import ground_forms, run_planner
+from pickplan.planners.registry import STRATEGIES
+from pickplan.task.task import build_task
 
 TIME_LIMIT_S = 60  # a bound on a broken implementation's run, far above any case's
 
@@ -41,10 +46,28 @@ def _prepared(loaded: Loaded, encoding: str = "auto"):
     if case.rejects is not None:
         pytest.skip(f"pickplan rejects the scene before any planner runs ({case.rejects!r}; see [task])")
     try:
-        return pickplan.prepare(loaded.scene, loaded.db, encoding)
+        with _relays_refused(loaded):
+            return pickplan.prepare(loaded.scene, loaded.db, encoding)
     except pickplan.InputError as exc:
         if encoding == "published" and "no swap check" in str(exc):
             pytest.skip(f"the published encoding does not apply: {exc}")
+        raise
+
+
+# pickplan's refusals of a task with parts handed over: an engine or encoding that plans none, a
+# strategy that needs every part carried by one arm
+RELAYS_REFUSED = re.compile(r"(plans|has) no relays|none handed over|no part handed over")
+
+
+@contextmanager
+def _relays_refused(loaded: Loaded):
+    """A skip where pickplan refuses an engine or encoding on a task whose parts may be handed over
+    (so that the pair runs as soon as it plans relays)."""
+    try:
+        yield
+    except pickplan.InputError as exc:
+        if RELAYS_REFUSED.search(str(exc)) and build_task(loaded.scene, loaded.db).relays:
+            pytest.skip(f"refuses parts handed over between the arms: {exc}")
         raise
 
 
@@ -79,7 +102,8 @@ def _fast_downward(encoding: str, via: str, engine: str) -> Callable[[Loaded], N
             result = run_planner(prepared.pddl, members, TIME_LIMIT_S, None, via, sas)
             assert result.actions is None and result.outcome == pickplan.Outcome.UNSOLVABLE, result.log[-2000:]
             return
-        solution = pickplan.solve(prepared, engine=engine, via=via, time_limit=TIME_LIMIT_S)
+        with _relays_refused(loaded):
+            solution = pickplan.solve(prepared, engine=engine, via=via, time_limit=TIME_LIMIT_S)
         _judge(loaded, solution, optimal=True)
 
     return run
@@ -93,7 +117,8 @@ def _strategy(optimal: bool, **options) -> Callable[[Loaded], None]:
         if prepared.lower_bound is None:
             pytest.skip("the lower bound proves that no plan exists before any strategy runs (see [task])")
         seen = []
-        solution = pickplan.solve(prepared, time_limit=TIME_LIMIT_S, on_plan=seen.append, **options)
+        with _relays_refused(loaded):
+            solution = pickplan.solve(prepared, time_limit=TIME_LIMIT_S, on_plan=seen.append, **options)
         _judge(loaded, solution, optimal)
         for plan in seen:  # every plan reported on the way
             assert loaded.case.optimum is not None, f"a plan of {plan.makespan} steps where none exists"
@@ -103,13 +128,18 @@ def _strategy(optimal: bool, **options) -> Callable[[Loaded], None]:
     return run
 
 
-def _allocation_proof(module: str) -> Callable[[Loaded], None]:
+def _allocation_proof(module: str, engine: str) -> Callable[[Loaded], None]:
     """The proof over the divisions of the parts between the arms, run alone (the allocation
-    strategies skip it where prioritized planning meets the lower bound)."""
+    strategies skip it where prioritized planning meets the lower bound), on the tasks its engine
+    takes where parts may be handed over."""
 
     def run(loaded: Loaded) -> None:
         prove = importlib.import_module(module).prove
-        task = _prepared(loaded).task
+        prepared = _prepared(loaded)
+        needs = STRATEGIES[engine].needs
+        if prepared.task.relays and not needs(prepared):
+            pytest.skip(f"refuses parts handed over between the arms: --engine {engine} plans {needs.__doc__} only")
+        task = prepared.task
         proof = prove(task, allocation_bounds(task), None, TIME_LIMIT_S)
         assert proof.proven, proof.stats
         assert proof.makespan == loaded.case.optimum
@@ -171,12 +201,12 @@ IMPLEMENTATIONS = {
         Implementation("allocation-fd", _strategy(True, engine="allocation-fd"), "--engine allocation-fd"),
         Implementation(
             "allocation-proof",
-            _allocation_proof("pickplan.planners.allocation.prove"),
+            _allocation_proof("pickplan.planners.allocation.prove", "allocation"),
             "the division searches in numpy, alone",
         ),
         Implementation(
             "allocation-fd-proof",
-            _allocation_proof("pickplan.planners.allocation.fast_downward"),
+            _allocation_proof("pickplan.planners.allocation.fast_downward", "allocation-fd"),
             "Fast Downward's A* per division, alone",
         ),
         Implementation(
