@@ -207,6 +207,8 @@ def _fast_plan(prepared: Prepared, time_limit: float | None, memory_limit_mb: in
     plan = solution.plan
     if prepared.allocations is None or (plan is not None and plan.makespan <= FAST_JOINT_SLACK * prepared.lower_bound):
         return solution
+    if _prioritized_alone(prepared, solution):
+        return solution
     limit = time_left(time_limit, started)
     joint = _best_allocations(
         prepared,
@@ -270,12 +272,20 @@ def _fast_batches(prepared: Prepared, time_limit: float | None) -> Solution:
     return solve_in_batches(prepared, FAST_BATCH, time_limit)
 
 
+def _prioritized_alone(prepared: Prepared, solution: Solution) -> bool:
+    """Where parts are handed over, prioritized planning's plan, if it has one, is fast's: the joint
+    searches over states with parts at relay cells take seconds beyond two parts handed over, where
+    prioritized planning takes tenths (docs/performance.md, "Relays")."""
+    return prepared.task.relays and solution.plan is not None
+
+
 def _fast_proves(prepared: Prepared, solution: Solution, request: Request) -> bool:
     """Whether fast gives its plan (or its failure) the allocation proof: no plan or one the
     lower bound does not prove, of at most FAST_PROOF_PARTS parts, with time left."""
     few = len(prepared.task.pending) <= min(FAST_PROOF_PARTS, FAST_PRIORITIZED_PARTS)
     return (
         few
+        and not _prioritized_alone(prepared, solution)
         and (solution.plan is None or not solution.plan.optimal)
         and prepared.allocations is not None
         and request.left() != 0
