@@ -3,6 +3,7 @@ bundled Fast Downward translator; the checked-in reference domains are fresh."""
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
@@ -38,6 +39,18 @@ def test_rendering_is_byte_identical(rendered):
     _, scene, pddl = rendered
     again = pickplan.prepare(scene, encoding=pddl.encoding).pddl
     assert (again.domain, again.problem) == (pddl.domain, pddl.problem)
+
+
+def test_texts_are_rendered_when_first_read(rendered):
+    """render() checks the encoding and the names at once; each text is rendered on its first read, once."""
+    _, scene, pddl = rendered
+    task = pickplan.prepare(scene, encoding=pddl.encoding).task
+    fresh = pickplan.render(task, pddl.encoding)
+    assert "domain" not in vars(fresh) and "problem" not in vars(fresh)
+    assert fresh.problem == pddl.problem and "domain" not in vars(fresh)
+    assert fresh.problem is fresh.problem and fresh.domain == pddl.domain
+    with pytest.raises(pickplan.InputError, match="'joint' needs exactly two arms"):
+        pickplan.render(dataclasses.replace(task, arms=task.arms[:1]), "joint")
 
 
 def test_blocks_are_named(rendered):

@@ -1,13 +1,16 @@
 """Render a task as PDDL from the Jinja templates of an encoding.
 
 The output is deterministic (same task, same bytes) and meant to be read:
-every block of facts has a comment naming it. The UP Problem is parsed from the
-rendered text on demand, so researchers can hand it to any UP engine.
+every block of facts has a comment naming it. The texts are rendered when first
+read (a planner reading pickplan's own grounding never needs them), and the UP
+Problem is parsed from them on demand, so researchers can hand it to any UP engine.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -57,11 +60,19 @@ def parse_waypoint(name: str) -> tuple[int, int, int]:
 
 @dataclass(frozen=True)
 class PddlFiles:
-    """A rendered domain/problem pair."""
+    """A domain/problem pair, each text rendered on first access (replanning reads neither)."""
 
     encoding: str
-    domain: str
-    problem: str
+    render_domain: Callable[[], str] = field(repr=False, compare=False)
+    render_problem: Callable[[], str] = field(repr=False, compare=False)
+
+    @cached_property
+    def domain(self) -> str:
+        return self.render_domain()
+
+    @cached_property
+    def problem(self) -> str:
+        return self.render_problem()
 
     @cached_property
     def up_problem(self):
@@ -95,21 +106,21 @@ def choose_encoding(task: Task, encoding: str = "auto") -> str:
 
 
 def render(task: Task, encoding: str = "auto") -> PddlFiles:
+    """The task in an encoding: the choice and the names are checked at once, the texts rendered when read."""
     encoding = choose_encoding(task, encoding)
     for what, names in (("arms", [a.name for a in task.arms]), ("pieces", [p.name for p in task.parts])):
         for n, name in enumerate(names):
             if name in _RESERVED:
                 raise InputError(f"{what}[{n}].name: '{name}' is a reserved PDDL word; choose another name")
-    env = environment()
-    if encoding == "published":
-        context = _published_context(task)
-    else:
-        context = _problem_context(task, with_cycle=encoding == "substep")
-    return PddlFiles(
-        encoding=encoding,
-        domain=render_domain(encoding, task.mode),
-        problem=env.get_template(f"{encoding}/problem.pddl.j2").render(version=__version__, **context),
-    )
+
+    def problem() -> str:
+        if encoding == "published":
+            context = _published_context(task)
+        else:
+            context = _problem_context(task, with_cycle=encoding == "substep")
+        return environment().get_template(f"{encoding}/problem.pddl.j2").render(version=__version__, **context)
+
+    return PddlFiles(encoding, functools.partial(render_domain, encoding, task.mode), problem)
 
 
 def arm_decisions(encoding: str, action: str) -> list[tuple[str, str, list[str]]]:
