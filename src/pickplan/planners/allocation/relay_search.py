@@ -40,18 +40,22 @@ class _Relays:
     def __init__(self, n_cells: int):
         self.sets: list[tuple] = [()]
         self.number = {(): 0}
-        self.at = np.full((1, n_cells), -1, np.int64)
+        self._at = np.full((64, n_cells), -1, np.int64)  # (rows beyond len(sets) unused: grown by doubling)
+
+    @property
+    def at(self) -> np.ndarray:
+        return self._at
 
     def _numbers(self, sets: list[tuple]) -> list[int]:
         out = []
         for key in sets:
             if key not in self.number:
-                self.number[key] = len(self.sets)
+                n = self.number[key] = len(self.sets)
                 self.sets.append(key)
-                row = np.full(self.at.shape[1], -1, np.int64)
+                if n == len(self._at):
+                    self._at = np.concatenate([self._at, np.full_like(self._at, -1)])
                 for part, cell in key:
-                    row[cell] = part
-                self.at = np.vstack([self.at, row])
+                    self._at[n, cell] = part
             out.append(self.number[key])
         return out
 
