@@ -80,6 +80,7 @@ def replan(
     planner: str = "fast",
     time_limit: float | None = None,
     on_plan: Callable[[Plan], None] | None = None,
+    checked: bool = False,
     **options,
 ) -> Solution:
     """A plan from the moment after step `at` of `plan` (made for `scene`), once the events have
@@ -87,10 +88,10 @@ def replan(
     the plan has them then, with what they hold and what is under way, the parts where they lie,
     the delivered ones delivered. Solution.prepared.scene is that moment's scene, which the new
     plan is checked against; plan.replanned says after which step, and why. planner: "fast" by
-    default, as the cell is waiting; time_limit counts from this call; the other options are
-    solve()'s."""
+    default, as the cell is waiting; time_limit counts from this call; checked: the plan is one
+    pickplan made for this scene (it is not checked again); the other options are solve()'s."""
     started = time.perf_counter()
-    now, db, how = replan_scene(plan, scene, at, events, database=database)
+    now, db, how = replan_scene(plan, scene, at, events, database=database, checked=checked)
     limit = None if time_limit is None else max(time_limit - (time.perf_counter() - started), 1e-3)
     marked = None if on_plan is None else lambda better: on_plan(replanned(better, how))
     solution = solve(now, database=db, planner=planner, time_limit=limit, on_plan=marked, **options)
@@ -105,14 +106,17 @@ def replan_scene(
     events: Sequence[Event | str] = (),
     *,
     database: Database | None = None,
+    checked: bool = False,
 ) -> tuple[Scene, Database, Replanned]:
     """The scene after step `at` of the plan, the events applied, its database, and what the
-    plan made from it records of that (replan's first half)."""
+    plan made from it records of that (replan's first half). The plan is checked against the
+    scene first, unless `checked` says it was made for it (a Workcell's own plans)."""
     scene = scene if isinstance(scene, Scene) else load_scene(scene)
     plan = plan if isinstance(plan, Plan) else load_plan(plan)
     db = database if database is not None else load_database(scene.database)
     try:
-        check(plan, scene, db)
+        if not checked:
+            check(plan, scene, db)
     except ValidationError as exc:
         raise InputError(f"the plan does not belong to the scene: {exc}") from None
     events = [parse_event(e) if isinstance(e, str) else e for e in events]

@@ -59,9 +59,17 @@ class Workcell:
     ) -> Solution:
         """A plan from the moment after step `at` of a plan this cell made, once the events have
         happened ("removed:p3", pickplan.Removed("p3"), ...): pickplan.replan()."""
-        scene = solution.prepared.scene
+        scene = solution.prepared.scene  # (its plan was checked against it when it was made)
         return replan(
-            solution.plan, scene, at, events, database=self.database, planner=planner, time_limit=time_limit, **options
+            solution.plan,
+            scene,
+            at,
+            events,
+            database=self.database,
+            planner=planner,
+            time_limit=time_limit,
+            checked=True,
+            **options,
         )
 
 
