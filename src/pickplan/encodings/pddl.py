@@ -95,6 +95,12 @@ def choose_encoding(task: Task, encoding: str = "auto") -> str:
             f"encoding: 'published' is the published dual-arm design and needs exactly two arms "
             f"(the scene has {len(task.arms)}); use --encoding substep"
         )
+    if encoding == "published" and task.relays:
+        relayed = ", ".join(p.name for p in task.parts if p.relayed)
+        raise InputError(
+            f"--encoding published: the published design has no relays; {relayed} may be handed over between "
+            f"the arms (relays: {task.scene.relays}); use --encoding joint or substep"
+        )
     if encoding == "published" and any(m.any() for m in task.clear_unless_swap.values()):
         raise InputError(
             "encoding: 'published' has no swap check (neither have the published files); it needs a "
@@ -307,6 +313,7 @@ def _published_context(task: Task) -> dict:
         "part_facts": [{"facts": _published_part_facts(task, p), "words": _part_words(task, p)} for p in task.parts],
         "vacant": [f"(vacant x{c[0]} y{c[1]})" for c in vacant],
         "goal_parts": [p.name for p in task.pending],
+        "goal_parks": [f"(at {a.name} {position(a.park)})" for a in task.arms if a.park is not None],
         "unreachable": unreachable,
         "pair": {"a": a, "b": b, "collisions": collisions},
     }
@@ -412,10 +419,16 @@ def _published_part_facts(task: Task, part: TaskPart) -> str:
 def _arm_words(task: Task, arm: TaskArm) -> str:
     """An arm's start in words, for the comment of its line: where, and what it is doing."""
     where = _fmt_mm(task.grid.cell_mm(arm.start))
-    job = arm.underway
+    job, words = arm.underway, []
     if job is not None:
-        return f"{where}; {arm.name}: {job.kind} of {job.part} under way, {job.phase} of {PHASE_STEPS} phases done"
-    return where if arm.holding is None else f"{where}; {arm.name} holds {arm.holding}"
+        words.append(f"{arm.name}: {job.kind} of {job.part} under way, {job.phase} of {PHASE_STEPS} phases done")
+    elif arm.holding is not None:
+        words.append(f"{arm.name} holds {arm.holding}")
+    if arm.stopped:
+        words.append("out of service" + ("" if arm.park is not None else ", it stays"))
+    if arm.park is not None:
+        words.append(f"ends at its park {_fmt_mm(task.grid.cell_mm(arm.park))}")
+    return "; ".join([where, *words])
 
 
 def _part_words(task: Task, part: TaskPart) -> str:
@@ -482,6 +495,7 @@ def _problem_context(task: Task, with_cycle: bool) -> dict:
         "part_facts": [{"facts": _part_facts(task, p), "words": _part_words(task, p)} for p in task.parts],
         "vacant": [waypoint_name(c) for c in task.initially_vacant_targets()],
         "goal_parts": [p.name for p in task.pending],
+        "goal_parks": [f"(at {a.name} {waypoint_name(a.park)})" for a in task.arms if a.park is not None],
         "neighbours": [f"(neighbour {names[a]} {names[b]})" for a, b in task.moves],
         "reach": [
             {

@@ -33,7 +33,8 @@ Operator names are the PDDL ground actions (with grouped cells, a second-arm
 operator names the first arm's column or pillar where the PDDL names a waypoint),
 so plans decode the same way, and tests check that both routes give the same
 optimal makespans. Both start from the scene's start state (pickplan.encodings.pddl, "the
-start state"): the values of a part in a hand, a pick or drop under way, parts already placed.
+start state"): the values of a part in a hand, a pick or drop under way, parts already placed;
+an arm with a park ends there (its pos in the goal).
 """
 
 from __future__ import annotations
@@ -412,6 +413,7 @@ def joint_sas(
                 f"second-{kind} {a} {where} {x} {' '.join(args)}", [*clear, *plain, *prevail], [(turn, 1, 0), *effects]
             )
 
+    parked = [arm for arm in task.arms if arm.park is not None and (arm is first or follow is None)]
     vacant_at_start = {grid.flat(c) for c in task.initially_vacant_targets()}
     init = [0]
     for arm in task.arms:
@@ -431,8 +433,9 @@ def joint_sas(
     start = cell_value(a, grid.flat(first.start))
     init += [BLOCKED if collisions == "flags" and hits[t][start] else CLEAR for t in blocked]
     goal = [(turn, 0), *((delivered[p], YES) for p in part_names), *((hand[arm.name], 0) for arm in task.arms)]
+    goal += [(pos[arm.name], cell_value(arm.name, grid.flat(arm.park))) for arm in parked]
     if follow is not None:  # implied by the parts delivered; said outright, it informs heuristics
-        goal.append((pos[x], len(follow)))
+        goal.append((pos[x], len(follow)))  # (a park of the tied arm is its tour's end)
     delivered_by = [{p.name for p in task.parts if delivers(arm, p)} for arm in task.arms]
     if follow is not None:
         delivered_by[1] = followed
