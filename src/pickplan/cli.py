@@ -405,6 +405,7 @@ def _planned(args, prepared, plan_it, more_files: dict[str, str] | None = None, 
         duration_s=plan.duration_s,
         optimal=plan.optimal,
         lower_bound=plan.lower_bound,
+        relays=[r.model_dump(by_alias=True) for r in plan.relays],
         files=[str(p) for p in written],
         exit_code=0,
     )
@@ -414,10 +415,19 @@ def _planned(args, prepared, plan_it, more_files: dict[str, str] | None = None, 
         print(
             f"makespan {plan.makespan} steps = {plan.duration_s:g} s of motion, {_distance(plan)}; "
             f"{_ran(args, plan)} ({solution.pddl.encoding} encoding) "
-            f"{sum(solution.timings.values()):.1f} s; "
+            f"{sum(solution.timings.values()):.1f} s; {_relays(plan)}"
             f"wrote {', '.join(p.name for p in written)} to {args.out}"
         )
     return 0
+
+
+def _relays(plan) -> str:
+    """The hand-overs, for the summary line ('' where none)."""
+    said = [
+        f"{r.part} {r.giver} -> {r.taker} at [{r.cell_mm[0]:g}, {r.cell_mm[1]:g}] (steps {r.left_at}-{r.taken_at})"
+        for r in plan.relays
+    ]
+    return f"relays: {', '.join(said)}; " if said else ""
 
 
 # --time-limit is the wall time of the whole command: what its end takes (checking and writing

@@ -22,10 +22,16 @@ def scene_at(scene: Scene, plan: Plan, step: int) -> Scene:
             elif arm.phase == 3 and arm.action == "drop":
                 lies[arm.part] = tuple(arm.cell_mm[:2])
     frame = plan.frames[step].arms
+    places = {p.name: tuple(p.place_cell) for p in plan.parts}
     arms = []
     for spec in scene.arms:
         f = frame[spec.name]
         busy = f.action in ("pick", "drop") and f.phase in (1, 2)
+        if busy and f.action == "drop" and tuple(f.cell) != places[f.part]:
+            raise InputError(
+                f"--at: at step {step} {spec.name} is leaving {f.part} at a relay cell (phase {f.phase} of 3); "
+                "plans start from a relay's drop done or not begun: choose a step before or after it"
+            )
         underway = Underway(action=f.action, phase=f.phase, piece=f.part) if busy else None
         arms.append(Arm(name=spec.name, start_mm=tuple(f.cell_mm), holding=f.holding, underway=underway))
     parts = [Part(name=p.name, pick_mm=lies[p.name], place_mm=p.place_mm) for p in scene.parts]

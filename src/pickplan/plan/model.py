@@ -90,6 +90,18 @@ class Replanned(_Model):
     events: list[str] = Field(default_factory=list, description="what changed then (pickplan.live.events)")
 
 
+class Relay(_Model):
+    """A part handed over: left at a relay cell by one arm, picked up there by the next."""
+
+    part: str = Field(alias="piece")
+    giver: str
+    taker: str
+    cell: Waypoint
+    cell_mm: Vec3
+    left_at: int = Field(description="the step whose end sees the giver's drop done")
+    taken_at: int = Field(description="the step in which the taker's pick there begins")
+
+
 class Plan(_Model):
     schema_: Literal["pickplan.plan/1"] = Field(PLAN_SCHEMA, alias="schema")
     mode: int = Field(ge=1, le=4)
@@ -106,6 +118,7 @@ class Plan(_Model):
     frames: list[Frame] = Field(min_length=1)
     warnings: list[str] = Field(default_factory=list)
     replanned: Replanned | None = Field(None, description="made from a moment of another plan: which, and why")
+    relays: list[Relay] = Field(default_factory=list, description="each part handed over, as the frames show it")
 
     def to_json(self) -> str:
         return self.model_dump_json(by_alias=True, indent=1) + "\n"
@@ -179,6 +192,7 @@ def plan_from_steps(task: Task, steps: list[dict], optimal: bool, planner: Plann
         ],
         frames=frames,
         warnings=warnings,
+        relays=relays_of(frames, {p.name: p.place for p in task.parts}),
     )
 
 
@@ -201,6 +215,24 @@ def start_state(arm: TaskArm) -> dict:
         holding=arm.holding,
         part=job.part,
     )
+
+
+def relays_of(frames: list[Frame], places: dict[str, tuple]) -> list[Relay]:
+    """The hand-overs the frames show: a drop that ends elsewhere than the part's place (its
+    cell in `places`), then the next pick of that part there, by another arm."""
+    relays, open_ = [], {}
+    for frame in frames[1:]:
+        for arm, f in frame.arms.items():
+            if f.action == "drop" and f.phase == 3 and tuple(f.cell) != places[f.part]:
+                open_[f.part] = (arm, tuple(f.cell), f.cell_mm, frame.t)
+            elif f.action == "pick" and f.phase == 1 and f.part in open_:
+                giver, cell, cell_mm, left = open_.pop(f.part)
+                relays.append(
+                    Relay(
+                        part=f.part, giver=giver, taker=arm, cell=cell, cell_mm=cell_mm, left_at=left, taken_at=frame.t
+                    )
+                )
+    return relays
 
 
 def plan_arm(arm) -> PlanArm:

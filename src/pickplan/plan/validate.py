@@ -27,7 +27,7 @@ import numpy as np
 from pickplan.database.model import Database
 from pickplan.errors import ValidationError
 from pickplan.files import MAX_PLAN_BYTES, load_model
-from pickplan.plan.model import GRIPPER, Plan, plan_arm
+from pickplan.plan.model import GRIPPER, Plan, plan_arm, relays_of
 from pickplan.scene.scene import Scene
 
 Q_TOLERANCE = 1e-6  # radians
@@ -188,6 +188,8 @@ def check(plan: Plan, scene: Scene, db: Database, joints: bool = True) -> None:
     missing = sorted(set(source) - parts.delivered)
     if missing:
         fail(plan.makespan, None, "goal", f"not delivered: {', '.join(missing)}")
+    if plan.relays != relays_of(plan.frames, target):  # (the list says what the frames do)
+        fail(0, None, "relays", "the relays listed differ from the hand-overs the frames show")
 
 
 def _check_start(spec, f, scene, db, parts):

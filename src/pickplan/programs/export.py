@@ -211,8 +211,19 @@ def _header(motion: Motion) -> dict:
         "cycle_s": _seconds(motion.cycle_time_s),
         "timing": motion.timing,
         "optimal": plan.optimal,
-        "parts": plan.parts,
+        "parts": [_part_line(p) for p in plan.parts],
+        "relays": [
+            f"{r.part}: {r.giver} leaves it at [{r.cell_mm[0]:g}, {r.cell_mm[1]:g}] mm after step {r.left_at}, "
+            f"{r.taker} picks it up from step {r.taken_at}"
+            for r in plan.relays
+        ],
     }
+
+
+def _part_line(p) -> str:
+    """A part's line in a program's header: from where it lies (or whose hand) to its place."""
+    start = f"in {p.held_by}'s hand" if p.pick_mm is None else "from [{:g}, {:g}]".format(*p.pick_mm[:2])
+    return f"{p.name}: {start} to [{p.place_mm[0]:g}, {p.place_mm[1]:g}] mm"
 
 
 # --- ABB RAPID (YuMi) ------------------------------------------------------------
