@@ -21,13 +21,17 @@
 ;; the second arm is elsewhere (nothing to check), first-move-into when it is at
 ;; wa: then it must leave wa this step, but not toward wb (second-escape).
 ;; The scene's `swaps: allow` has no swap-move facts. The three negative
-;; preconditions touch only these few moves, so they cost the translator nothing.
+;; preconditions on positions touch only these few moves, so they cost the translator nothing.
 ;;
 ;; A pick takes 3 steps at the waypoint above the part: descend, close, rise.
 ;; A drop likewise: descend, open, rise. The arm may do nothing else in between.
 ;; All static facts are positive, so Fast Downward's translator prunes with them,
 ;; every deleted fact is also a precondition, so no effect becomes conditional, and
 ;; each pick/drop phase names its waypoint, so it is grounded only where it can happen.
+;; Relays: an arm may drop a part at a relay waypoint instead (relay-drop-*), if it may hand
+;; it over there to ?taker, the next arm of one of the part's routes that has not had it in
+;; hand (carried); the part then lies there for ?taker alone (may-pick), whose relay-pick-*
+;; takes it. A task without relays has no hands-over or relay facts: none of these is grounded.
 
 (define (domain pickplan-joint)
   (:requirements :strips :typing :negative-preconditions)
@@ -43,6 +47,8 @@
     (escape ?a - arm ?wa ?wb - waypoint ?b - arm ?to - waypoint)  ; a moves wb -> wa onto b: b may go to ?to
     (source ?p - part ?w - waypoint)              ; the part lies below this waypoint at the start
     (target ?p - part ?w - waypoint)              ; the part must end below this waypoint
+    (hands-over ?p - part ?a ?b - arm)            ; a may hand the part over to b (one after the other in a route)
+    (relay ?a ?b - arm ?w - waypoint)             ; a may leave a part for b below this relay waypoint
     (first ?a - arm)                              ; acts first in every step
     (second ?b - arm)                             ; acts second and ends the step
     ;; --- fluents ---
@@ -54,13 +60,16 @@
     (ready ?a - arm)                              ; not in the middle of a pick or a drop
     (empty ?a - arm)
     (holding ?a - arm ?p - part)
+    (carried ?a - arm ?p - part)                  ; the arm has picked the part: it is never left for it again
     (lying ?p - part)                             ; at its source, its pick not begun
-    (vacant ?w - waypoint)                        ; nothing lies below this target waypoint
+    (may-pick ?a - arm ?p - part ?w - waypoint)   ; the part lies below relay waypoint w, left there for the arm
+    (vacant ?w - waypoint)                        ; nothing lies below this target or relay waypoint
     (delivered ?p - part)
     (pick-descended ?a - arm ?p - part)           ; pick phase 1 done
     (pick-closed ?a - arm ?p - part)              ; pick phase 2 done
     (drop-descended ?a - arm ?p - part)           ; drop phase 1 done
-    (drop-opened ?a - arm ?p - part))             ; drop phase 2 done
+    (drop-opened ?a - arm ?p - part)              ; drop phase 2 done
+  )
 
   ;; ===== 1. the first arm (?x) declares what it does this step =====
 
@@ -88,16 +97,16 @@
   (:action first-pick-close
     :parameters (?x - arm ?p - part ?w - waypoint)
     :precondition (and (first-turn) (first ?x) (at ?x ?w)
-                       (pick-descended ?x ?p) (source ?p ?w))
+                       (pick-descended ?x ?p) (source ?p ?w) (can-grip ?x ?w))
     :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
                  (not (pick-descended ?x ?p)) (pick-closed ?x ?p)))
 
   (:action first-pick-rise
     :parameters (?x - arm ?p - part ?w - waypoint)
     :precondition (and (first-turn) (first ?x) (at ?x ?w)
-                       (pick-closed ?x ?p) (source ?p ?w))
+                       (pick-closed ?x ?p) (source ?p ?w) (can-grip ?x ?w))
     :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
-                 (not (pick-closed ?x ?p)) (holding ?x ?p) (ready ?x) (vacant ?w)))
+                 (not (pick-closed ?x ?p)) (holding ?x ?p) (carried ?x ?p) (ready ?x) (vacant ?w)))
 
   (:action first-drop-descend
     :parameters (?x - arm ?p - part ?w - waypoint)
@@ -109,16 +118,61 @@
   (:action first-drop-open
     :parameters (?x - arm ?p - part ?w - waypoint)
     :precondition (and (first-turn) (first ?x) (at ?x ?w)
-                       (drop-descended ?x ?p) (holding ?x ?p) (target ?p ?w))
+                       (drop-descended ?x ?p) (holding ?x ?p) (target ?p ?w) (can-grip ?x ?w))
     :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
                  (not (drop-descended ?x ?p)) (drop-opened ?x ?p)))
 
   (:action first-drop-rise
     :parameters (?x - arm ?p - part ?w - waypoint)
     :precondition (and (first-turn) (first ?x) (at ?x ?w)
-                       (drop-opened ?x ?p) (holding ?x ?p) (target ?p ?w))
+                       (drop-opened ?x ?p) (holding ?x ?p) (target ?p ?w) (can-grip ?x ?w))
     :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
                  (not (drop-opened ?x ?p)) (not (holding ?x ?p)) (empty ?x) (ready ?x) (delivered ?p)))
+
+  (:action first-relay-drop-descend
+    :parameters (?x - arm ?p - part ?taker - arm ?w - waypoint)
+    :precondition (and (first-turn) (first ?x) (at ?x ?w)
+                       (ready ?x) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w) (vacant ?w)
+                       (not (carried ?taker ?p)))
+    :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
+                 (not (ready ?x)) (not (vacant ?w)) (drop-descended ?x ?p)))
+
+  (:action first-relay-drop-open
+    :parameters (?x - arm ?p - part ?taker - arm ?w - waypoint)
+    :precondition (and (first-turn) (first ?x) (at ?x ?w)
+                       (drop-descended ?x ?p) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w))
+    :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
+                 (not (drop-descended ?x ?p)) (drop-opened ?x ?p)))
+
+  (:action first-relay-drop-rise
+    :parameters (?x - arm ?p - part ?taker - arm ?w - waypoint)
+    :precondition (and (first-turn) (first ?x) (at ?x ?w)
+                       (drop-opened ?x ?p) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w)
+                       (not (carried ?taker ?p)))
+    :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
+                 (not (drop-opened ?x ?p)) (not (holding ?x ?p)) (empty ?x) (ready ?x) (may-pick ?taker ?p ?w)))
+
+  (:action first-relay-pick-descend
+    :parameters (?x - arm ?p - part ?w - waypoint)
+    :precondition (and (first-turn) (first ?x) (at ?x ?w)
+                       (ready ?x) (empty ?x) (may-pick ?x ?p ?w))
+    :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
+                 (not (ready ?x)) (not (empty ?x)) (pick-descended ?x ?p)))
+
+  (:action first-relay-pick-close
+    :parameters (?x - arm ?p - part ?w - waypoint)
+    :precondition (and (first-turn) (first ?x) (at ?x ?w)
+                       (pick-descended ?x ?p) (may-pick ?x ?p ?w))
+    :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
+                 (not (pick-descended ?x ?p)) (pick-closed ?x ?p)))
+
+  (:action first-relay-pick-rise
+    :parameters (?x - arm ?p - part ?w - waypoint)
+    :precondition (and (first-turn) (first ?x) (at ?x ?w)
+                       (pick-closed ?x ?p) (may-pick ?x ?p ?w))
+    :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
+                 (not (pick-closed ?x ?p)) (not (may-pick ?x ?p ?w)) (holding ?x ?p) (carried ?x ?p) (ready ?x)
+                 (vacant ?w)))
 
   ;; a move that could be half of a swap, the second arm (?y) elsewhere: no swap can happen
   (:action first-move-past
@@ -165,7 +219,7 @@
     :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?w - waypoint)
     :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
                        (clear ?a ?wa ?x ?w)
-                       (pick-descended ?x ?p) (source ?p ?w))
+                       (pick-descended ?x ?p) (source ?p ?w) (can-grip ?x ?w))
     :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
                  (not (pick-descended ?x ?p)) (pick-closed ?x ?p)))
 
@@ -173,9 +227,9 @@
     :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?w - waypoint)
     :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
                        (clear ?a ?wa ?x ?w)
-                       (pick-closed ?x ?p) (source ?p ?w))
+                       (pick-closed ?x ?p) (source ?p ?w) (can-grip ?x ?w))
     :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
-                 (not (pick-closed ?x ?p)) (holding ?x ?p) (ready ?x) (vacant ?w)))
+                 (not (pick-closed ?x ?p)) (holding ?x ?p) (carried ?x ?p) (ready ?x) (vacant ?w)))
 
   (:action second-drop-descend
     :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?w - waypoint)
@@ -189,7 +243,7 @@
     :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?w - waypoint)
     :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
                        (clear ?a ?wa ?x ?w)
-                       (drop-descended ?x ?p) (holding ?x ?p) (target ?p ?w))
+                       (drop-descended ?x ?p) (holding ?x ?p) (target ?p ?w) (can-grip ?x ?w))
     :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
                  (not (drop-descended ?x ?p)) (drop-opened ?x ?p)))
 
@@ -197,9 +251,60 @@
     :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?w - waypoint)
     :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
                        (clear ?a ?wa ?x ?w)
-                       (drop-opened ?x ?p) (holding ?x ?p) (target ?p ?w))
+                       (drop-opened ?x ?p) (holding ?x ?p) (target ?p ?w) (can-grip ?x ?w))
     :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
                  (not (drop-opened ?x ?p)) (not (holding ?x ?p)) (empty ?x) (ready ?x) (delivered ?p)))
+
+  (:action second-relay-drop-descend
+    :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?taker - arm ?w - waypoint)
+    :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
+                       (clear ?a ?wa ?x ?w)
+                       (ready ?x) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w) (vacant ?w)
+                       (not (carried ?taker ?p)))
+    :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
+                 (not (ready ?x)) (not (vacant ?w)) (drop-descended ?x ?p)))
+
+  (:action second-relay-drop-open
+    :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?taker - arm ?w - waypoint)
+    :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
+                       (clear ?a ?wa ?x ?w)
+                       (drop-descended ?x ?p) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w))
+    :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
+                 (not (drop-descended ?x ?p)) (drop-opened ?x ?p)))
+
+  (:action second-relay-drop-rise
+    :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?taker - arm ?w - waypoint)
+    :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
+                       (clear ?a ?wa ?x ?w)
+                       (drop-opened ?x ?p) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w)
+                       (not (carried ?taker ?p)))
+    :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
+                 (not (drop-opened ?x ?p)) (not (holding ?x ?p)) (empty ?x) (ready ?x) (may-pick ?taker ?p ?w)))
+
+  (:action second-relay-pick-descend
+    :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
+                       (clear ?a ?wa ?x ?w)
+                       (ready ?x) (empty ?x) (may-pick ?x ?p ?w))
+    :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
+                 (not (ready ?x)) (not (empty ?x)) (pick-descended ?x ?p)))
+
+  (:action second-relay-pick-close
+    :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
+                       (clear ?a ?wa ?x ?w)
+                       (pick-descended ?x ?p) (may-pick ?x ?p ?w))
+    :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
+                 (not (pick-descended ?x ?p)) (pick-closed ?x ?p)))
+
+  (:action second-relay-pick-rise
+    :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
+                       (clear ?a ?wa ?x ?w)
+                       (pick-closed ?x ?p) (may-pick ?x ?p ?w))
+    :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
+                 (not (pick-closed ?x ?p)) (not (may-pick ?x ?p ?w)) (holding ?x ?p) (carried ?x ?p) (ready ?x)
+                 (vacant ?w)))
 
   ;; the second arm leaves the waypoint the first arm moves onto, not toward the one it comes from
   (:action second-escape

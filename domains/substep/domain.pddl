@@ -19,9 +19,13 @@
 ;; All static facts are positive, so Fast Downward's translator prunes with them,
 ;; every deleted fact is also a precondition, so no effect becomes conditional, and
 ;; each pick/drop phase names its waypoint, so it is grounded only where it can happen.
+;; Relays: an arm may drop a part at a relay waypoint instead (relay-drop-*), if it may hand
+;; it over there to ?taker, the next arm of one of the part's routes that has not had it in
+;; hand (carried); the part then lies there for ?taker alone (may-pick), whose relay-pick-*
+;; takes it. A task without relays has no hands-over or relay facts: none of these is grounded.
 
 (define (domain pickplan-substep)
-  (:requirements :strips :typing :equality)
+  (:requirements :strips :typing :negative-preconditions :equality)
   (:types arm waypoint part substep)
 
   (:predicates
@@ -33,6 +37,8 @@
     (clear-unless-swap ?a - arm ?wa - waypoint ?b - arm ?wb - waypoint) ; ... but could be the end of a swap
     (source ?p - part ?w - waypoint)              ; the part lies below this waypoint at the start
     (target ?p - part ?w - waypoint)              ; the part must end below this waypoint
+    (hands-over ?p - part ?a ?b - arm)            ; a may hand the part over to b (one after the other in a route)
+    (relay ?a ?b - arm ?w - waypoint)             ; a may leave a part for b below this relay waypoint
     ;; --- static: the sub-step cycle ---
     (chooser ?s - substep ?a - arm)
     (checker ?s - substep ?a - arm ?b - arm)
@@ -45,69 +51,117 @@
     (ready ?a - arm)                              ; not in the middle of a pick or a drop
     (empty ?a - arm)
     (holding ?a - arm ?p - part)
+    (carried ?a - arm ?p - part)                  ; the arm has picked the part: it is never left for it again
     (lying ?p - part)                             ; at its source, its pick not begun
-    (vacant ?w - waypoint)                        ; nothing lies below this target waypoint
+    (may-pick ?a - arm ?p - part ?w - waypoint)   ; the part lies below relay waypoint w, left there for the arm
+    (vacant ?w - waypoint)                        ; nothing lies below this target or relay waypoint
     (delivered ?p - part)
     (pick-descended ?a - arm ?p - part)           ; pick phase 1 done
     (pick-closed ?a - arm ?p - part)              ; pick phase 2 done
     (drop-descended ?a - arm ?p - part)           ; drop phase 1 done
-    (drop-opened ?a - arm ?p - part))             ; drop phase 2 done
+    (drop-opened ?a - arm ?p - part)              ; drop phase 2 done
+  )
 
-  ;; ===== 1. choose: one arm decides its action for this step =====
+  ;; ===== 1. choose: one arm (?x) decides its action for this step =====
 
   (:action move
-    :parameters (?s ?s2 - substep ?a - arm ?from ?to - waypoint)
-    :precondition (and (current ?s) (chooser ?s ?a) (then ?s ?s2)
-                       (ready ?a) (at ?a ?from) (neighbour ?from ?to) (reachable ?a ?to))
-    :effect (and (not (current ?s)) (current ?s2) (next ?a ?to)))
+    :parameters (?s ?s2 - substep ?x - arm ?from ?to - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?from)
+                       (ready ?x) (neighbour ?from ?to) (reachable ?x ?to))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?to)))
 
   (:action stay
-    :parameters (?s ?s2 - substep ?a - arm ?w - waypoint)
-    :precondition (and (current ?s) (chooser ?s ?a) (then ?s ?s2)
-                       (ready ?a) (at ?a ?w))
-    :effect (and (not (current ?s)) (current ?s2) (next ?a ?w)))
+    :parameters (?s ?s2 - substep ?x - arm ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (ready ?x))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)))
 
   (:action pick-descend
-    :parameters (?s ?s2 - substep ?a - arm ?p - part ?w - waypoint)
-    :precondition (and (current ?s) (chooser ?s ?a) (then ?s ?s2)
-                       (ready ?a) (empty ?a) (at ?a ?w) (lying ?p) (source ?p ?w) (can-grip ?a ?w))
-    :effect (and (not (current ?s)) (current ?s2) (next ?a ?w)
-                 (not (ready ?a)) (not (empty ?a)) (not (lying ?p)) (pick-descended ?a ?p)))
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (ready ?x) (empty ?x) (lying ?p) (source ?p ?w) (can-grip ?x ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (ready ?x)) (not (empty ?x)) (not (lying ?p)) (pick-descended ?x ?p)))
 
   (:action pick-close
-    :parameters (?s ?s2 - substep ?a - arm ?p - part ?w - waypoint)
-    :precondition (and (current ?s) (chooser ?s ?a) (then ?s ?s2)
-                       (pick-descended ?a ?p) (at ?a ?w) (source ?p ?w))
-    :effect (and (not (current ?s)) (current ?s2) (next ?a ?w)
-                 (not (pick-descended ?a ?p)) (pick-closed ?a ?p)))
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (pick-descended ?x ?p) (source ?p ?w) (can-grip ?x ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (pick-descended ?x ?p)) (pick-closed ?x ?p)))
 
   (:action pick-rise
-    :parameters (?s ?s2 - substep ?a - arm ?p - part ?w - waypoint)
-    :precondition (and (current ?s) (chooser ?s ?a) (then ?s ?s2)
-                       (pick-closed ?a ?p) (at ?a ?w) (source ?p ?w))
-    :effect (and (not (current ?s)) (current ?s2) (next ?a ?w)
-                 (not (pick-closed ?a ?p)) (holding ?a ?p) (ready ?a) (vacant ?w)))
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (pick-closed ?x ?p) (source ?p ?w) (can-grip ?x ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (pick-closed ?x ?p)) (holding ?x ?p) (carried ?x ?p) (ready ?x) (vacant ?w)))
 
   (:action drop-descend
-    :parameters (?s ?s2 - substep ?a - arm ?p - part ?w - waypoint)
-    :precondition (and (current ?s) (chooser ?s ?a) (then ?s ?s2)
-                       (ready ?a) (holding ?a ?p) (at ?a ?w) (target ?p ?w) (vacant ?w) (can-grip ?a ?w))
-    :effect (and (not (current ?s)) (current ?s2) (next ?a ?w)
-                 (not (ready ?a)) (not (vacant ?w)) (drop-descended ?a ?p)))
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (ready ?x) (holding ?x ?p) (target ?p ?w) (vacant ?w) (can-grip ?x ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (ready ?x)) (not (vacant ?w)) (drop-descended ?x ?p)))
 
   (:action drop-open
-    :parameters (?s ?s2 - substep ?a - arm ?p - part ?w - waypoint)
-    :precondition (and (current ?s) (chooser ?s ?a) (then ?s ?s2)
-                       (drop-descended ?a ?p) (holding ?a ?p) (at ?a ?w) (target ?p ?w))
-    :effect (and (not (current ?s)) (current ?s2) (next ?a ?w)
-                 (not (drop-descended ?a ?p)) (drop-opened ?a ?p)))
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (drop-descended ?x ?p) (holding ?x ?p) (target ?p ?w) (can-grip ?x ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (drop-descended ?x ?p)) (drop-opened ?x ?p)))
 
   (:action drop-rise
-    :parameters (?s ?s2 - substep ?a - arm ?p - part ?w - waypoint)
-    :precondition (and (current ?s) (chooser ?s ?a) (then ?s ?s2)
-                       (drop-opened ?a ?p) (holding ?a ?p) (at ?a ?w) (target ?p ?w))
-    :effect (and (not (current ?s)) (current ?s2) (next ?a ?w)
-                 (not (drop-opened ?a ?p)) (not (holding ?a ?p)) (empty ?a) (ready ?a) (delivered ?p)))
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (drop-opened ?x ?p) (holding ?x ?p) (target ?p ?w) (can-grip ?x ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (drop-opened ?x ?p)) (not (holding ?x ?p)) (empty ?x) (ready ?x) (delivered ?p)))
+
+  (:action relay-drop-descend
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?taker - arm ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (ready ?x) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w) (vacant ?w)
+                       (not (carried ?taker ?p)))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (ready ?x)) (not (vacant ?w)) (drop-descended ?x ?p)))
+
+  (:action relay-drop-open
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?taker - arm ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (drop-descended ?x ?p) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (drop-descended ?x ?p)) (drop-opened ?x ?p)))
+
+  (:action relay-drop-rise
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?taker - arm ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (drop-opened ?x ?p) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w)
+                       (not (carried ?taker ?p)))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (drop-opened ?x ?p)) (not (holding ?x ?p)) (empty ?x) (ready ?x) (may-pick ?taker ?p ?w)))
+
+  (:action relay-pick-descend
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (ready ?x) (empty ?x) (may-pick ?x ?p ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (ready ?x)) (not (empty ?x)) (pick-descended ?x ?p)))
+
+  (:action relay-pick-close
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (pick-descended ?x ?p) (may-pick ?x ?p ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (pick-descended ?x ?p)) (pick-closed ?x ?p)))
+
+  (:action relay-pick-rise
+    :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
+    :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
+                       (pick-closed ?x ?p) (may-pick ?x ?p ?w))
+    :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
+                 (not (pick-closed ?x ?p)) (not (may-pick ?x ?p ?w)) (holding ?x ?p) (carried ?x ?p) (ready ?x)
+                 (vacant ?w)))
 
   ;; ===== 2. check: one pair of arms at their declared waypoints =====
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pickplan.encodings.pddl import arm_decisions, parse_waypoint
+from pickplan.encodings.pddl import arm_decisions, model_kind, parse_waypoint
 from pickplan.errors import PickplanError
 from pickplan.task.step_model import KINDS
 from pickplan.task.task import Task
@@ -20,7 +20,7 @@ def steps_from_actions(task: Task, encoding: str, actions: list[str]):
     steps: list[dict] = []
     for text in actions:
         for arm, pddl_kind, args in arm_decisions(encoding, text):  # none for checks and commits
-            kind, phase = KINDS[pddl_kind]
+            kind, phase = KINDS[model_kind(pddl_kind)]
             if arm == arm_names[0]:
                 steps.append({})
             if not steps or arm in steps[-1]:

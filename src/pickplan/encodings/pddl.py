@@ -129,11 +129,20 @@ def render(task: Task, encoding: str = "auto") -> PddlFiles:
     return PddlFiles(encoding, functools.partial(render_domain, encoding, task.mode), problem)
 
 
+RELAY_KIND = "relay-"  # the joint and substep kinds of a relay: relay-drop-descend, ..., relay-pick-rise
+
+
+def model_kind(kind: str) -> str:
+    """The step model's kind of an encoding's arm kind: a drop at a relay waypoint is a drop, the
+    pick there a pick (step_model.KINDS)."""
+    return kind.removeprefix(RELAY_KIND)
+
+
 def arm_decisions(encoding: str, action: str) -> list[tuple[str, str, list[str]]]:
     """(arm, kind, kind arguments) for each arm whose step a ground action decides, in arm order
     (none for a check or a commit). Kinds: move, stay, pick-descend, pick-close, pick-rise,
-    drop-descend, drop-open, drop-rise; the arguments are the part (pick/drop) and, last,
-    the waypoint the arm is at when the step ends."""
+    drop-descend, drop-open, drop-rise, and those of a relay (model_kind); the arguments are the
+    part first (pick/drop) and, last, the waypoint the arm is at when the step ends."""
     name, *args = action.strip("()").split()
     if encoding == "published":
         return _published_decisions(name, args)
@@ -438,10 +447,43 @@ def _part_words(task: Task, part: TaskPart) -> str:
         return f"already at its {place}"
     owner = owners(task).get(part.name)
     if part.pick is None:
-        return f"in {owner.name}'s hand, {place}"
+        return f"in {owner.name}'s hand, {place}{_route_words(part)}"
     picking = "" if owner is None else f", {owner.name} picking it"
     on_place = "".join(f", on {p.name}'s place" for p in task.pending if p.place == part.pick)
-    return f"pick {_fmt_mm(task.grid.cell_mm(part.pick)[:2])}{on_place}{picking}, {place}"
+    return f"pick {_fmt_mm(task.grid.cell_mm(part.pick)[:2])}{on_place}{picking}, {place}{_route_words(part)}"
+
+
+def _route_words(part: TaskPart) -> str:
+    """The arms that may carry a part handed over, in turn, for its line's comment."""
+    if not part.relayed:
+        return ""
+    return "; carried by " + " or ".join(" then ".join(route) for route in part.routes)
+
+
+# --- relays --------------------------------------------------------------------------
+def hand_overs(task: Task) -> list[tuple[str, str, str]]:
+    """(part, giver, taker): two arms one after the other in a route of a part still to deliver."""
+    return sorted({(p.name, r[n], r[n + 1]) for p in task.pending for r in p.routes for n in range(len(r) - 1)})
+
+
+def relay_pairs(task: Task) -> dict[tuple[str, str], np.ndarray]:
+    """(giver, taker) of some hand-over -> the flat relay cells where the giver may leave a part for the taker."""
+    index = {a.name: n for n, a in enumerate(task.arms)}
+    pairs = sorted({(g, t) for _, g, t in hand_overs(task)})
+    return {(g, t): task.relays_between(index[g], index[t]) for g, t in pairs}
+
+
+def _relay_context(task: Task) -> dict:
+    pairs = relay_pairs(task)
+    cells = sorted({int(c) for relays in pairs.values() for c in relays})
+    return {
+        "hands_over": [f"(hands-over {p} {g} {t})" for p, g, t in hand_overs(task)],
+        "relays": [
+            {"giver": g, "taker": t, "facts": [f"(relay {g} {t} {waypoint_name(task.grid.cell(c))})" for c in relays]}
+            for (g, t), relays in pairs.items()
+        ],
+        "relay_vacant": [f"(vacant {waypoint_name(task.grid.cell(c))})" for c in cells],
+    }
 
 
 def _fmt_mm(values) -> str:
@@ -507,4 +549,5 @@ def _problem_context(task: Task, with_cycle: bool) -> dict:
         ],
         "pairs": pairs,
         "swap_guards": guards,
+        **_relay_context(task),
     }

@@ -12,15 +12,20 @@ facts, and facts that others imply folded into them:
     pos[arm]        one value per usable cell   (at arm w); the first arm's value
                                                  during a step is its (next arm w)
     hand[arm]       empty | busy | holding p    (empty arm) / (holding arm p), p among the
-                                                 parts this arm may pick (or has at the start)
+                                                 parts this arm may pick, take over at a relay
+                                                 cell, or has at the start
     stage[arm]      none | pick-descended | pick-closed | drop-descended | drop-opened
                     (ready arm) is stage none, and the part is implied: the arm stays at
-                    the part's pick waypoint while picking (picks are distinct) and holds
-                    it while dropping. Two variables fewer per arm and a 5-valued stage
+                    the part's pick waypoint while picking (picks are distinct; at a relay
+                    cell, the part left there for it) and holds it while dropping (at its
+                    place or a relay cell). Two variables fewer per arm and a 5-valued stage
                     instead of 1 + 4 x parts values (SymK's time on one task swings about
                     3x either way with the variable order, which such choices change:
                     docs/performance.md).
-    lying[part], delivered[part], vacant[target waypoint]   yes | no
+    lying[part], delivered[part], vacant[target or relay waypoint]   yes | no
+    left[part]      none | (may-pick arm part w)   a part that may be handed over: left at relay
+                                                 waypoint w for that arm to pick
+    carried[arm, part]   yes | no               an arm that may take a part over has had it in hand
     into            none | from w               (next-into first w' w): only when a swap is possible
     column, pillar  the first arm's X column and (X, Y) pillar (redundant with its pos; see
                     joint_sas: they let one operator stand for many)   collisions="areas" only
@@ -44,7 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pickplan.encodings.pddl import BETWEEN_PHASES, carried, owners, phases_done, waypoint_name
+from pickplan.encodings.pddl import BETWEEN_PHASES, carried, hand_overs, owners, phases_done, relay_pairs, waypoint_name
 from pickplan.task.step_model import BUSY_KINDS, KINDS, PHASE_STEPS
 from pickplan.task.task import Task, arm_moves
 
@@ -170,6 +175,8 @@ def joint_sas(
     assert follow is None or pickers is None, "follow and pickers together"
     if collisions not in COLLISION_FORMS:
         raise ValueError(f"collisions: '{collisions}' is none of {', '.join(COLLISION_FORMS)}")
+    if task.relays and (follow is not None or pickers is not None):
+        raise ValueError("follow, pickers: an arm's tour or an allocation takes no part handed over between the arms")
     grid = task.grid
     first, second = task.arms
     part_names = [p.name for p in task.parts]
@@ -189,11 +196,20 @@ def joint_sas(
         pick = grid.flat(part.pick)
         return not part.delivered_at_start and arm.grip[pick] and arm.usable[pick] and part.name not in skips[arm.name]
 
-    def delivers(arm, part) -> bool:  # as in the PDDL: it may pick the part and grip at its place
-        place = grid.flat(part.place)
-        return may_pick(arm, part) and arm.grip[place] and arm.usable[place] and part.name not in skips[arm.name]
+    # Relays: per arm, the parts it may take over (part -> relay cells) and leave for the other arm
+    # (part -> (taker, relay cells)), from the hand-overs of the parts' routes.
+    pairs = relay_pairs(task)
+    takes = {arm.name: {p: pairs[(g, t)] for p, g, t in hand_overs(task) if t == arm.name} for arm in task.arms}
+    leaves = {arm.name: {p: (t, pairs[(g, t)]) for p, g, t in hand_overs(task) if g == arm.name} for arm in task.arms}
 
-    held = {arm.name: [p.name for p in task.parts if may_pick(arm, p)] for arm in task.arms}
+    def delivers(arm, part) -> bool:  # as in the PDDL: it may pick the part (or take it over) and grip at its place
+        place = grid.flat(part.place)
+        holds = may_pick(arm, part) or part.name in takes[arm.name]
+        return holds and arm.grip[place] and arm.usable[place] and part.name not in skips[arm.name]
+
+    held = {
+        arm.name: [p.name for p in task.parts if may_pick(arm, p) or p.name in takes[arm.name]] for arm in task.arms
+    }
     cells, pos, hand, stage = {}, {}, {}, {}
     for arm in task.arms:
         cells[arm.name] = np.flatnonzero(arm.usable)
@@ -212,8 +228,30 @@ def joint_sas(
         p: b.var(f"delivered-{p}", [f"Atom delivered({p})", f"NegatedAtom delivered({p})"]) for p in part_names
     }
     targets = sorted({grid.flat(p.place) for p in task.pending})
-    vacant = {w: b.var(f"vacant-{w}", [f"Atom vacant({names[w]})", f"NegatedAtom vacant({names[w]})"]) for w in targets}
+    relay_cells = sorted({int(c) for relays in pairs.values() for c in relays})
+    vacant = {
+        w: b.var(f"vacant-{w}", [f"Atom vacant({names[w]})", f"NegatedAtom vacant({names[w]})"])
+        for w in targets + relay_cells
+    }
+    # A part left at a relay cell: for whom, where (may-pick); an arm that may take a part over: whether it
+    # has had it in hand (carried), which keeps it from being left for that arm again.
+    left_at: dict[str, list[tuple[str, int]]] = {}
+    for by_part in leaves.values():
+        for p, (t, relays) in by_part.items():
+            left_at.setdefault(p, []).extend((t, int(w)) for w in relays)
+    left = {
+        p: b.var(f"left-{p}", [*(f"Atom may-pick({t}, {p}, {names[w]})" for t, w in where), "<none of those>"])
+        for p, where in left_at.items()
+    }
+    taken = [(t, p) for t in takes for p in takes[t]]
+    carried_var = {
+        (t, p): b.var(f"carried-{t}-{p}", [f"Atom carried({t}, {p})", f"NegatedAtom carried({t}, {p})"])
+        for t, p in taken
+    }
     YES, NO = 0, 1
+
+    def left_value(part: str, taker: str, cell: int) -> int:
+        return left_at[part].index((taker, cell))
 
     pos_value = {name: np.full(grid.n_cells, -1) for name in cells}  # flat cell -> the arm's pos value
     for name, usable in cells.items():
@@ -238,22 +276,29 @@ def joint_sas(
         for c in cells[name]:
             yield "stay", [names[c]], c, c, [(stage[name], 0)], []
         for part in task.parts:
-            if may_pick(arm, part):  # only an arm that could pick a part can ever drop it
+            if may_pick(arm, part) or part.name in takes[name]:  # only an arm that could pick a part can drop it
                 yield from phases(arm, part)
+                yield from relay_phases(arm, part.name)
+
+    descended, closed, dropping, opened = (stage_value(done) for done in BETWEEN_PHASES)
+
+    def had(arm: str, part: str) -> list[tuple[int, int, int]]:
+        """The effect of the arm's pick of the part on its carried value, where it has one."""
+        return [(carried_var[(arm, part)], -1, YES)] if (arm, part) in carried_var else []
 
     def phases(arm, part):
         """The pick and drop phases of the part, in order, as options(): none the arm has done at the
         start (they never come again), no pick of a part in its hand, no drop where it cannot grip."""
         name, p = arm.name, part.name
         steps = {}  # kind -> (arguments, cell, prevail, effects)
-        descended, closed, dropping, opened = (stage_value(done) for done in BETWEEN_PHASES)
-        if part.pick is not None:
+        if part.pick is not None and may_pick(arm, part):
             pick, at = grid.flat(part.pick), [p, waypoint_name(part.pick)]
             # the pick frees the part's source waypoint, which may be another part's target
             freed = [(vacant[pick], -1, YES)] if pick in vacant else []
             steps["pick-descend"] = at, pick, [], [(hand[name], 0, 1), (lying[p], YES, NO), (stage[name], 0, descended)]
             steps["pick-close"] = at, pick, [], [(stage[name], descended, closed)]
-            steps["pick-rise"] = at, pick, [], [(stage[name], closed, 0), (hand[name], 1, hold(name, p)), *freed]
+            rise = [(stage[name], closed, 0), (hand[name], 1, hold(name, p)), *freed, *had(name, p)]
+            steps["pick-rise"] = at, pick, [], rise
         if delivers(arm, part):
             place, at, holds = grid.flat(part.place), [p, waypoint_name(part.place)], [(hand[name], hold(name, p))]
             steps["drop-descend"] = at, place, holds, [(vacant[place], YES, NO), (stage[name], 0, dropping)]
@@ -265,6 +310,37 @@ def joint_sas(
             if kind in steps:
                 args, cell, prevail, effects = steps[kind]
                 yield kind, args, cell, cell, prevail, effects
+
+    def relay_phases(arm, p: str):
+        """The phases of leaving the part at a relay cell for the other arm and of taking it over there
+        (never under way at the start: a pick or drop under way is at the part's own cells)."""
+        name, holds = arm.name, [(hand[arm.name], hold(arm.name, p))]
+        steps = []  # (kind, arguments, cell, prevail, effects)
+        if p in leaves[name]:
+            taker, relays = leaves[name][p]
+            fresh = [(carried_var[(taker, p)], NO)]  # not left for an arm that has had it in hand
+            for w in relays:
+                args = [p, taker, names[w]]
+                leaving = [
+                    (stage[name], opened, 0),
+                    (hand[name], hold(name, p), 0),
+                    (left[p], -1, left_value(p, taker, w)),
+                ]
+                steps += [
+                    ("relay-drop-descend", args, w, holds + fresh, [(vacant[w], YES, NO), (stage[name], 0, dropping)]),
+                    ("relay-drop-open", args, w, holds, [(stage[name], dropping, opened)]),
+                    ("relay-drop-rise", args, w, fresh, leaving),
+                ]
+        for w in takes[name].get(p, ()):
+            args, here = [p, names[w]], left_value(p, name, w)
+            taken = [(left[p], here, len(left_at[p])), (vacant[w], -1, YES), *had(name, p)]
+            steps += [
+                ("relay-pick-descend", args, w, [(left[p], here)], [(hand[name], 0, 1), (stage[name], 0, descended)]),
+                ("relay-pick-close", args, w, [(left[p], here)], [(stage[name], descended, closed)]),
+                ("relay-pick-rise", args, w, [], [(stage[name], closed, 0), (hand[name], 1, hold(name, p)), *taken]),
+            ]
+        for kind, args, cell, prevail, effects in steps:
+            yield kind, args, cell, cell, prevail, effects
 
     a, x = first.name, second.name
     guards = task.swap_guards()
@@ -426,7 +502,9 @@ def joint_sas(
         ]
     init += [NO if p.delivered_at_start or p.name in owner else YES for p in task.parts]
     init += [YES if p.delivered_at_start else NO for p in task.parts]
-    init += [YES if w in vacant_at_start else NO for w in targets]
+    init += [YES if w in vacant_at_start else NO for w in targets] + [YES] * len(relay_cells)
+    init += [len(where) for where in left_at.values()]  # nothing left at a relay cell
+    init += [NO] * len(carried_var)
     init += [0] if guards else []
     if areas:
         init += [int(value[cell_value(a, grid.flat(first.start))]) for _, value, _ in areas.values()]
@@ -451,14 +529,25 @@ def joint_sas(
                 pattern.append(delivered[p])
         if len(pattern) > 4:
             patterns.append(tuple(pattern))
+
     # Facts of which at most one holds in any reachable state (the translator would find these
     # by invariant synthesis; SymK's backward search uses them to skip impossible states):
-    # a part is lying, being picked, held (also while being dropped) or delivered; a target
-    # is vacant, or the part that lay there is still lying, or its own part is delivered.
+    # a part is lying, being picked, held (also while being dropped), left at a relay cell (until
+    # the pick there ends) or delivered; a target is vacant, or the part that lay there is still
+    # lying, or its own part is delivered; a relay cell is vacant or has a part left there.
+    def left_values(p: str, at=None) -> list[tuple[int, int]]:
+        return [(left[p], n) for n, (_, w) in enumerate(left_at.get(p, ())) if at in (None, w)]
+
     mutexes = [
-        [(lying[p], YES), (delivered[p], YES), *((hand[arm], hold(arm, p)) for arm in hand if p in held[arm])]
+        [
+            (lying[p], YES),
+            (delivered[p], YES),
+            *((hand[arm], hold(arm, p)) for arm in hand if p in held[arm]),
+            *left_values(p),
+        ]
         for p in part_names
     ]
+    mutexes += [[(vacant[w], YES), *(v for p in left_at for v in left_values(p, w))] for w in relay_cells]
     for w in targets:
         mutexes.append(
             [

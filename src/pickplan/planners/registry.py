@@ -122,6 +122,9 @@ RELAY_ENGINES: tuple[str, ...] = (
     "best-allocations",
     "prioritized",
     "fast-two-arms",
+    *CONFIGS,
+    "symk:bd,symk:bd-pre",
+    "fd:lama,symk:bd",
 )
 
 
