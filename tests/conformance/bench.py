@@ -17,6 +17,7 @@ from conftest import SyntheticDb, write_scene
 
 import pickplan
 from conformance.cases import Bench, Case, Program
+from pickplan.plan.model import Frame, relays_of
 
 ARMS = ("right", "left")
 STEP_DURATION_S = 0.5
@@ -286,7 +287,14 @@ def plan_json(loaded: Loaded, plan_steps: list[Step]) -> dict:
         ],
         "frames": frames,
         "warnings": [],
+        "relays": _relays(frames, {name: (*place, 0) for name, _, place in case.parts}),
     }
+
+
+def _relays(frames: list[dict], places: dict) -> list[dict]:
+    """plan.json's list of the hand-overs its frames show (pickplan.plan.model.relays_of)."""
+    shown = relays_of([Frame.model_validate(f) for f in frames], places)
+    return [r.model_dump(mode="json", by_alias=True) for r in shown]
 
 
 def plan_of(loaded: Loaded, plan_steps: list[Step]):
