@@ -52,6 +52,7 @@ class Strategy:
     description: str
     routes: tuple[str, ...] = ()  # the --via routes it reads the task by; () = pickplan's own searches only
     needs: Callable[[Prepared], bool] = any_task
+    relays: bool = False  # plans parts handed over between arms (every Fast Downward / SymK configuration does)
 
 
 STRATEGIES = {
@@ -63,6 +64,7 @@ STRATEGIES = {
             "proves the least makespan of two arms over the allocations of the parts to the arms "
             "(breadth first over both arms' states, numpy)",
             needs=allocatable,
+            relays=True,
         ),
         Strategy(
             "allocation-fd",
@@ -76,18 +78,21 @@ STRATEGIES = {
             strategies.anytime_allocation,
             "fast's plans first, then allocation's better ones up to its proof",
             needs=allocatable,
+            relays=True,
         ),
         Strategy(
             "best-allocations",
             strategies.best_allocations,
             "the least plan over the 2 allocations of the least tour bounds (allocation's joint search on those alone)",
             needs=allocatable,
+            relays=True,
         ),
         Strategy(
             "prioritized",
             strategies.prioritized,
             "prioritized planning: one arm's least tour alone, the other arm's least plan around it",
             needs=joint,
+            relays=True,
         ),
         Strategy(
             "batches",
@@ -103,6 +108,7 @@ STRATEGIES = {
             "none finds one",
             routes=ROUTES,
             needs=joint,
+            relays=True,
         ),
         Strategy(
             "anytime-two-arms",
@@ -113,19 +119,6 @@ STRATEGIES = {
         ),
     )
 }
-
-
-# The engines that plan parts handed over between arms (relays).
-RELAY_ENGINES: tuple[str, ...] = (
-    "allocation",
-    "anytime-allocation",
-    "best-allocations",
-    "prioritized",
-    "fast-two-arms",
-    *CONFIGS,
-    "symk:bd,symk:bd-pre",
-    "fd:lama,symk:bd",
-)
 
 
 @dataclass(frozen=True)
@@ -181,10 +174,11 @@ def solve_prepared(
                 "SymK engine to run by it (e.g. --engine symk:bd,symk:bd-pre)"
             )
     relayed = [p.name for p in prepared.task.parts if p.relayed]
-    if relayed and name not in RELAY_ENGINES:
+    if relayed and strategy is not None and not strategy.relays:
+        relaying = ", ".join(s.name for s in STRATEGIES.values() if s.relays)
         raise InputError(
             f"pieces: {', '.join(relayed)} may be handed over between arms (relays: {prepared.scene.relays}); "
-            f"{name} plans no relays (engines that do: {', '.join(RELAY_ENGINES) or 'none yet'})"
+            f"{name} plans no relays (those that do: {relaying}, and the Fast Downward / SymK configurations)"
         )
     if prepared.lower_bound is None:  # (every strategy would prove it the long way)
         search = SearchResult(

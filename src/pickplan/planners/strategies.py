@@ -132,13 +132,7 @@ def portfolio(
     route. `head`: a plan found before (since `started`); only shorter plans are reported, and
     it stays the answer unless the portfolio's is shorter or as short and proven."""
     started = time.perf_counter() if started is None else started
-    from pickplan.planners.registry import RELAY_ENGINES  # (the registry imports this module)
-
     names = ",".join(m.name for m in members)
-    if prepared.task.relays and not all(m.name in RELAY_ENGINES for m in members):
-        if head is not None:
-            return head
-        return combined_failure(prepared, Outcome.NO_PLAN, names, "no relays in this encoding", started, {})
     if request.left() == 0:  # no time left to start a planner process
         if head is not None:
             return head
