@@ -186,7 +186,7 @@ class RelaySearch:
                 raise TimeoutError("relay search: past the deadline")
             if self.max_bytes is not None and _resident_bytes() > self.max_bytes:
                 raise MemoryError("relay search: over the memory limit")
-            keys, cut = self._step(relays, a, b, len(frames), limit)
+            keys, cut = self._step(relays, a, b, len(frames), limit, deadline)
             self.cut |= cut
             keys = keys[seen.add_new(keys)]
             frames.append(keys)
@@ -226,11 +226,18 @@ class RelaySearch:
             after[taken] = self.relays.removed(after[taken], got)
         return state[ok], after[ok], to[ok]
 
-    def _step(self, relays, a, b, t: int, limit: float) -> tuple[np.ndarray, bool]:
+    def _step(self, relays, a, b, t: int, limit: float, deadline: float | None = None) -> tuple[np.ndarray, bool]:
         """The states one step reaches from the frame's (keys, sorted and distinct), from which a
-        plan may end before `limit`; whether the bound dropped any."""
+        plan may end before `limit`; whether the bound dropped any. A big frame's step takes
+        seconds: TimeoutError between its stages once past the deadline."""
         first, second = self.arms
+
+        def in_time():
+            if deadline is not None and time.perf_counter() > deadline:
+                raise TimeoutError("relay search: past the deadline")
+
         state, after, a2 = self._first_steps(relays, a, b)
+        in_time()
         rows, row = np.unique(after * self.nA + a2, return_inverse=True)  # (relays, first arm's state) pairs
         row_relays, row_a = np.divmod(rows, self.nA)
         y = sp.csr_matrix(
@@ -262,9 +269,11 @@ class RelaySearch:
             parts.append((self._key(rel[ok], row_a[r[ok]], b2[ok]), ways[ok]))
 
         entries(y @ second.steps, "alone")
+        in_time()
         entries(y @ second.leave, "leave")
         entries(y @ second.take, "take")
         entries(y @ second.taken_steps, "taken")
+        in_time()
         # the second arm's drops onto a part of the first arm's wait until the first has picked it
         coo = y.tocoo()
         waits = second.waits_for[coo.col]
@@ -274,6 +283,7 @@ class RelaySearch:
             entries(gated @ second.gated, "alone")
         keys = np.concatenate([k for k, _ in parts])
         ways = np.concatenate([w for _, w in parts])
+        in_time()
         keys, back = np.unique(keys, return_inverse=True)
         count = np.bincount(back.ravel(), weights=ways, minlength=len(keys))
         if self.swaps_forbidden and len(keys):  # the first arm moving from cell p to q as the second moves from q to p
