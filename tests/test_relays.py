@@ -83,3 +83,30 @@ def test_replanning_while_a_part_waits_at_its_relay_cell(db, tmp_path):
         pickplan.replan(plan, scene, relay.left_at - 1, [], database=db)
     pickplan.export(held.plan, "rapid", tmp_path / "rapid", scene=held.prepared.scene)
     assert "r1: in right's hand to [" in (tmp_path / "rapid" / "T_ROB_R.mod").read_text()
+
+
+def test_an_arm_finishing_a_drop_first_then_handing_a_part_over(db):
+    # the right arm drops q at its place (phase 2 of 3 done), then hands r1 over: the bound counts
+    # q's drop first, then r1's leg and its tail, and the proof agrees with SymK's on the same task
+    scene = pickplan.Scene.model_validate(
+        SCENE
+        | {
+            "arms": [
+                {
+                    "name": "right",
+                    "start_mm": [300, -150, 180],
+                    "underway": {"action": "drop", "phase": 2, "piece": "q"},
+                },
+                {"name": "left", "start_mm": [600, -150, 180]},
+            ],
+            "pieces": [
+                {"name": "q", "pick_mm": None, "place_mm": [300, -150]},
+                {"name": "r1", "pick_mm": [300, -450], "place_mm": [300, 450]},
+            ],
+        }
+    )
+    proven = pickplan.solve(scene, database=db, planner="optimal")
+    assert proven.plan is not None and proven.plan.optimal
+    symk = pickplan.solve(scene, database=db, engine="symk:bd", time_limit=120)
+    assert symk.plan.makespan == proven.plan.makespan
+    check(proven.plan, scene, db)

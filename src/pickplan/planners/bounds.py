@@ -145,15 +145,19 @@ def allocation_bounds(task: Task) -> Allocations | None:
     tables = [tour_steps(task, a, legs[a]) for a in range(len(task.arms))]
     tours = np.stack([tables[a][leg_bits[a]] for a in range(len(task.arms))])
     # an arm's parts handed over still need the arms after it once the last is dropped (its tour
-    # over those alone, then their least tail; not where the arm goes on to a park after them)
+    # over those alone, and the part it has at the start, which comes first; then their least
+    # tail; not where the arm goes on to a park after them)
     for a, arm in enumerate(task.arms):
         out = sum(1 << k for k, leg in enumerate(legs[a]) if leg.place_relays)
         if out and arm.park is None:
             tails = np.array([leg.tail if leg.place_relays else np.inf for leg in legs[a]])
-            bits = leg_bits[a] & out
-            has = (bits[:, None] >> np.arange(len(legs[a]))) & 1 > 0
-            least = np.where(has, tails[None], np.inf).min(axis=1)
-            tours[a] = np.maximum(tours[a], np.where(bits > 0, tables[a][bits] + least, 0))
+            first = _first_part(task, a, legs[a])
+            had = 0 if first is None or first < 0 else 1 << first
+            handed = leg_bits[a] & out
+            has = (handed[:, None] >> np.arange(len(legs[a]))) & 1 > 0
+            least = np.where(has, tails[None], np.inf).min(axis=1, initial=np.inf)
+            after = tables[a][handed | (leg_bits[a] & had)] + least
+            tours[a] = np.maximum(tours[a], np.where(handed > 0, after, 0))
     alone = [[names.index(route[0]) if len(route) == 1 else -1 for route in r] for r in routes]
     arm_of = np.array([[alone[n][r] for n, r in enumerate(row)] for row in route_of], np.intp).reshape(route_of.shape)
     # (a part handed over: its chain of arms, each waiting for the one before it, which no tour sees)
