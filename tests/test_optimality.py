@@ -11,6 +11,7 @@ from conftest import SyntheticDb, open_db, open_scene, random_db, trade_places_s
 from reference.exhaustive import optimal_makespan
 
 import pickplan
+from pickplan.planners.registry import STRATEGIES
 
 
 def random_scene(tmp_path, rng, db: SyntheticDb, mode: int, n_pieces: int, swaps="forbid"):
@@ -50,6 +51,8 @@ def random_scene(tmp_path, rng, db: SyntheticDb, mode: int, n_pieces: int, swaps
 
 def compare(scene_path, encoding="auto", via="auto", engine=None):
     scene = pickplan.load_scene(scene_path)
+    if engine in STRATEGIES and not STRATEGIES[engine].relays or encoding == "published":
+        scene = scene.model_copy(update={"relays": "none"})  # (it hands no part over: both searches without)
     db = pickplan.load_database(scene.database)
     expected = optimal_makespan(scene, db)
     try:
