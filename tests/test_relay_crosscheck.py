@@ -84,6 +84,29 @@ def handed_over_both_ways(tmp_path):
     )
 
 
+def left_where_the_giver_starts(tmp_path):
+    """relays: any. In a 1 x 4 corridor a and b trade places below the right arm's start; the left arm
+    picks a, leaves it at the one relay cell (its own start) while the right arm delivers b, and parks:
+    17 steps (SymK and Fast Downward's blind A* agree)."""
+    xy, xyz = SyntheticDb.xy, SyntheticDb.xyz
+    return _open_scene(
+        tmp_path,
+        1,
+        4,
+        {"right": range(3), "left": range(1, 4)},
+        mode=2,
+        relays="any",
+        arms=[
+            {"name": "right", "start_mm": xyz(0, 0, 0)},
+            {"name": "left", "start_mm": xyz(0, 2, 0), "park_mm": xyz(0, 3, 0)},
+        ],
+        pieces=[
+            {"name": "a", "pick_mm": xy(0, 1), "place_mm": xy(0, 0)},
+            {"name": "b", "pick_mm": xy(0, 0), "place_mm": xy(0, 1)},
+        ],
+    )
+
+
 def picking_a_delivered_part(tmp_path):
     """The moment after step 13 of the published 2-part plan once p2's target is where it lies
     (event target:p2:300,250): the right arm's pick of p2 is under way (phase 1 done), so it finishes
@@ -113,12 +136,14 @@ CASES = {
     "held-and-handed-over": (held_and_handed_over, 15),
     "hands-over-and-takes": (hands_over_and_takes, 18),
     "handed-over-both-ways": (handed_over_both_ways, 37),
+    "left-where-the-giver-starts": (left_where_the_giver_starts, 17),
     "picking-a-delivered-part": (picking_a_delivered_part, 5),
 }
 OPEN = {
     "held-and-handed-over": "the tour bound credits the start only to the first leg named after the held part",
     "hands-over-and-takes": "the tour bound's blocked_by matches a relay drop (place None) with a relay pick",
     "handed-over-both-ways": "the tour bound's blocked_by matches a relay drop (place None) with a relay pick",
+    "left-where-the-giver-starts": "allocation's proof calls 18 steps optimal (its lower bound is 16)",
     "picking-a-delivered-part": "a pick under way of a part at its place: the planners call it unsolvable or fail",
 }
 
