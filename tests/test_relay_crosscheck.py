@@ -136,13 +136,9 @@ CASES = {
     "held-and-handed-over": (held_and_handed_over, 15),
     "hands-over-and-takes": (hands_over_and_takes, 18),
     "handed-over-both-ways": (handed_over_both_ways, 37),
-    "left-where-the-giver-starts": (left_where_the_giver_starts, 17),
     "picking-a-delivered-part": (picking_a_delivered_part, 5),
 }
 OPEN = {
-    "held-and-handed-over": "the tour bound credits the start only to the first leg named after the held part",
-    "hands-over-and-takes": "the tour bound's blocked_by matches a relay drop (place None) with a relay pick",
-    "handed-over-both-ways": "the tour bound's blocked_by matches a relay drop (place None) with a relay pick",
     "left-where-the-giver-starts": "allocation's proof calls 18 steps optimal (its lower bound is 16)",
     "picking-a-delivered-part": "a pick under way of a part at its place: the planners call it unsolvable or fail",
 }

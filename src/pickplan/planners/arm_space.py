@@ -133,13 +133,19 @@ class ArmSpace:
         """bool [load]: part k picked (delivered or in hand)."""
         return self.has(k) | (self.carried == k)
 
+    def own_picks(self, task: Task) -> dict[str, int]:
+        """part name -> the arm's leg (index) that picks it where it lies at the start (the other
+        legs of a part handed over pick it at a relay cell: they lift nothing off its start)."""
+        lies = {p.name: p.pick for p in task.pending}
+        return {p.name: k for k, p in enumerate(self.parts) if p.pick is not None and p.pick == lies.get(p.name)}
+
     def drops_alone(self, task: Task) -> tuple[np.ndarray, list[str | None]]:
         """The arm's own precedences of its drops: may_drop[load], a part in hand whose drop
         may start as far as the arm's own parts go (a part of its own lying at the place is
         delivered); and for each of its parts, the part of another arm lying at its place
         (None: none), whose pick the drop waits for."""
         lies_at = {p.pick: p.name for p in task.pending if p.pick is not None}
-        own = {p.name: k for k, p in enumerate(self.parts)}
+        own = self.own_picks(task)
         may_drop = self.carried >= 0
         others: list[str | None] = []
         for k, part in enumerate(self.parts):

@@ -151,8 +151,7 @@ def allocation_bounds(task: Task) -> Allocations | None:
         out = sum(1 << k for k, leg in enumerate(legs[a]) if leg.place_relays)
         if out and arm.park is None:
             tails = np.array([leg.tail if leg.place_relays else np.inf for leg in legs[a]])
-            first = _first_part(task, a, legs[a])
-            had = 0 if first is None or first < 0 else 1 << first
+            had = sum(1 << k for k in _first_parts(task, a, legs[a]) or [])
             handed = leg_bits[a] & out
             has = (handed[:, None] >> np.arange(len(legs[a]))) & 1 > 0
             least = np.where(has, tails[None], np.inf).min(axis=1, initial=np.inf)
@@ -305,7 +304,8 @@ def _held_karp(task: Task, arm: int, parts: list[TaskPart]):
     bits = 1 << np.arange(n)
     # a part lying at another part's place must be picked before that part is dropped there
     blocked_by = np.array(
-        [sum(int(bits[q]) for q, other in enumerate(parts) if other.place == p.pick) for p in parts], dtype=np.int64
+        [sum(int(bits[q]) for q, o in enumerate(parts) if o.place is not None and o.place == p.pick) for p in parts],
+        dtype=np.int64,
     )
     last = np.full((1 << n, n), np.inf)
     last[bits, np.arange(n)] = first_part_steps(task, arm, parts, from_start, carry)
@@ -326,18 +326,17 @@ def first_part_steps(task: Task, arm: int, parts: list[TaskPart], from_start, ca
     at the start: from its start to the pick, the carry; where it has a part already (in its
     hand, or a pick or drop of it under way) only that one, and only what is left of it."""
     spec, job = task.arms[arm], task.arms[arm].underway
-    k = _first_part(task, arm, parts)
-    if k is None:
+    first = _first_parts(task, arm, parts)
+    if first is None:
         return from_start + carry
-    steps = np.full(len(parts), np.inf)
-    if k < 0:
-        return steps  # (the part it has is not among these: it cannot deliver them)
-    if job is not None and job.kind == "drop":
-        steps[k] = PHASE_STEPS - job.phase
-    else:  # (what is left of the pick, if under way), the carry from the start, the drop
-        grid, left_of_pick = task.grid, 0 if job is None else PHASE_STEPS - job.phase
-        moves = move_distances(grid, task.moves, spec, grid.flat(spec.start))[_ends(grid, parts[k])[1]].min()
-        steps[k] = left_of_pick + moves + PHASE_STEPS
+    steps = np.full(len(parts), np.inf)  # (none where the part it has is not among these)
+    for k in first:  # (the part, or its leg: whichever route an allocation takes)
+        if job is not None and job.kind == "drop":
+            steps[k] = PHASE_STEPS - job.phase
+        else:  # (what is left of the pick, if under way), the carry from the start, the drop
+            grid, left_of_pick = task.grid, 0 if job is None else PHASE_STEPS - job.phase
+            moves = move_distances(grid, task.moves, spec, grid.flat(spec.start))[_ends(grid, parts[k])[1]].min()
+            steps[k] = left_of_pick + moves + PHASE_STEPS
     return steps
 
 
@@ -351,14 +350,14 @@ def _park_moves(task: Task, arm: int, parts: list[TaskPart]) -> tuple[np.ndarray
     return np.array([into[_ends(grid, p)[1]].min() for p in parts]), float(into[grid.flat(spec.start)])
 
 
-def _first_part(task: Task, arm: int, parts: list[TaskPart]) -> int | None:
-    """The index of the part the arm has at the start (in its hand, or a pick of it under way);
-    None if it has none, -1 if that part is not among `parts`."""
+def _first_parts(task: Task, arm: int, parts: list[TaskPart]) -> list[int] | None:
+    """The indices of the part the arm has at the start (in its hand, or a pick of it under way)
+    among `parts` (the part itself, or its legs of several routes); None if it has none."""
     spec = task.arms[arm]
     first = spec.holding or (spec.underway.part if spec.underway is not None else None)
     if first is None:
         return None
-    return next((k for k, p in enumerate(parts) if p.name == first), -1)
+    return [k for k, p in enumerate(parts) if p.name == first]
 
 
 def _distances(task: Task, arm: int, parts: list[TaskPart]):
@@ -410,6 +409,6 @@ def _work(task: Task):
         approach = np.minimum(from_start, between.min(axis=0, initial=np.inf))
         finish[a] = np.minimum(first, (first[:, None] + between).min(axis=0, initial=np.inf) + carry)
         busy[a] = approach + carry
-        if (k := _first_part(task, a, parts)) is not None and k >= 0:
+        for k in _first_parts(task, a, parts) or []:
             busy[a, k] = first[k]  # (only what is left of it)
     return parts, finish, busy

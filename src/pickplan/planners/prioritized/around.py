@@ -152,7 +152,7 @@ class _Search(ArmSpace):
         False if a drop is onto a part no arm picks (or the leader picks only later), or a part
         handed over is never left."""
         lies_at = {p.pick: p.name for p in self.task.pending if p.pick is not None}
-        own = {p.name: k for k, p in enumerate(self.parts)}
+        own = self.own_picks(self.task)
         risen = {part: i + 1 for i, (kind, phase, part, _) in enumerate(self.tour) if kind == "pick" and phase == 3}
         risen |= {p.name: 0 for p in self.task.pending if p.pick is None}  # (in a hand from the start)
         steps = np.arange(self.n_steps)[:, None]
@@ -183,11 +183,12 @@ class _Search(ArmSpace):
                 return False
             self.may_lead[i] = self.picked(own[lying])
         lies = {p.name: p.pick for p in self.task.pending}
+        legs = {p.name: k for k, p in enumerate(self.parts)}
         for i, (kind, phase, part, cell) in enumerate(self.tour):  # a part the follower leaves for the leader
             if kind == "pick" and phase == 1 and lies.get(part) != cell:
-                if part not in own:
+                if part not in legs:
                     return False
-                self.may_lead[i] &= self.has(own[part])  # (its drop at the relay cell has ended)
+                self.may_lead[i] &= self.has(legs[part])  # (its drop at the relay cell has ended)
         return True
 
     def run(self, shorter_than: Bound, deadline: float | None) -> list[dict] | None:
