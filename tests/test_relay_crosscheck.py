@@ -140,7 +140,7 @@ CASES = {
 }
 OPEN = {
     "left-where-the-giver-starts": "allocation's proof calls 18 steps optimal (its lower bound is 16)",
-    "picking-a-delivered-part": "a pick under way of a part at its place: the planners call it unsolvable or fail",
+    "picking-a-delivered-part": "a pick under way of a part at its place: the task refuses it (a known limit)",
 }
 
 

@@ -308,6 +308,11 @@ def build_task(scene: Scene, db: Database) -> Task:
                 )
             if cell is not None:
                 seen[cell] = spec.name
+        if pick == place and spec.name in picking:
+            raise InputError(
+                f"arms[{scene_arm(scene, picking[spec.name].name)}].underway: {picking[spec.name].name} is "
+                f"picking {spec.name}, which lies at its place already (pickplan plans no pick of a delivered part)"
+            )
         if pick == place:
             warnings.append(f"part {spec.name} already lies at its target; nothing to do for it")
             parts.append(TaskPart(spec.name, pick, place, ()))
