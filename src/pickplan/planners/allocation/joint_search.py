@@ -271,8 +271,7 @@ class AllocationSearch:
         self.free = task.free(0, 1)  # [first arm's cell, second arm's cell]
         self.swaps_forbidden = task.scene.swaps == "forbid"
         if self.swaps_forbidden:
-            self.adjacent = np.zeros((task.grid.n_cells,) * 2, bool)
-            self.adjacent[task.moves[:, 0], task.moves[:, 1]] = True
+            self.adjacent = adjacency(task)
         self.width = second.n_states  # key = first's state * width + second's state
         self.starts = np.array(
             [
@@ -361,11 +360,8 @@ class AllocationSearch:
         ra, rb, count = total.row, total.col, total.data
         keys = ra.astype(np.int64) * self.width + rb  # (sorted)
         if self.swaps_forbidden and len(keys):  # the first arm moving from cell p to q as the second moves from q to p
-            p, q = first.cell[a], second.cell[b]
-            to_q, to_p = first.number[first.allocation[a], q], second.number[second.allocation[b], p]
-            swap = (first.waypoint[a] >= 0) & (second.waypoint[b] >= 0) & (to_q >= 0) & (to_p >= 0)
-            swap[swap] &= self.adjacent[p[swap], q[swap]]
-            swapped = (a - first.waypoint[a] + to_q)[swap] * self.width + (b - second.waypoint[b] + to_p)[swap]
+            _, a_to, b_to = swap_steps(first, second, self.adjacent, a, b)
+            swapped = a_to * self.width + b_to
             at = np.minimum(np.searchsorted(keys, swapped), len(keys) - 1)
             count[at[keys[at] == swapped]] -= 1  # (one way at most into a state is a swap)
         left = second.left[rb]
@@ -415,6 +411,24 @@ class AllocationSearch:
         if not len(hits):
             raise AssertionError("the search's frames hold no way to this state")
         return int(i[hits[0]]) * self.width + int(j[hits[0]])
+
+
+def adjacency(task: Task) -> np.ndarray:
+    """bool [from, to] over flat cells: one move of the mode."""
+    adjacent = np.zeros((task.grid.n_cells,) * 2, bool)
+    adjacent[task.moves[:, 0], task.moves[:, 1]] = True
+    return adjacent
+
+
+def swap_steps(first: _Stack, second: _Stack, adjacent: np.ndarray, a: np.ndarray, b: np.ndarray):
+    """Of the joint states (a, b), those from which one step would be a swap: both arms at
+    neighbouring waypoints, each able to stand at the other's. (bool [state], the first arm's
+    state after the swap, the second's, for those.)"""
+    p, q = first.cell[a], second.cell[b]
+    to_q, to_p = first.number[first.allocation[a], q], second.number[second.allocation[b], p]
+    swap = (first.waypoint[a] >= 0) & (second.waypoint[b] >= 0) & (to_q >= 0) & (to_p >= 0)
+    swap[swap] &= adjacent[p[swap], q[swap]]
+    return swap, (a - first.waypoint[a] + to_q)[swap], (b - second.waypoint[b] + to_p)[swap]
 
 
 def _resident_bytes() -> int:

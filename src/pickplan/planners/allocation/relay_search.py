@@ -28,7 +28,7 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
-from pickplan.planners.allocation.joint_search import ArmStates, _resident_bytes, _Stack
+from pickplan.planners.allocation.joint_search import ArmStates, _resident_bytes, _Stack, adjacency, swap_steps
 from pickplan.planners.arm_space import Bound
 from pickplan.task.task import Task
 
@@ -129,8 +129,7 @@ class RelaySearch:
         self.free = task.free(0, 1)
         self.swaps_forbidden = task.scene.swaps == "forbid"
         if self.swaps_forbidden:
-            self.adjacent = np.zeros((task.grid.n_cells,) * 2, bool)
-            self.adjacent[task.moves[:, 0], task.moves[:, 1]] = True
+            self.adjacent = adjacency(task)
         self.nA, self.nB = first.n_states, second.n_states
         # the first arm's steps, each with its kind: 0 alone, 1 leave, 2 take, 3 taken, 4 a drop gated on a pick
         kinds = [first.steps, first.leave, first.take, first.taken_steps, first.gated]
@@ -287,13 +286,8 @@ class RelaySearch:
         keys, back = np.unique(keys, return_inverse=True)
         count = np.bincount(back.ravel(), weights=ways, minlength=len(keys))
         if self.swaps_forbidden and len(keys):  # the first arm moving from cell p to q as the second moves from q to p
-            p, q = first.cell[a], second.cell[b]
-            to_q, to_p = first.number[first.allocation[a], q], second.number[second.allocation[b], p]
-            swap = (first.waypoint[a] >= 0) & (second.waypoint[b] >= 0) & (to_q >= 0) & (to_p >= 0)
-            swap[swap] &= self.adjacent[p[swap], q[swap]]
-            swapped = self._key(
-                relays[swap], (a - first.waypoint[a] + to_q)[swap], (b - second.waypoint[b] + to_p)[swap]
-            )
+            swap, a_to, b_to = swap_steps(first, second, self.adjacent, a, b)
+            swapped = self._key(relays[swap], a_to, b_to)  # (a move touches no relay cell's part)
             at_key = np.minimum(np.searchsorted(keys, swapped), len(keys) - 1)
             count[at_key[keys[at_key] == swapped]] -= 1  # (one way at most into a state is a swap)
         _, a2, b2 = self._split(keys)
