@@ -3,6 +3,8 @@ and small synthetic databases written in the published CSV layout."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +33,20 @@ def seed_csv_database(db_dir: Path) -> dict:
         "joints": str(db_dir / "db_joint_cfg.csv"),
         "collision": str(db_dir / "db_collision.csv"),
     }
+
+
+def translator_sas(prepared, folder: Path) -> str:
+    """The SAS task Fast Downward's own translator makes of the rendered domain and problem."""
+    (folder / "d.pddl").write_text(prepared.pddl.domain)
+    (folder / "p.pddl").write_text(prepared.pddl.problem)
+    subprocess.run(
+        [sys.executable, "-m", "fast_downward.translate", "d.pddl", "p.pddl", "--sas-file", "fd.sas"],
+        cwd=folder,
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
+    return (folder / "fd.sas").read_text()
 
 
 def write_scene(path: Path, db_dir: Path, **fields) -> Path:

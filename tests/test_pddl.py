@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import REPO, write_scene
+from conftest import REPO, translator_sas, write_scene
 
 import pickplan
 from pickplan.encodings import ENCODINGS
@@ -135,15 +135,7 @@ def test_own_grounding_has_the_translators_actions(seed_db, tmp_path, mode):
         ],
     )
     prepared = pickplan.prepare(scene, encoding="joint")
-    (tmp_path / "d.pddl").write_text(prepared.pddl.domain)
-    (tmp_path / "p.pddl").write_text(prepared.pddl.problem)
-    subprocess.run(
-        [sys.executable, "-m", "fast_downward.translate", "d.pddl", "p.pddl", "--sas-file", "fd.sas"],
-        cwd=tmp_path,
-        check=True,
-        capture_output=True,
-        timeout=600,
-    )
+    translated = translator_sas(prepared, tmp_path)
 
     def operators(sas_text):
         return sorted(block.split("\n", 1)[0] for block in sas_text.split("begin_operator\n")[1:])
@@ -152,7 +144,7 @@ def test_own_grounding_has_the_translators_actions(seed_db, tmp_path, mode):
     ours = operators(grounded.text)
     assert grounded.n_operators == len(ours)
     assert len(ours) > 1000
-    assert ours == operators((tmp_path / "fd.sas").read_text())
+    assert ours == operators(translated)
 
 
 def test_every_template_folder_ships_in_the_wheel():

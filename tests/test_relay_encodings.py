@@ -6,13 +6,11 @@ arm's pick there."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SyntheticDb, open_db, write_scene
+from conftest import SyntheticDb, open_db, translator_sas, write_scene
 from test_start_state_encodings import sas_operators
 
 import pickplan
@@ -221,18 +219,10 @@ def test_own_grounding_has_the_translators_actions_with_relays(tmp_path):
     for path in (corridor, holding, both_ways):
         prepared = pickplan.prepare(path, encoding="joint")
         assert prepared.task.relays
-        (tmp_path / "d.pddl").write_text(prepared.pddl.domain)
-        (tmp_path / "p.pddl").write_text(prepared.pddl.problem)
-        subprocess.run(
-            [sys.executable, "-m", "fast_downward.translate", "d.pddl", "p.pddl", "--sas-file", "fd.sas"],
-            cwd=tmp_path,
-            check=True,
-            capture_output=True,
-            timeout=600,
-        )
+        translated = translator_sas(prepared, tmp_path)
         ours = sas_operators(joint_sas(prepared.task, collisions="waypoints").text)
         assert any(op.startswith("second-relay-pick-rise ") for op in ours), path
-        assert ours == sas_operators((tmp_path / "fd.sas").read_text()), path
+        assert ours == sas_operators(translated), path
 
 
 @pytest.mark.parametrize("encoding", ["joint", "substep"])

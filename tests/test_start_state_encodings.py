@@ -6,13 +6,11 @@ on benches small enough to count their optima by hand; every plan passes the val
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SyntheticDb, open_db, write_scene
+from conftest import SyntheticDb, open_db, translator_sas, write_scene
 
 import pickplan
 from pickplan.encodings.decode import steps_from_actions
@@ -200,16 +198,7 @@ def test_own_grounding_has_the_translators_actions_and_start(tmp_path):
     translation of the rendered joint PDDL, and the same facts true at the start (but those the
     translator finds static and compiles away: e's delivered)."""
     prepared = pickplan.prepare(two_arm_scene(tmp_path), encoding="joint")
-    (tmp_path / "d.pddl").write_text(prepared.pddl.domain)
-    (tmp_path / "p.pddl").write_text(prepared.pddl.problem)
-    subprocess.run(
-        [sys.executable, "-m", "fast_downward.translate", "d.pddl", "p.pddl", "--sas-file", "fd.sas"],
-        cwd=tmp_path,
-        check=True,
-        capture_output=True,
-        timeout=600,
-    )
-    translated = (tmp_path / "fd.sas").read_text()
+    translated = translator_sas(prepared, tmp_path)
     ours = joint_sas(prepared.task, collisions="waypoints").text
     assert sas_operators(ours) == sas_operators(translated)
     (true, _), (theirs, named) = sas_start(ours), sas_start(translated)
