@@ -31,7 +31,7 @@ import pickplan
 from pickplan.planners.bounds import candidate_allocations
 from pickplan.planners.fast_downward.configs import CONFIGS
 from pickplan.planners.prioritized import planner as prioritized
-from pickplan.planners.prioritized.around import around_in_any_order, around_in_order, one_blas_thread
+from pickplan.planners.prioritized.around import around_in_any_order, around_in_order, joint_tour, one_blas_thread
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -102,9 +102,10 @@ def measure(args, db, rows: list[dict]) -> None:
                         "tour": len(tour),
                     }
                     order = prioritized._order(task, own)
+                    joint = joint_tour(task, leader, tour)
                     for name, plan in (
-                        ("in order", partial(around_in_order, task, leader, tour, order)),
-                        ("any order", partial(around_in_any_order, task, leader, tour, order)),
+                        ("in order", partial(around_in_order, task, [leader], joint, 1 - leader, order)),
+                        ("any order", partial(around_in_any_order, task, [leader], joint, 1 - leader, order)),
                         ("A*", partial(a_star, task, leader, tour, args.time_limit)),
                     ):
                         start = time.perf_counter()

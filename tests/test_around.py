@@ -14,7 +14,7 @@ import pickplan
 from pickplan.planners.base import combined_solution
 from pickplan.planners.bounds import candidate_allocations
 from pickplan.planners.prioritized import planner as prioritized
-from pickplan.planners.prioritized.around import around_in_any_order, around_in_order, one_blas_thread
+from pickplan.planners.prioritized.around import around_in_any_order, around_in_order, joint_tour, one_blas_thread
 
 # Six parts in mode 2: in the first candidate allocation, the left arm's plan around the right
 # arm's tour takes 41 steps (A*), 58 in the order it would take its parts alone.
@@ -34,6 +34,19 @@ SIX_PARTS = {
         )
     ],
 }
+
+
+def led_by(search, task, leader, tour, parts, *args, **kwargs):
+    """A search around one arm's tour, the other arm following."""
+    return search(task, [leader], joint_tour(task, leader, tour), 1 - leader, parts, *args, **kwargs)
+
+
+def in_order(*args, **kwargs):
+    return led_by(around_in_order, *args, **kwargs)
+
+
+def any_order(*args, **kwargs):
+    return led_by(around_in_any_order, *args, **kwargs)
 
 
 def tours_of_the_first_allocation(prepared):
@@ -61,9 +74,9 @@ def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_ano
     assert result.outcome == pickplan.Outcome.SOLVED_OPTIMALLY  # the reference, order free
     by_name = {p.name: p for p in task.parts}
     a_stars_order = [by_name[s["left"][2]] for s in planned if s["left"][:2] == ("pick", 1)]
-    swept = around_in_order(task, 0, tours[0], a_stars_order)
-    alone = around_in_order(task, 0, tours[0], prioritized._order(task.parts, tours[1]))
-    best = around_in_any_order(task, 0, tours[0], a_stars_order[::-1])  # (the order given does not matter)
+    swept = in_order(task, 0, tours[0], a_stars_order)
+    alone = in_order(task, 0, tours[0], prioritized._order(task.parts, tours[1]))
+    best = any_order(task, 0, tours[0], a_stars_order[::-1])  # (the order given does not matter)
     assert len(swept) == len(best) == len(planned) == 41 and len(alone) == 58
     for steps in (swept, alone, best):
         plan = checked(prepared, steps)
@@ -71,8 +84,8 @@ def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_ano
         assert [(f.action, f.part) for f in right if f.action != "stay"] == [
             (k, p) for k, _, p, _ in tours[0]
         ]  # the leader follows its tour, with waits
-    assert around_in_order(task, 0, tours[0], a_stars_order, shorter_than=41) is None  # none shorter
-    assert around_in_any_order(task, 0, tours[0], a_stars_order, lambda: 41) is None
+    assert in_order(task, 0, tours[0], a_stars_order, shorter_than=41) is None  # none shorter
+    assert any_order(task, 0, tours[0], a_stars_order, lambda: 41) is None
 
 
 def test_in_any_order_the_search_gives_a_stars_makespan_around_every_tour(tmp_path, seed_db):
@@ -87,7 +100,7 @@ def test_in_any_order_the_search_gives_a_stars_makespan_around_every_tour(tmp_pa
         for leader in (0, 1):
             planned, result = reference_around(task, leader, tours[leader], 120, None)
             assert result.outcome in (pickplan.Outcome.SOLVED_OPTIMALLY, pickplan.Outcome.UNSOLVABLE)
-            best = around_in_any_order(task, leader, tours[leader], parts[1 - leader])
+            best = any_order(task, leader, tours[leader], parts[1 - leader])
             assert (best is None) == (planned is None), (allocation.arm_of, leader)
             if best is not None:
                 assert len(best) == len(planned), (allocation.arm_of, leader)
@@ -111,13 +124,13 @@ def test_the_searches_stop_at_a_bound_that_falls_meanwhile_and_at_their_deadline
         asked.append(1)
         return float("inf") if len(asked) <= 10 else 30
 
-    for search in (around_in_order, around_in_any_order):
+    for search in (in_order, any_order):
         asked.clear()
         assert search(task, 0, tours[0], parts, falling) is None
         assert 10 < len(asked) < 41
         with pytest.raises(TimeoutError):
             search(task, 0, tours[0], parts, deadline=time.perf_counter() - 1)
-    assert len(around_in_any_order(task, 0, tours[0], parts)) == 41
+    assert len(any_order(task, 0, tours[0], parts)) == 41
 
 
 def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(tmp_path):
@@ -132,13 +145,13 @@ def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(t
         task = prepared.task
         tours = [prioritized._tour(task, 0, named(task, "a")), prioritized._tour(task, 1, named(task, "b"))]
         order = prioritized._order(task.parts, tours[1])
-        for search in (around_in_order, around_in_any_order):
+        for search in (in_order, any_order):
             steps = search(task, 0, tours[0], order)
             checked(prepared, steps)  # (the check rejects a swap where the scene forbids them)
             lengths[swaps, search] = len(steps)
             swapped = steps[0]["right"][3] == (0, 1, 0) and steps[0]["left"][3] == (0, 0, 0)
             assert swapped == (swaps == "allow")
-    for search in (around_in_order, around_in_any_order):
+    for search in (in_order, any_order):
         assert lengths["forbid", search] > lengths["allow", search] == 8
 
 
@@ -159,7 +172,7 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
     prepared = pickplan.prepare(path)
     task = prepared.task
     tours = [prioritized._tour(task, 0, named(task, "a", "c")), prioritized._tour(task, 1, named(task, "b"))]
-    for leader, search in itertools.product((0, 1), (around_in_order, around_in_any_order)):
+    for leader, search in itertools.product((0, 1), (in_order, any_order)):
         steps = search(task, leader, tours[leader], prioritized._order(task.parts, tours[1 - leader]))
         plan = checked(prepared, steps)  # (the check rejects a drop onto a part that still lies there)
 
@@ -175,9 +188,9 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
     # the left arm with b and c: b's drop onto c, which it picks only later, is no plan
     by_name = {p.name: p for p in task.parts}
     a_alone = prioritized._tour(task, 0, named(task, "a"))
-    assert around_in_order(task, 0, a_alone, [by_name["b"], by_name["c"]]) is None
-    c_first = around_in_order(task, 0, a_alone, [by_name["c"], by_name["b"]])
-    assert len(around_in_any_order(task, 0, a_alone, [by_name["b"], by_name["c"]])) == len(c_first)
+    assert in_order(task, 0, a_alone, [by_name["b"], by_name["c"]]) is None
+    c_first = in_order(task, 0, a_alone, [by_name["c"], by_name["b"]])
+    assert len(any_order(task, 0, a_alone, [by_name["b"], by_name["c"]])) == len(c_first)
 
 
 def test_blas_runs_on_one_thread_while_any_user_is_inside_and_as_before_after_the_last():

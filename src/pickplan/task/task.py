@@ -177,6 +177,8 @@ class Task:
 
     def free(self, a: int, b: int) -> np.ndarray:
         """bool [n_cells, n_cells]: arm a at row, arm b at column do not collide."""
+        if a > b:
+            return self.free(b, a).T
         return self.clear[(a, b)] | self.clear_unless_swap[(a, b)]
 
     def swap_guards(self) -> list[tuple[int, int, np.ndarray]]:

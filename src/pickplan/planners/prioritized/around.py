@@ -1,30 +1,31 @@
-"""The other arm's shortest plan around a leader's tour, by a breadth-first search in numpy
-(prioritized planning's plans around each tour; no planner process).
+"""An arm's shortest plan around the plan of the arms planned before it, by a breadth-first
+search in numpy (prioritized planning's plans around each tour; no planner process).
 
-The leader follows its tour (pickplan.planners.prioritized.planner), waiting where it may;
+The leaders (one arm's tour, or the joint plan of several arms: pickplan.planners.prioritized.
+planner) follow their steps together, all waiting where none is in the middle of a pick or drop;
 the follower moves, stays, picks and drops its parts one at a time, in a given order
-(around_in_order) or in any (around_in_any_order). A state at a step end is (the leader's steps done, the
+(around_in_order) or in any (around_in_any_order). A state at a step end is (the leaders' steps done, the
 follower's load: the set of its parts delivered and the part in its hand, if any; where
 the follower is, or which phase of a pick or drop it is in). A step is the follower's then
-the leader's, each allowed as in the joint encoding: the follower may not stay in the
-middle of a pick or drop, nor the leader after a step it may not wait after
+the leaders', each allowed as in the step model: the follower may not stay in the
+middle of a pick or drop, nor the leaders after a step one of them may not wait after
 (pickplan.task.step_model.BUSY_KINDS); a drop onto the pick waypoint of a part still lying
-there waits for that part's pick to end; the step must end collision-free; and where the scene forbids
-swaps, the follower may not move from b to a while the leader moves from a to b.
+there waits for that part's pick to end; the step must end collision-free with every leader; and where
+the scene forbids swaps, the follower may not move from b to a while a leader moves from a to b.
 
 Frame t of the search holds the states that t steps reach and no fewer, as rows of bits,
-one row per (the leader's steps done, the follower's load), one column per waypoint of the
+one row per (the leaders' steps done, the follower's load), one column per waypoint of the
 follower and per phase done of a pick or drop; one matrix product per frame makes the
 follower's moves, stays and second phases. What may follow a state does not depend on when it is
 reached, so a state an earlier frame holds is dropped (a closed list: every step costs the
 same, so breadth first is exact), and so is one from which no plan can end before the
-bound (t plus the larger of the leader's steps left and the follower's least steps left
+bound (t plus the larger of the leaders' steps left and the follower's least steps left
 alone, nothing in its way: an admissible estimate, from a Held-Karp table over its parts
 with the order free). The first frame that holds the end of both gives the least makespan,
 and the steps are traced back through the frames.
 
-With the order free this is the task that A* solves on the joint SAS task in which the
-leader follows its tour (the reference in tests/reference/around_astar.py); the search gives
+With the order free and one leader this is the task that A* solves on the joint SAS task in
+which the leader follows its tour (the reference in tests/reference/around_astar.py); the search gives
 A*'s optimum (the tests check it, and docs/performance.md on 338 tours) in a fraction of
 its time. Its rows grow as the loads do, every set of the follower's parts with one in
 hand (28,672 at 12 parts), so the order-free search takes at most MAX_ANY_ORDER_PARTS.
@@ -73,70 +74,85 @@ def one_blas_thread():
                 _BlasUsers.limits.restore_original_limits()
 
 
-def may_wait_after(tour: list[tuple], ready: bool = True) -> np.ndarray:
-    """bool [steps of the tour + 1]: whether the arm may wait once it has done so many of its
-    steps (in the middle of a pick or drop, no; at the start, if `ready`: none is under way)."""
-    return np.array([ready, *(PDDL_KINDS[(kind, phase)] not in BUSY_KINDS for kind, phase, *_ in tour)])
+def may_wait_after(tour: list[dict], ready: bool = True) -> np.ndarray:
+    """bool [steps of the tour + 1]: whether the arms following the tour (joint steps: arm name
+    -> step) may all wait once they have done so many of its steps (where one is in the middle
+    of a pick or drop, no; at the start, if `ready`: none is under way)."""
+    idle = [all(PDDL_KINDS[(kind, phase)] not in BUSY_KINDS for kind, phase, *_ in step.values()) for step in tour]
+    return np.array([ready, *idle], bool)
+
+
+def joint_tour(task: Task, arm: int, tour: list[tuple]) -> list[dict]:
+    """One arm's tour (steps: (kind, phase, part, cell after the step)) as joint steps of that arm alone."""
+    name = task.arms[arm].name
+    return [{name: step} for step in tour]
 
 
 def around_in_order(
     task: Task,
-    leader: int,
-    tour: list[tuple],
+    leaders: list[int],
+    tour: list[dict],
+    follower: int,
     order: list[TaskPart],
     shorter_than: Bound = float("inf"),
     deadline: float | None = None,
 ) -> list[dict] | None:
     """The joint steps (arm name -> (kind, phase, part, cell after the step)) of the least
-    makespan in which the leader follows `tour` (such steps) and the other arm delivers
-    `order`, one after another; None if there is none of fewer than `shorter_than` steps.
-    Raises TimeoutError once time.perf_counter() has passed `deadline`."""
-    return _Search(task, leader, tour, order, in_order=True).run(shorter_than, deadline)
+    makespan in which the leaders follow `tour` (such steps, one entry per leader) and the
+    follower delivers `order`, one after another; None if there is none of fewer than
+    `shorter_than` steps. Raises TimeoutError once time.perf_counter() has passed `deadline`."""
+    return _Search(task, leaders, tour, follower, order, in_order=True).run(shorter_than, deadline)
 
 
 def around_in_any_order(
     task: Task,
-    leader: int,
-    tour: list[tuple],
+    leaders: list[int],
+    tour: list[dict],
+    follower: int,
     parts: list[TaskPart],
     shorter_than: Bound = float("inf"),
     deadline: float | None = None,
 ) -> list[dict] | None:
-    """The same with the other arm's parts (at most MAX_ANY_ORDER_PARTS) in any order: the
+    """The same with the follower's parts (at most MAX_ANY_ORDER_PARTS) in any order: the
     least makespan around the tour."""
     if len(parts) > MAX_ANY_ORDER_PARTS:
         raise ValueError(f"around_in_any_order: {len(parts)} parts, at most {MAX_ANY_ORDER_PARTS}")
-    return _Search(task, leader, tour, parts, in_order=False).run(shorter_than, deadline)
+    return _Search(task, leaders, tour, follower, parts, in_order=False).run(shorter_than, deadline)
 
 
 class _Search(ArmSpace):
     """One search's task, as arrays: the follower's model (its loads numbered: all of them with
-    the order free, those along the order else) and the leader's tour."""
+    the order free, those along the order else) and the leaders' tour."""
 
-    def __init__(self, task: Task, leader: int, tour: list[tuple], parts: list[TaskPart], in_order: bool):
-        follower, grid = 1 - leader, task.grid
+    def __init__(
+        self, task: Task, leaders: list[int], tour: list[dict], follower: int, parts: list[TaskPart], in_order: bool
+    ):
+        grid = task.grid
         super().__init__(task, follower, parts, in_order)
         self.task, self.tour = task, tour
-        self.names = (task.arms[leader].name, task.arms[follower].name)
-        self.along = along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
-        self.n_steps = len(along)  # the leader's steps done: 0..n_steps-1
+        self.leader_names = [task.arms[n].name for n in leaders]
+        starts = [grid.flat(task.arms[n].start) for n in leaders]
+        along = [starts, *([grid.flat(step[name][3]) for name in self.leader_names] for step in tour)]
+        self.along = along = np.array(along, np.intp).reshape(len(tour) + 1, len(leaders))  # [steps done, leader]
+        self.n_steps = len(along)  # the leaders' steps done: 0..n_steps-1
         if not self.possible:
             return
         self.possible = self._precedences()
         if not self.possible:
             return
-        self.may_wait = may_wait_after(tour, task.arms[leader].underway is None)
+        self.may_wait = may_wait_after(tour, all(task.arms[n].underway is None for n in leaders))
         cells, number = self.cells, self.number
-        free = task.free(0, 1) if leader == 0 else task.free(0, 1).T  # [leader's cell, follower's cell]
-        self.clear = free[along][:, cells]  # [leader's steps done, follower's waypoint]
-        # where swaps are forbidden, the leader's step from a to b after so many steps, which the
-        # follower may not mirror (moving from b onto a): a and b by steps done (-1: none)
-        self.mirror_a = np.full(self.n_steps, -1, np.intp)
-        self.mirror_b = np.full(self.n_steps, -1, np.intp)
+        self.clear = np.ones((self.n_steps, len(cells)), bool)  # [leaders' steps done, follower's waypoint]
+        for n, leader in enumerate(leaders):
+            self.clear &= task.free(leader, follower)[along[:, n]][:, cells]
+        # where swaps are forbidden, each leader's step from a to b after so many steps, which the
+        # follower may not mirror (moving from b onto a): a and b by steps done and leader (-1: none)
+        self.mirror_a = np.full(along.shape, -1, np.intp)
+        self.mirror_b = np.full(along.shape, -1, np.intp)
         if task.scene.swaps == "forbid":
             a, b = number[along[:-1]], number[along[1:]]
-            mirrored = np.flatnonzero((along[:-1] != along[1:]) & (a >= 0) & (b >= 0))
-            self.mirror_a[mirrored], self.mirror_b[mirrored] = a[mirrored], b[mirrored]
+            rows, n = np.nonzero((along[:-1] != along[1:]) & (a >= 0) & (b >= 0))
+            self.mirror_a[rows, n], self.mirror_b[rows, n] = a[rows, n], b[rows, n]
         # a state's row: the follower's columns (pickplan.planners.arm_space); one matrix product per
         # frame with self.steps makes the follower's moves, stays and the ops' second phases
         self.clear_at = np.concatenate([self.clear, np.repeat(self.clear[:, self.pick_w], 2, axis=1)], axis=1)
@@ -153,7 +169,8 @@ class _Search(ArmSpace):
         handed over is never left."""
         lies_at = {p.pick: p.name for p in self.task.pending if p.pick is not None}
         own = self.own_picks(self.task)
-        risen = {part: i + 1 for i, (kind, phase, part, _) in enumerate(self.tour) if kind == "pick" and phase == 3}
+        events = [(i, *step[name]) for i, step in enumerate(self.tour) for name in self.leader_names]
+        risen = {part: i + 1 for i, kind, phase, part, _ in events if kind == "pick" and phase == 3}
         risen |= {p.name: 0 for p in self.task.pending if p.pick is None}  # (in a hand from the start)
         steps = np.arange(self.n_steps)[:, None]
 
@@ -166,7 +183,7 @@ class _Search(ArmSpace):
                 return False
             self.may_drop[:, self.carried == k] &= steps >= risen[lying]
         # a leg the leader leaves for the follower: picked once the leader's drop of it has ended
-        dropped = {part: i + 1 for i, (kind, phase, part, _) in enumerate(self.tour) if kind == "drop" and phase == 3}
+        dropped = {part: i + 1 for i, kind, phase, part, _ in events if kind == "drop" and phase == 3}
         self.may_pick = np.ones((self.n_steps, len(self.parts)), bool)
         for k, leg in enumerate(self.parts):
             if leg.handed:
@@ -175,16 +192,16 @@ class _Search(ArmSpace):
                 self.may_pick[:, k] = steps[:, 0] >= dropped[leg.name]
         self.may_lead = np.ones((self.n_steps, self.n_loads), bool)
         self.may_lead[-1] = False  # (the tour's end)
-        for i, (kind, phase, part, cell) in enumerate(self.tour):
+        for i, kind, phase, part, cell in events:
             lying = lies_at.get(cell) if kind == "drop" and phase == 1 else None
             if lying is None or lying == part or risen.get(lying, self.n_steps) <= i:
                 continue
             if lying not in own:
                 return False
-            self.may_lead[i] = self.picked(own[lying])
+            self.may_lead[i] &= self.picked(own[lying])
         lies = {p.name: p.pick for p in self.task.pending}
         legs = {p.name: k for k, p in enumerate(self.parts)}
-        for i, (kind, phase, part, cell) in enumerate(self.tour):  # a part the follower leaves for the leader
+        for i, kind, phase, part, cell in events:  # a part the follower leaves for a leader
             if kind == "pick" and phase == 1 and lies.get(part) != cell:
                 if part not in legs:
                     return False
@@ -246,14 +263,14 @@ class _Search(ArmSpace):
         # the leader's step: it waits where it may, or takes its next step as the follower's load
         # when the step began allows (and the follower did not mirror it)
         leads = self.may_lead[led, loads]
-        mirrored = moved
-        at_mirror = np.flatnonzero(leads & (self.mirror_a[led] >= 0))
-        if len(at_mirror):
-            mirrored = moved.copy()
-            a, b = self.mirror_a[led[at_mirror]], self.mirror_b[led[at_mirror]]
-            came = bits[at_mirror, :W] & (self.moves[:, a].T > 0)
-            came[np.arange(len(at_mirror)), b] = False
-            mirrored[at_mirror, a] = came.any(axis=1)
+        mirrored = moved.copy() if (self.mirror_a[led[leads]] >= 0).any() else moved
+        for n in range(self.mirror_a.shape[1]):  # (two leaders never step onto one waypoint: apart)
+            at_mirror = np.flatnonzero(leads & (self.mirror_a[led, n] >= 0))
+            if len(at_mirror):
+                a, b = self.mirror_a[led[at_mirror], n], self.mirror_b[led[at_mirror], n]
+                came = bits[at_mirror, :W] & (self.moves[:, a].T > 0)
+                came[np.arange(len(at_mirror)), b] = False
+                mirrored[at_mirror, a] = came.any(axis=1)
         waits, e_waits, e_leads = self.may_wait[led], self.may_wait[e_led], self.may_lead[e_led, e_before]
         blocks = [
             led[waits] * n_loads + loads[waits],
@@ -288,8 +305,11 @@ class _Search(ArmSpace):
                 raise TimeoutError("around a tour: past the deadline")
             before, follow_step = self._step_back(state, frame)
             led, led_before = state[0], before[0]
-            led_step = self.tour[led_before] if led_before < led else ("stay", 0, None, grid.cell(int(self.along[led])))
-            steps.append({self.names[0]: led_step, self.names[1]: follow_step})
+            if led_before < led:
+                led_step = self.tour[led_before]
+            else:
+                led_step = {n: ("stay", 0, None, grid.cell(int(c))) for n, c in zip(self.leader_names, self.along[led])}
+            steps.append({**led_step, self.name: follow_step})
             state = before
         return steps[::-1]
 
@@ -331,8 +351,8 @@ class _Search(ArmSpace):
                 row = _row(frame, led_b * n_loads + load)
                 if row is not None and leader_may(load):
                     came = row[:W] & (self.moves[:, w] > 0)
-                    if led_b < led and self.mirror_a[led_b] == w:
-                        came[self.mirror_b[led_b]] = False
+                    if led_b < led:
+                        came[self.mirror_b[led_b][self.mirror_a[led_b] == w]] = False
                     if came.any():
                         w_b = w if came[w] else int(np.flatnonzero(came)[0])
                         return (led_b, load, w_b), ("stay" if w_b == w else "move", 0, None, cell(w))

@@ -54,6 +54,7 @@ from pickplan.planners.prioritized.around import (
     MAX_ANY_ORDER_PARTS,
     around_in_any_order,
     around_in_order,
+    joint_tour,
     may_wait_after,
     one_blas_thread,
 )
@@ -226,12 +227,14 @@ def _plan_allocation(
         if len(tours[leader]) >= shortest.steps or not _leaves_room(task, leader, tours[leader], legs[follower]):
             continue  # (no plan around this tour is shorter, or none follows it at all)
         around = f"{task.arms[follower].name}'s plan made around {task.arms[leader].name}'s tour"
+        leading = joint_tour(task, leader, tours[leader])
         try:
             found(
                 around_in_order(
                     task,
-                    leader,
-                    tours[leader],
+                    [leader],
+                    leading,
+                    follower,
                     _order(legs[follower], tours[follower]),
                     lambda: shortest.steps,
                     deadline,
@@ -240,7 +243,9 @@ def _plan_allocation(
             )
             if (steps is None or len(steps) > max(lengths)) and len(legs[follower]) <= MAX_ANY_ORDER_PARTS:
                 found(
-                    around_in_any_order(task, leader, tours[leader], legs[follower], lambda: shortest.steps, deadline),
+                    around_in_any_order(
+                        task, [leader], leading, follower, legs[follower], lambda: shortest.steps, deadline
+                    ),
                     f"{around}, its parts in the best order",
                 )
         except TimeoutError:
@@ -325,7 +330,7 @@ def _leaves_room(task: Task, leader: int, tour: list[Step], parts: list) -> bool
     around it would take up to a few tenths of a second on ten parts only to show that."""
     grid = task.grid
     along = np.array([grid.flat(task.arms[leader].start), *(grid.flat(cell) for *_, cell in tour)])
-    may_wait = may_wait_after(tour, task.arms[leader].underway is None)
+    may_wait = may_wait_after(joint_tour(task, leader, tour), task.arms[leader].underway is None)
     free = task.free(0, 1) if leader == 1 else task.free(0, 1).T  # [the other arm's waypoint, the leader's]
     for part in parts:
         for cell in (c for c in (part.pick, part.place) if c is not None):
