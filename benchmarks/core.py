@@ -12,9 +12,10 @@ Downward / SymK configurations instead (pickplan.planners.registry); the routes 
 engines that read the task by them (Fast Downward / SymK configurations and the strategies
 that run them), so route comparisons name such an engine.
 
-A random instance puts both arms at reachable, collision-free bottom-layer (Z = 180)
-waypoints and gives each part distinct pick and place cells that one arm can serve.
-Instance (parts, n) is the same for every mode, so the modes compare like with like.
+A random instance (pickplan.sets.instances.random_scene) puts every arm at a reachable,
+collision-free bottom-layer (Z = 180) waypoint and gives each part distinct pick and place
+cells that one arm can serve. Instance (parts, n) is the same for every mode, so the modes
+compare like with like.
 This module also holds what the other benchmarks share: the instances, the machine
 description, and the --planners / --engines arguments of the scripts that compare them.
 """
@@ -41,10 +42,10 @@ from pickplan.planners.fast_downward.configs import portfolio_configs
 from pickplan.planners.fast_downward.portfolio import ROUTES
 from pickplan.planners.registry import CHOICES, PLANNERS, STRATEGIES
 from pickplan.scene.scene import ComputedDatabase, PublishedDatabase
+from pickplan.sets.instances import MIN_DISTANCE_MM, random_scene  # noqa: F401  (the benchmarks' instances)
 
 DATABASE = PublishedDatabase(kind="published")  # shipped with pickplan; PICKPLAN_SEED_DB names another folder
 ARMS = ("right", "left")
-MIN_DISTANCE_MM = 50.0
 COLUMNS = (
     "case",
     "encoding",
@@ -63,58 +64,6 @@ COLUMNS = (
     "total s",
     "peak MB",
 )
-
-
-def random_scene(
-    db: pickplan.Database, parts: int, rng: np.random.Generator, spec=DATABASE, crowded: bool = False
-) -> pickplan.Scene:
-    """A mode-1 scene that pickplan.build_task accepts in every mode (drawn again until it does).
-    crowded: where the arms' interference decides the plan: the arms start at one of the tenth of
-    the collision-free start pairs that lie closest together, and each part's place is, with
-    even odds, another part's pick (that part must go first)."""
-    grid = db.grid
-    ii, jj = np.indices(grid.shape[:2]).reshape(2, -1)  # the bottom-layer cells
-    flat = np.ravel_multi_index((ii, jj, np.zeros_like(ii)), grid.shape)
-    reach = [db.arms[a].reach[ii, jj, 0] for a in ARMS]
-    free = (db.distance(*ARMS)[np.ix_(flat, flat)] >= MIN_DISTANCE_MM) & np.outer(*reach)
-    starts = np.argwhere(free)  # (right cell, left cell) start pairs
-    if crowded:
-        apart = np.hypot(ii[starts[:, 0]] - ii[starts[:, 1]], jj[starts[:, 0]] - jj[starts[:, 1]])
-        starts = starts[np.argsort(apart, kind="stable")[: max(1, len(starts) // 10)]]
-    table = np.flatnonzero(reach[0] | reach[1])
-
-    def xy(c):
-        return [float(grid.xs_mm[ii[c]]), float(grid.ys_mm[jj[c]])]
-
-    while True:
-        picks, places = rng.choice(table, parts, replace=False), rng.choice(table, parts, replace=False)
-        if crowded:
-            chained = rng.random(parts) < 0.5
-            places = np.where(chained, np.roll(picks, -1), places)
-            if len(set(places)) < parts:
-                continue
-        if np.any(picks == places):
-            continue
-        data = {
-            "schema": "pickplan.scene/1",
-            "database": spec.model_dump(),
-            "min_distance_mm": MIN_DISTANCE_MM,
-            "mode": 1,
-            "arms": [
-                {"name": a, "start_mm": xy(c) + [float(grid.zs_mm[0])]}
-                for a, c in zip(ARMS, starts[rng.integers(len(starts))], strict=True)
-            ],
-            "pieces": [
-                {"name": f"p{n}", "pick_mm": xy(p), "place_mm": xy(q)}
-                for n, (p, q) in enumerate(zip(picks, places, strict=True))
-            ],
-        }
-        try:
-            for mode in (1, 2, 3, 4):  # (every part one arm carries alone: no relays)
-                pickplan.build_task(pickplan.Scene.model_validate(data | {"mode": mode, "relays": "none"}), db)
-        except pickplan.InputError:
-            continue
-        return pickplan.Scene.model_validate(data)
 
 
 def peak_mb(stats: dict) -> float | None:

@@ -16,7 +16,20 @@ REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "src" / "pickplan"
 
 # The flow, lowest first: a module may import its own stage and the stages before it, never a later one.
-LAYERS = ("core", "scene", "database", "task", "encodings", "plan", "planners", "programs", "show", "api", "cli")
+LAYERS = (
+    "core",
+    "scene",
+    "database",
+    "task",
+    "encodings",
+    "plan",
+    "planners",
+    "programs",
+    "show",
+    "api",
+    "sets",
+    "cli",
+)
 CORE = ("errors", "files", "version", "templating", "__init__")  # shared by every stage
 
 

@@ -1,4 +1,4 @@
-"""Command line: pickplan solve | replan | pddl | import | validate | export | show | db | domains | schema.
+"""Command line: pickplan solve | replan | pddl | import | benchmark | validate | export | show | db | domains | schema.
 
 Exit codes: 0 done; 1 internal error; 2 bad input (scene, database or plan file,
 a plan that fails validation, a task unsolvable on its face); 3 proven
@@ -126,6 +126,26 @@ def _parser() -> argparse.ArgumentParser:
     imp.add_argument("--encoding", choices=ENCODING_CHOICES, default="auto", help="the encoding it was rendered in")
     imp.add_argument("-o", "--out", required=True, help="output folder for plan.json")
     imp.add_argument("--json", action="store_true")
+
+    bench = sub.add_parser("benchmark", help="benchmark sets for planners and Downward Lab (docs/researchers.md)")
+    gen = bench.add_subparsers(dest="benchmark_command", required=True).add_parser(
+        "generate", help="write a set: per instance its problem, domain and scene; manifest.json (sizes, sha256)"
+    )
+    gen.add_argument(
+        "--cell", help="random instances of: published (the database), a shipped cell, a cell or database file"
+    )
+    gen.add_argument(
+        "--published", action="store_true", help="the published instance's first N parts (default: its 24 sizes)"
+    )
+    gen.add_argument("--modes", type=int, nargs="+", choices=(1, 2, 3, 4), default=[1, 2, 3, 4], metavar="M")
+    gen.add_argument("--parts", type=_positive(int), nargs="+", default=[2, 4, 6, 8, 9, 10], metavar="N")
+    gen.add_argument("--seeds", type=_positive(int), metavar="N", help="random instances per size (default 1)")
+    gen.add_argument("--seed", type=int, metavar="S", help="the draws' first key (default 1, as benchmarks/core.py)")
+    gen.add_argument("--encoding", choices=ENCODING_CHOICES, default="auto")
+    gen.add_argument("--optimum", action="store_true", help="also prove each instance's optimum (--planner optimal)")
+    gen.add_argument("--time-limit", type=_positive(float), metavar="S", help="with --optimum: per instance (60)")
+    gen.add_argument("-o", "--out", required=True, metavar="DIR")
+    gen.add_argument("--json", action="store_true")
 
     val = sub.add_parser("validate", help="check a plan.json against a scene, independently of the planner")
     val.add_argument("plan")
@@ -603,6 +623,26 @@ def _import(args) -> int:
     return 0
 
 
+def _benchmark(args) -> int:
+    from pickplan.sets.generate import set_parameters, write_set
+
+    options = ("cell", "published", "modes", "parts", "seeds", "seed", "encoding", "optimum", "time_limit")
+    params = set_parameters(**{name: getattr(args, name) for name in options})
+
+    def said(record: dict) -> None:
+        optimum = record.get("optimum", "not sought")
+        print(f"{record['name']}: lower bound {record['lower_bound']}, optimum {optimum}", file=sys.stderr)
+
+    done = write_set(args.out, params, None if args.json else said)
+    if args.json:
+        print(json.dumps({"ok": True, "up_to_date": done.up_to_date, "files": [str(p) for p in done.files]}))
+    elif done.up_to_date:
+        print(f"{args.out}: holds this set already (same parameters, files unchanged); nothing written")
+    else:
+        print(f"wrote {len(done.manifest['instances'])} instances, {len(done.files)} files to {args.out}")
+    return 0
+
+
 def _validate(args) -> int:
     from pickplan.database.load import load_database
     from pickplan.errors import ValidationError
@@ -784,6 +824,7 @@ COMMANDS = {
     "replan": _replan,
     "pddl": _pddl,
     "import": _import,
+    "benchmark": _benchmark,
     "validate": _validate,
     "export": _export,
     "show": _show,
