@@ -15,6 +15,10 @@ Each arm then does by itself at least the work of the best tour over its legs:
   precedence an arm alone must obey: a part lying at another part's place is picked before
   that part is dropped. The makespan is at least the longest of the arms' least tours, for
   the best allocation.
+- beyond MAX_ALLOCATIONS allocations (many arms), the same least longest tour over the
+  allocations without listing them (partition_bound: up to MAX_PARTITION_PARTS parts, none
+  handed over): a dynamic programme over the sets of parts, one arm at a time, of the least
+  longest tour in which the arms so far deliver each set.
 - beyond that, a looser one: every part p is carried by one arm a, which must reach p,
   pick it, carry it and drop it (at least min_a d_a(start_a, pick) + 3 + d_a(pick, place)
   + 3 steps); before picking p it arrives at p's pick from its start or from the place
@@ -41,6 +45,8 @@ MAX_ALLOCATIONS = 4096
 
 
 MAX_TOUR_PARTS = 16  # tour_order's Held-Karp table: 2^n sets x n parts (8 MB at 16, ~40 MB while built)
+# The partition bound's table: every set of parts with each of its subsets, 3^n pairs (531,441 at 12).
+MAX_PARTITION_PARTS = 12
 
 
 @dataclass(frozen=True)
@@ -79,7 +85,53 @@ def makespan_lower_bound(task: Task, allocations: Allocations | None = None) -> 
         if part.relayed:
             finish[:, n], busy[:, n] = relay_steps(task, part)
     parking = max(_park_moves(task, a, [])[1] for a in range(len(task.arms)))
-    return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms)), parking))
+    partition = partition_bound(task)
+    if partition is not None and not np.isfinite(partition[0]):
+        return None
+    tours = 0 if partition is None else partition[0]
+    return int(max(finish.min(axis=0).max(), math.ceil(busy.min(axis=0).sum() / len(task.arms)), parking, tours))
+
+
+def partition_bound(task: Task) -> tuple[float, np.ndarray] | None:
+    """The least, over the allocations of the parts still to deliver to the arms, of the longest of
+    the arms' least tours (the tour bound), and an allocation that has it (int [part]: its arm);
+    inf where no allocation lets each arm deliver its parts alone. A dynamic programme over sets
+    instead of the allocations one by one: best[S], the least longest tour in which the first arms
+    deliver the set S, is for one more arm the least over the subsets T of S it takes of the larger
+    of best[S - T] and its own least tour over T. None beyond MAX_PARTITION_PARTS parts, or where
+    parts are handed over."""
+    parts = list(task.pending)
+    if task.relays or len(parts) > MAX_PARTITION_PARTS:
+        return None
+    sets, taken, starts = _sets_and_subsets(len(parts))
+    tours = [tour_steps(task, a, parts) for a in range(len(task.arms))]
+    best = [tours[0]]
+    for a in range(1, len(task.arms)):
+        longest = np.maximum(best[-1][sets ^ taken], tours[a][taken])
+        best.append(np.minimum.reduceat(longest, starts))
+    full = (1 << len(parts)) - 1
+    arm_of, left = np.zeros(len(parts), np.intp), full
+    for a in range(len(task.arms) - 1, 0, -1):  # back through the table: each arm's subset of what is left
+        subsets = taken[starts[left] : starts[left + 1] if left < full else len(taken)]
+        mine = int(subsets[np.argmin(np.maximum(best[a - 1][left ^ subsets], tours[a][subsets]))])
+        arm_of[(mine >> np.arange(len(parts))) & 1 > 0] = a
+        left ^= mine
+    return float(best[-1][full]), arm_of
+
+
+def _sets_and_subsets(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every pair (S, T) of a set of n bits and a subset of it, by S (and the index where each S
+    begins): each bit outside S, in S only, or in T as well."""
+    digits = np.arange(3**n)
+    sets = np.zeros(3**n, np.int64)
+    taken = np.zeros(3**n, np.int64)
+    for k in range(n):
+        digit = digits // 3**k % 3
+        sets |= (digit > 0).astype(np.int64) << k
+        taken |= (digit == 2).astype(np.int64) << k
+    order = np.argsort(sets, kind="stable")
+    sets, taken = sets[order], taken[order]
+    return sets, taken, np.searchsorted(sets, np.arange(1 << n))
 
 
 def relay_steps(task: Task, part: TaskPart) -> tuple[float, float]:
@@ -191,7 +243,8 @@ def candidate_allocations(task: Task, count: int = 1, allocations: Allocations |
     from the least-tours allocation is far above the optimum where the balanced one's is
     close, on others the other way round; hence both. Beyond MAX_ALLOCATIONS, one allocation
     whatever `count`, greedily: parts fewer arms can carry first, each to the arm whose work
-    stays the smaller. `allocations`: allocation_bounds(task), if at hand."""
+    stays the smaller, after the allocation of the partition bound where that has one (up to
+    `count` of the two). `allocations`: allocation_bounds(task), if at hand."""
     parts, _, busy = _work(task)
     allocations = allocations if allocations is not None else allocation_bounds(task)
     if allocations is not None:
@@ -208,6 +261,9 @@ def candidate_allocations(task: Task, count: int = 1, allocations: Allocations |
             greedy[n] = np.argmin(work + busy[:, n])
             work[greedy[n]] += busy[greedy[n], n]
         chosen = [(greedy, None)]
+        partition = partition_bound(task)
+        if partition is not None and np.isfinite(partition[0]):  # (the least longest tour's first)
+            chosen = [(partition[1], partition[0]), *chosen][: max(count, 1)]
     return [
         Candidate(
             {p.name: int(a) for p, a in zip(parts, arms)},

@@ -41,6 +41,16 @@ def allocatable_alone(p: Prepared) -> bool:
     return allocatable(p) and not p.task.relays
 
 
+def many_arms(p: Prepared) -> bool:
+    """more than two arms, no part handed over between them"""
+    return len(p.task.arms) > 2 and not p.task.relays
+
+
+def planned_in_turn(p: Prepared) -> bool:
+    """two arms in the joint encoding, or more arms with no part handed over"""
+    return joint(p) or many_arms(p)
+
+
 def any_task(p: Prepared) -> bool:
     return True
 
@@ -90,8 +100,8 @@ STRATEGIES = {
         Strategy(
             "prioritized",
             strategies.prioritized,
-            "prioritized planning: one arm's least tour alone, the other arm's least plan around it",
-            needs=joint,
+            "prioritized planning: one arm's least tour alone, the other arms' least plans around it in turn",
+            needs=planned_in_turn,
             relays=True,
         ),
         Strategy(
@@ -109,6 +119,29 @@ STRATEGIES = {
             routes=ROUTES,
             needs=joint,
             relays=True,
+        ),
+        Strategy(
+            "optimal-many-arms",
+            strategies.optimal_many_arms,
+            "prioritized planning's plan, proven where it meets the lower bound, else SymK's proof (prioritized "
+            "planning's plan the answer where SymK finds none in time)",
+            routes=ROUTES,
+            needs=many_arms,
+        ),
+        Strategy(
+            "fast-many-arms",
+            strategies.fast_many_arms,
+            "prioritized planning of the arms in turn, each around those before it; LAMA's first plan where that has "
+            "none",
+            routes=ROUTES,
+            needs=many_arms,
+        ),
+        Strategy(
+            "anytime-many-arms",
+            strategies.anytime_many_arms,
+            "fast's plan first, then LAMA's ever better plans while SymK proves the optimum",
+            routes=ROUTES,
+            needs=many_arms,
         ),
         Strategy(
             "bfs",
@@ -145,11 +178,14 @@ class Choice:
 
 CHOICES = (
     Choice("optimal", allocatable, "allocation", "exact, and fastest by far: no planner process, numpy searches"),
+    Choice("optimal", many_arms, "optimal-many-arms", "a plan at the lower bound needs no proof; else SymK's"),
     Choice("optimal", any_task, "symk:bd,symk:bd-pre", "proves the most; two variable orders, as either can be slow"),
     Choice("fast", joint, "fast-two-arms", "prioritized plans are near-optimal within a second; LAMA's are not"),
+    Choice("fast", many_arms, "fast-many-arms", "the arms planned in turn: seconds where LAMA takes minutes"),
     Choice("fast", any_task, "fd:lama-first", "a satisficing search that takes any task"),
     Choice("anytime", allocatable, "anytime-allocation", "fast's plans at once, then the proof's optimum"),
     Choice("anytime", two_arms, "anytime-two-arms", "fast's plans at once, then LAMA's better ones and SymK's proof"),
+    Choice("anytime", many_arms, "anytime-many-arms", "fast's plan at once, then LAMA's better ones and SymK's proof"),
     Choice("anytime", any_task, "fd:lama,symk:bd", "LAMA's ever better plans beside SymK's proof"),
 )
 

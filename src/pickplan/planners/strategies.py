@@ -123,6 +123,38 @@ def anytime_two_arms(prepared: Prepared, request: Request) -> Solution:
     return portfolio(prepared, request, members, head, started)
 
 
+def optimal_many_arms(prepared: Prepared, request: Request) -> Solution:
+    """optimal on more than two arms: prioritized planning's plan (in at most half the time), the
+    answer where it meets the lower bound, else SymK's proof; prioritized planning's plan stays the
+    answer where SymK proves nothing in time."""
+    started = time.perf_counter()
+    half = None if request.deadline is None else request.left() / 2
+    head = _prioritized_or_none(prepared, half, on_plan=request.on_plan)
+    if head.plan is not None and head.plan.optimal:
+        return head
+    members = [CONFIGS["symk:bd"], CONFIGS["symk:bd-pre"]]
+    return portfolio(prepared, request, members, head if head.plan is not None else None, started)
+
+
+def fast_many_arms(prepared: Prepared, request: Request) -> Solution:
+    """fast on more than two arms: prioritized planning of the arms in turn; LAMA where it has no plan."""
+    started = time.perf_counter()
+    solution = _prioritized_or_none(prepared, request.left(), on_plan=request.on_plan)
+    if solution.plan is not None:
+        return solution
+    return portfolio(prepared, request, [CONFIGS["fd:lama-first"]], None, started)
+
+
+def anytime_many_arms(prepared: Prepared, request: Request) -> Solution:
+    """anytime on more than two arms: fast's plan, then LAMA's ever better plans while SymK proves the optimum."""
+    started = time.perf_counter()
+    solution = _prioritized_or_none(prepared, request.left(), on_plan=request.on_plan)
+    if solution.plan is not None and solution.plan.optimal:
+        return solution
+    head = solution if solution.plan is not None else None
+    return portfolio(prepared, request, [CONFIGS["fd:lama"], CONFIGS["symk:bd"]], head, started)
+
+
 def portfolio(
     prepared: Prepared,
     request: Request,

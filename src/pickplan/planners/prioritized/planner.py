@@ -86,7 +86,17 @@ def solve_prioritized(
     gets each allocation's plan that is shorter than all before it, checked, as soon as it
     is made (one call at a time, from the threads planning allocations)."""
     task = prepared.task
-    if len(task.arms) != 2 or prepared.pddl.encoding != "joint":
+    if len(task.arms) > 2:
+        from pickplan.planners.prioritized.arms_in_turn import solve_arms_in_turn  # (it builds on this module)
+
+        return solve_arms_in_turn(
+            prepared,
+            time_limit=time_limit,
+            allocations_tried=allocations_tried,
+            shorter_than=shorter_than,
+            on_plan=on_plan,
+        )
+    if prepared.pddl.encoding != "joint":
         raise InputError("prioritized planning plans two arms in the joint encoding (--encoding joint)")
     started = time.perf_counter()
     if task.relays:  # (each part handed over gets a relay cell; its legs are planned like parts)
