@@ -28,6 +28,7 @@ LAYERS = (
     "show",
     "api",
     "sets",
+    "batch",
     "cli",
 )
 CORE = ("errors", "files", "version", "templating", "__init__")  # shared by every stage

@@ -1,4 +1,4 @@
-"""Command line: pickplan solve | replan | pddl | import | benchmark | validate | export | show | db | domains | schema.
+"""pickplan solve | replan | pddl | import | benchmark | batch | validate | export | show | db | domains | schema.
 
 Exit codes: 0 done; 1 internal error; 2 bad input (scene, database or plan file,
 a plan that fails validation, a task unsolvable on its face); 3 proven
@@ -146,6 +146,18 @@ def _parser() -> argparse.ArgumentParser:
     gen.add_argument("--time-limit", type=_positive(float), metavar="S", help="with --optimum: per instance (60)")
     gen.add_argument("-o", "--out", required=True, metavar="DIR")
     gen.add_argument("--json", action="store_true")
+
+    batch = sub.add_parser(
+        "batch", help="solve many scenes (or build databases), each case a process; resumable; one results table"
+    )
+    batch.add_argument("inputs", nargs="+", metavar="SCENES_OR_DIR", help="scene files, folders, benchmark sets")
+    batch.add_argument("--build", action="store_true", help="the inputs are cells: build their databases")
+    _planning_options(batch, "optimal", "results folder: results.csv, results.json, summary.png, cases/")
+    batch.add_argument("--encoding", choices=ENCODING_CHOICES, default="auto")
+    batch.add_argument("--jobs", type=_positive(int), metavar="N", help="cases at once here (default: one per CPU)")
+    batch.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run the cases on a Dask cluster: tcp://HOST:8786 (pickplan[cluster])"
+    )
 
     val = sub.add_parser("validate", help="check a plan.json against a scene, independently of the planner")
     val.add_argument("plan")
@@ -643,6 +655,32 @@ def _benchmark(args) -> int:
     return 0
 
 
+def _batch(args) -> int:
+    from pickplan.batch import build_cases, find_cases, recorded, run_batch
+
+    if args.build:
+        if args.engine or args.memory_limit or args.batch_size or args.via != "auto" or args.encoding != "auto":
+            raise InputError("--build: a database build takes --time-limit only (no --engine, --via, --encoding, ...)")
+        cases = build_cases(args.inputs, time_limit_s=args.time_limit)
+    else:
+        options = dict(engine=args.engine, via=args.via, encoding=args.encoding, batch_size=args.batch_size)
+        limits = dict(time_limit_s=args.time_limit, memory_limit_mb=args.memory_limit)
+        cases = find_cases(args.inputs, planner=args.planner, **options, **limits)
+    said = None if args.json else lambda case: print(case.said(), file=sys.stderr, flush=True)
+    try:
+        report = run_batch(cases, args.out, jobs=args.jobs, scheduler=args.scheduler, on_result=said)
+    except (Stopped, KeyboardInterrupt) as exc:
+        number = exc.number if isinstance(exc, Stopped) else signal.SIGINT
+        kept = f"{args.out} keeps the {len(recorded(args.out))} cases done"
+        return _error(args, f"stopped by {signal.Signals(number).name}; {kept}", 128 + number, "pickplan")
+    if args.json:
+        files = [str(p) for p in report.files]
+        print(json.dumps({"ok": True, "cases": report.cases, "statuses": report.statuses, "files": files}))
+    else:
+        print(f"{report.summary()}; wrote {', '.join(p.name for p in report.files)} to {args.out}")
+    return 0
+
+
 def _validate(args) -> int:
     from pickplan.database.load import load_database
     from pickplan.errors import ValidationError
@@ -825,6 +863,7 @@ COMMANDS = {
     "pddl": _pddl,
     "import": _import,
     "benchmark": _benchmark,
+    "batch": _batch,
     "validate": _validate,
     "export": _export,
     "show": _show,
