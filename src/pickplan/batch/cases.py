@@ -24,7 +24,7 @@ from pickplan.files import MAX_SCENE_BYTES, read_bytes
 
 SCENE_SUFFIXES = (".yaml", ".yml", ".json")
 # A file declares a scene in its first lines, in YAML or JSON: read that far, not the whole file.
-DECLARES_SCENE = re.compile(rb"""^\s*"?schema"?\s*:\s*["']?pickplan\.scene/""", re.MULTILINE)
+DECLARES_SCENE = re.compile(rb"""(^|[{,])\s*"?schema"?\s*:\s*["']?pickplan\.scene/""", re.MULTILINE)
 MANIFEST = "manifest.json"  # {"instances": [{"name": ..., "scene": "PATH relative to the folder"}, ...]}
 
 
