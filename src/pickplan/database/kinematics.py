@@ -159,7 +159,9 @@ def load_arms(loaded: LoadedCell) -> dict[str, ArmChain]:
     model, geom = pin.Model(), pin.GeometryModel()
     disabled: set[frozenset[str]] = set()
     owner: dict[str, tuple[str, ArmSpec]] = {}
-    robot_of_object: list[str] = []  # appendModel keeps geometry objects in order, robot after robot
+    # appendModel reorders the geometry objects already in the model (the world-fixed ones first), so each
+    # object is attributed to its robot by the frame carrying it, whose name is unique in the cell.
+    robot_of_frame: dict[str, str] = {}
     for number, robot in enumerate(cell.robots):
         path = loaded.resolve(robot.urdf)
         xml = _prefixed_urdf(path, robot.prefix)
@@ -169,9 +171,17 @@ def load_arms(loaded: LoadedCell) -> dict[str, ArmChain]:
         except (RuntimeError, ValueError) as exc:
             raise InputError(f"{path}: Pinocchio cannot build a model from this URDF ({_first_line(exc)})") from None
         _cylinders_to_capsules(robot_geom)
+        label = f"robots[{number}] ({robot.name})"
+        frames = [f.name for f in robot_model.frames if f.name != "universe"]
+        repeated = next((f for f in frames if f in robot_of_frame), None)
+        if repeated:
+            raise InputError(
+                f"{loaded.origin}: {label} repeats the link or joint name '{repeated}' of "
+                f"{robot_of_frame[repeated]}: give each robot its own prefix"
+            )
+        robot_of_frame.update(dict.fromkeys(frames, label))
         base = pin.SE3(pin.rpy.rpyToMatrix(*np.radians(robot.base_rpy_deg)), np.array(robot.base_mm) / 1000)
         model, geom = pin.appendModel(model, robot_model, geom, robot_geom, 0, base)
-        robot_of_object += [f"robots[{number}] ({robot.name})"] * len(robot_geom.geometryObjects)
         if robot.srdf:
             disabled |= _srdf_disabled_pairs(loaded.resolve(robot.srdf), robot.prefix)
         for arm in robot.arms:
@@ -194,6 +204,7 @@ def load_arms(loaded: LoadedCell) -> dict[str, ArmChain]:
         raise InputError(f"{loaded.origin}: two arms share joints: every arm needs its own chain to its tool frame")
 
     reference = _home_configuration(loaded, model, owner, chains)
+    robot_of_object = [robot_of_frame.get(model.frames[o.parentFrame].name) for o in geom.geometryObjects]
     _check_robots_apart(loaded, model, geom, robot_of_object, reference)
     return {name: _arm_chain(loaded, model, geom, reference, chains, name, owner[name], disabled) for name in owner}
 
@@ -317,7 +328,7 @@ def _check_robots_apart(loaded, model, geom, robot_of_object, reference) -> None
     request, result = coal.CollisionRequest(), coal.CollisionResult()
     for a, robot_a in enumerate(robot_of_object):
         for b in range(a + 1, len(robot_of_object)):
-            if robot_of_object[b] == robot_a:
+            if robot_a is None or robot_of_object[b] in (None, robot_a):  # (None: the table)
                 continue
             result.clear()
             if coal.collide(
