@@ -241,24 +241,34 @@ def test_bad_batch_options_are_one_line_and_exit_2(tmp_path, capsys, argv, messa
     assert not (tmp_path / "results").exists()
 
 
-@pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
-def test_a_stopped_batch_leaves_no_process_behind(tmp_path, number):
-    token = uuid.uuid4().hex
-    out = tmp_path / "results"
+def planners(token: str) -> list[int]:
+    """The marked Fast Downward / SymK processes (not the watchdogs, whose module lives beside them)."""
+    return [
+        pid
+        for pid, argv in marked_processes(token).items()
+        if any("downward" in a for a in argv) and not any(a.endswith(".py") for a in argv)
+    ]
+
+
+def stopped_batch(tmp_path: Path, number: int, token: str, *options: str) -> None:
+    """A batch on a case that runs for minutes, given signal `number` once the case's planner runs:
+    every process it started ends (those marked with the token before it started may stay: a
+    cluster's), its folders go, and no result is recorded."""
+    out, before = tmp_path / "results", set(marked_processes(token))
+    started = lambda: set(marked_processes(token)) - before  # noqa: E731
     argv = ["batch", str(busy_scene(tmp_path)), "--engine", "symk:bd", "--time-limit", "120", "-o", str(out)]
     batch = subprocess.Popen(
-        [sys.executable, "-m", "pickplan.cli", *argv],
+        [sys.executable, "-m", "pickplan.cli", *argv, *options],
         env=os.environ | {MARK: token, "TMPDIR": str(tmp_path)},
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
     try:
-        planners = lambda: [p for p, a in marked_processes(token).items() if any("downward" in w for w in a)]  # noqa: E731
-        assert until(planners, 60), "no planner started"
+        assert until(lambda: planners(token), 90), "no planner started"
         batch.send_signal(number)
-        stdout, stderr = batch.communicate(timeout=30)
-        assert until(lambda: not marked_processes(token), 15), marked_processes(token)
+        _, stderr = batch.communicate(timeout=30)
+        assert until(lambda: not started(), 15), started()
         assert not recorded(out)
         if number == signal.SIGTERM:
             assert batch.returncode == 128 + number
@@ -266,5 +276,19 @@ def test_a_stopped_batch_leaves_no_process_behind(tmp_path, number):
         assert until(lambda: not list(tmp_path.glob("pickplan-*")), 10)
     finally:
         batch.kill()
-        for pid in marked_processes(token):
+        for pid in started():
             os.kill(pid, signal.SIGKILL)
+
+
+@pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_a_stopped_batch_leaves_no_process_behind(tmp_path, number):
+    stopped_batch(tmp_path, number, uuid.uuid4().hex)
+
+
+@pytest.mark.slow  # (a cluster of two worker processes started)
+def test_a_stopped_batch_stops_its_cases_on_the_dask_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed", reason="the cluster extra: pip install 'pickplan[cluster]'")
+    token = uuid.uuid4().hex
+    workers = dict(n_workers=1, threads_per_worker=1, processes=True, env={MARK: token})
+    with distributed.LocalCluster(dashboard_address=None, **workers) as cluster:
+        stopped_batch(tmp_path, signal.SIGTERM, token, "--scheduler", cluster.scheduler_address)
