@@ -186,13 +186,13 @@ def test_a_folder_is_searched_for_scenes_and_a_benchmark_set_by_its_manifest(tmp
     found = sorted(Path(c.source).relative_to(folder).as_posix() for c in find_cases([folder]))
     assert found == ["s0/s0.yaml", "s1/s1.yaml", "s1/scene.json"]
 
-    bench = tmp_path / "set"
+    bench = tmp_path / "sets" / "published"
     assert (
         main(["benchmark", "generate", "--published", "--modes", "1", "--parts", "2", "--optimum", "-o", str(bench)])
         == 0
     )
     manifest = json.loads((bench / "manifest.json").read_text())
-    [case] = find_cases([bench])
+    [case] = find_cases([tmp_path / "sets"])  # (the scenes beside the manifest: its instances, once each)
     [instance] = manifest["instances"]
     assert (case.source, case.optimum) == (f"{bench}/{instance['name']}", instance["optimum"])
     run_batch([case], tmp_path / "results")

@@ -6,9 +6,10 @@ name stays the same from one run of the batch to the next, which is how a batch 
 limits are not part of it (a case recorded under other limits is not run again); the input
 file's sha256 is recorded beside the result, and a case whose file changed runs again.
 
-Inputs: scene files (.yaml, .yml, .json); folders, searched for the files that declare a scene's
-schema (`schema: pickplan.scene/1`; cell files, plans and results are left out); and benchmark set
-folders, whose manifest.json lists the instances (MANIFEST)."""
+Inputs: scene files (.yaml, .yml, .json); folders, searched (with the folders in them) for the
+files that declare a scene's schema (`schema: pickplan.scene/1`; cell files, plans and results
+are left out); and benchmark set folders, found so too, whose manifest.json lists the instances
+(MANIFEST)."""
 
 from __future__ import annotations
 
@@ -102,9 +103,7 @@ def _scenes(inputs: list[str | Path]) -> list[tuple[str, Path, int | None]]:
     for given in inputs:
         path = Path(given)
         if path.is_dir():
-            listed = _manifest(path) if (path / MANIFEST).is_file() else None
-            if listed is None:
-                listed = [(str(p), p, None) for p in sorted(path.rglob("*")) if _declares_scene(p)]
+            listed = _folder(path)
             if not listed:
                 raise InputError(f"{path}: no scene files in this folder (.yaml, .json with schema pickplan.scene/1)")
             found += listed
@@ -113,6 +112,20 @@ def _scenes(inputs: list[str | Path]) -> list[tuple[str, Path, int | None]]:
         else:
             raise InputError(f"{path}: no such scene file or folder")
     return [(name, p.resolve(), optimum) for name, p, optimum in found]
+
+
+def _folder(folder: Path) -> list[tuple[str, Path, int | None]]:
+    """The scenes in a folder and the folders in it, in name order: a benchmark set's instances
+    where a folder holds a manifest.json (the set's own files, not searched further)."""
+    if (folder / MANIFEST).is_file():
+        return _manifest(folder)
+    found = []
+    for path in sorted(folder.iterdir()):
+        if path.is_dir() and not path.is_symlink():  # (a link may lead back up the tree)
+            found += _folder(path)
+        elif _declares_scene(path):
+            found.append((str(path), path, None))
+    return found
 
 
 def _declares_scene(path: Path) -> bool:
