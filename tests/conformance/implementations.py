@@ -182,6 +182,14 @@ IMPLEMENTATIONS = {
             "substep-files", _fast_downward("substep", "files", "fd:blind"), "substep PDDL, FD translator, blind A*"
         ),
         Implementation(
+            "factored-files",
+            _fast_downward("factored", "files", "fd:blind"),
+            "factored PDDL (collisions as the translator's axioms), FD translator, blind A*",
+        ),
+        Implementation(
+            "factored-symk", _fast_downward("factored", "files", "symk:bd"), "factored PDDL, FD translator, SymK"
+        ),
+        Implementation(
             "published-files",
             _fast_downward("published", "files", "fd:blind"),
             "published PDDL, FD translator, blind A*",

@@ -88,8 +88,8 @@ def choose_encoding(task: Task, encoding: str = "auto") -> str:
     if encoding not in ENCODING_CHOICES:
         raise InputError(f"encoding: unknown encoding '{encoding}' (known: {', '.join(ENCODING_CHOICES)})")
     joint_ok = len(task.arms) == 2
-    if encoding == "joint" and not joint_ok:
-        raise InputError(f"encoding: 'joint' needs exactly two arms, the scene has {len(task.arms)}")
+    if encoding in TWO_ARMS and not joint_ok:
+        raise InputError(f"encoding: '{encoding}' needs exactly two arms, the scene has {len(task.arms)}")
     if encoding == "published" and len(task.arms) != 2:
         raise InputError(
             f"encoding: 'published' is the published dual-arm design and needs exactly two arms "
@@ -123,11 +123,17 @@ def render(task: Task, encoding: str = "auto") -> PddlFiles:
         if encoding == "published":
             context = _published_context(task)
         else:
-            context = _problem_context(task, with_cycle=encoding == "substep")
-        return environment().get_template(f"{encoding}/problem.pddl.j2").render(version=__version__, **context)
+            context = _problem_context(task, encoding)
+        return (
+            environment()
+            .get_template(f"{encoding}/problem.pddl.j2")
+            .render(version=__version__, encoding=encoding, **context)
+        )
 
     return PddlFiles(encoding, functools.partial(render_domain, encoding, task.mode), problem)
 
+
+TWO_ARMS = ("joint", "factored")  # a step as the first arm's action, then the second's
 
 RELAY_KIND = "relay-"  # the joint and substep kinds of a relay: relay-drop-descend, ..., relay-pick-rise
 
@@ -151,6 +157,8 @@ def arm_decisions(encoding: str, action: str) -> list[tuple[str, str, list[str]]
             return []
         return [(args[2], name, args[3:])]  # (?s ?s2 ?arm ...)
     role, kind = name.split("-", 1)
+    if encoding == "factored" and role == "second" and kind != "escape":
+        return [(args[0], kind, args[1:])]  # (?x ...): checked against the first arm's (at ...)
     if kind in ("move-past", "move-into"):
         return [(args[0], "move", args[2:])]  # (?x ?y ?from ?to)
     if kind == "escape":
@@ -490,8 +498,9 @@ def _fmt_mm(values) -> str:
     return "(" + ", ".join(f"{v:g}" for v in values) + ")"
 
 
-def _problem_context(task: Task, with_cycle: bool) -> dict:
+def _problem_context(task: Task, encoding: str) -> dict:
     grid = task.grid
+    with_cycle = encoding == "substep"
     names = np.array([waypoint_name(grid.cell(f)) for f in range(grid.n_cells)], dtype=object)
     used = task.used_cells()
     arm_names = [a.name for a in task.arms]
@@ -508,7 +517,10 @@ def _problem_context(task: Task, with_cycle: bool) -> dict:
     pairs = []
     for ia, ib in task.arm_pairs():
         a, b = arm_names[ia], arm_names[ib]
-        if with_cycle:  # substep: the swap rule is checked per pair of arms
+        if encoding == "factored":  # the colliding pairs, which the second arm's actions exclude
+            usable = np.outer(task.arms[ia].usable, task.arms[ib].usable)
+            pair = {"a": a, "b": b, "collide": pair_facts("collides", a, b, usable & ~task.free(ia, ib))}
+        elif with_cycle:  # substep: the swap rule is checked per pair of arms
             pair = {
                 "a": a,
                 "b": b,
