@@ -197,7 +197,7 @@ def test_a_folder_is_searched_for_scenes_and_a_benchmark_set_by_its_manifest(tmp
     assert (case.source, case.optimum) == (f"{bench}/{instance['name']}", instance["optimum"])
     run_batch([case], tmp_path / "results")
     [row] = table(tmp_path / "results")
-    assert row["makespan"] == row["optimum"] == str(instance["optimum"])
+    assert row["makespan"] == row["optimum"] == str(instance["optimum"]), row
 
 
 @pytest.mark.slow  # (a cluster of two worker processes started, and the cases run twice)
