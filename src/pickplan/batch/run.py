@@ -74,7 +74,7 @@ def run_case(case: Case, stopped: Callable[[], bool] = lambda: False) -> Finishe
         return failed(case, f"{type(exc).__name__}: {exc}", time.perf_counter() - started)
     status, error = _status(case, code, summary, last_error, over)
     row = _row(case, status, summary, error, elapsed, usage.ru_maxrss / 1024 if usage else None, code)
-    return Finished(case, row, {name: data for name, data in files.items() if name in KEPT})
+    return Finished(case, row, files)
 
 
 def failed(case: Case, error: str, time_s: float = 0.0) -> Finished:
