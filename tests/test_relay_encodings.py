@@ -236,9 +236,9 @@ def test_a_part_is_never_left_for_an_arm_that_has_had_it(tmp_path, encoding):
         files = PddlFiles(encoding, lambda: pddl.domain, lambda: problem)
         return run_planner(files, [CONFIGS["fd:blind"]], 120, 2000, "files").outcome
 
-    assert outcome("(carried right a) (may-pick left a wp-0-2-0)") == pickplan.Outcome.SOLVED_OPTIMALLY
+    assert outcome("(not (may-receive right a)) (may-pick left a wp-0-2-0)") == pickplan.Outcome.SOLVED_OPTIMALLY
     for taker in ("right", "left"):
-        goal = f"(carried right a) (carried left a) (may-pick {taker} a wp-0-2-0)"
+        goal = f"(not (may-receive right a)) (not (may-receive left a)) (may-pick {taker} a wp-0-2-0)"
         assert outcome(goal) == pickplan.Outcome.UNSOLVABLE, taker
 
 

@@ -22,15 +22,18 @@
 ;; wa: then it must leave wa this step, but not toward wb (second-escape).
 ;; The scene's `swaps: allow` has no swap-move facts. The three negative
 ;; preconditions on positions touch only these few moves, so they cost the translator nothing.
+;; A task with no pair of waypoints where a swap could end (modes 1-3, `swaps: allow`) has a
+;; domain without these actions, and then without negative preconditions (domain_no_swaps.pddl).
 ;;
 ;; A pick takes 3 steps at the waypoint above the part: descend, close, rise.
 ;; A drop likewise: descend, open, rise. The arm may do nothing else in between.
 ;; All static facts are positive, so Fast Downward's translator prunes with them,
-;; every deleted fact is also a precondition, so no effect becomes conditional, and
-;; each pick/drop phase names its waypoint, so it is grounded only where it can happen.
+;; every deleted fact is also a precondition (or one no action adds: may-receive), so no
+;; effect becomes conditional, and each pick/drop phase names its waypoint, so it is
+;; grounded only where it can happen.
 ;; Relays: an arm may drop a part at a relay waypoint instead (relay-drop-*), if it may hand
 ;; it over there to ?taker, the next arm of one of the part's routes that has not had it in
-;; hand (carried); the part then lies there for ?taker alone (may-pick), whose relay-pick-*
+;; hand (may-receive, which every pick of the part by that arm deletes); the part then lies there for ?taker alone (may-pick), whose relay-pick-*
 ;; takes it. A task without relays has no hands-over or relay facts: none of these is grounded.
 
 (define (domain pickplan-joint)
@@ -60,7 +63,7 @@
     (ready ?a - arm)                              ; not in the middle of a pick or a drop
     (empty ?a - arm)
     (holding ?a - arm ?p - part)
-    (carried ?a - arm ?p - part)                  ; the arm has picked the part: it is never left for it again
+    (may-receive ?a - arm ?p - part)              ; the part may be left for the arm: it has not had it in hand
     (lying ?p - part)                             ; at its source, its pick not begun
     (may-pick ?a - arm ?p - part ?w - waypoint)   ; the part lies below relay waypoint w, left there for the arm
     (vacant ?w - waypoint)                        ; nothing lies below this target or relay waypoint
@@ -106,7 +109,7 @@
     :precondition (and (first-turn) (first ?x) (at ?x ?w)
                        (pick-closed ?x ?p) (source ?p ?w) (can-grip ?x ?w))
     :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
-                 (not (pick-closed ?x ?p)) (holding ?x ?p) (carried ?x ?p) (ready ?x) (vacant ?w)))
+                 (not (pick-closed ?x ?p)) (holding ?x ?p) (not (may-receive ?x ?p)) (ready ?x) (vacant ?w)))
 
   (:action first-drop-descend
     :parameters (?x - arm ?p - part ?w - waypoint)
@@ -133,7 +136,7 @@
     :parameters (?x - arm ?p - part ?taker - arm ?w - waypoint)
     :precondition (and (first-turn) (first ?x) (at ?x ?w)
                        (ready ?x) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w) (vacant ?w)
-                       (not (carried ?taker ?p)))
+                       (may-receive ?taker ?p))
     :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
                  (not (ready ?x)) (not (vacant ?w)) (drop-descended ?x ?p)))
 
@@ -148,7 +151,7 @@
     :parameters (?x - arm ?p - part ?taker - arm ?w - waypoint)
     :precondition (and (first-turn) (first ?x) (at ?x ?w)
                        (drop-opened ?x ?p) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w)
-                       (not (carried ?taker ?p)))
+                       (may-receive ?taker ?p))
     :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
                  (not (drop-opened ?x ?p)) (not (holding ?x ?p)) (empty ?x) (ready ?x) (may-pick ?taker ?p ?w)))
 
@@ -171,8 +174,8 @@
     :precondition (and (first-turn) (first ?x) (at ?x ?w)
                        (pick-closed ?x ?p) (may-pick ?x ?p ?w))
     :effect (and (not (first-turn)) (second-turn) (not (at ?x ?w)) (next ?x ?w)
-                 (not (pick-closed ?x ?p)) (not (may-pick ?x ?p ?w)) (holding ?x ?p) (carried ?x ?p) (ready ?x)
-                 (vacant ?w)))
+                 (not (pick-closed ?x ?p)) (not (may-pick ?x ?p ?w)) (holding ?x ?p) (not (may-receive ?x ?p))
+                 (ready ?x) (vacant ?w)))
 
   ;; a move that could be half of a swap, the second arm (?y) elsewhere: no swap can happen
   (:action first-move-past
@@ -229,7 +232,7 @@
                        (clear ?a ?wa ?x ?w)
                        (pick-closed ?x ?p) (source ?p ?w) (can-grip ?x ?w))
     :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
-                 (not (pick-closed ?x ?p)) (holding ?x ?p) (carried ?x ?p) (ready ?x) (vacant ?w)))
+                 (not (pick-closed ?x ?p)) (holding ?x ?p) (not (may-receive ?x ?p)) (ready ?x) (vacant ?w)))
 
   (:action second-drop-descend
     :parameters (?a - arm ?wa - waypoint ?x - arm ?p - part ?w - waypoint)
@@ -260,7 +263,7 @@
     :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
                        (clear ?a ?wa ?x ?w)
                        (ready ?x) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w) (vacant ?w)
-                       (not (carried ?taker ?p)))
+                       (may-receive ?taker ?p))
     :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
                  (not (ready ?x)) (not (vacant ?w)) (drop-descended ?x ?p)))
 
@@ -277,7 +280,7 @@
     :precondition (and (second-turn) (first ?a) (next ?a ?wa) (second ?x) (at ?x ?w)
                        (clear ?a ?wa ?x ?w)
                        (drop-opened ?x ?p) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w)
-                       (not (carried ?taker ?p)))
+                       (may-receive ?taker ?p))
     :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
                  (not (drop-opened ?x ?p)) (not (holding ?x ?p)) (empty ?x) (ready ?x) (may-pick ?taker ?p ?w)))
 
@@ -303,8 +306,8 @@
                        (clear ?a ?wa ?x ?w)
                        (pick-closed ?x ?p) (may-pick ?x ?p ?w))
     :effect (and (not (second-turn)) (first-turn) (not (next ?a ?wa)) (at ?a ?wa)
-                 (not (pick-closed ?x ?p)) (not (may-pick ?x ?p ?w)) (holding ?x ?p) (carried ?x ?p) (ready ?x)
-                 (vacant ?w)))
+                 (not (pick-closed ?x ?p)) (not (may-pick ?x ?p ?w)) (holding ?x ?p) (not (may-receive ?x ?p))
+                 (ready ?x) (vacant ?w)))
 
   ;; the second arm leaves the waypoint the first arm moves onto, not toward the one it comes from
   (:action second-escape

@@ -11,17 +11,21 @@
 ;;              the two arms do not swap waypoints
 ;;   3. commit  (one per arm): the arm is at its declared waypoint
 ;; The problem file lists the cycle as substep objects, linked by (then ?s ?s2).
+;; A task with no pair of waypoints where a swap could end (modes 1-3, `swaps: allow`)
+;; has a domain without the two checks of such pairs, and then without negative
+;; preconditions and equality (domain_no_swaps.pddl).
 ;; Every sub-action costs 1 and every step has the same number of them, so a
 ;; shortest plan is a plan with the least makespan.
 ;;
 ;; A pick takes 3 steps at the waypoint above the part: descend, close, rise.
 ;; A drop likewise: descend, open, rise. The arm may do nothing else in between.
 ;; All static facts are positive, so Fast Downward's translator prunes with them,
-;; every deleted fact is also a precondition, so no effect becomes conditional, and
-;; each pick/drop phase names its waypoint, so it is grounded only where it can happen.
+;; every deleted fact is also a precondition (or one no action adds: may-receive), so no
+;; effect becomes conditional, and each pick/drop phase names its waypoint, so it is
+;; grounded only where it can happen.
 ;; Relays: an arm may drop a part at a relay waypoint instead (relay-drop-*), if it may hand
 ;; it over there to ?taker, the next arm of one of the part's routes that has not had it in
-;; hand (carried); the part then lies there for ?taker alone (may-pick), whose relay-pick-*
+;; hand (may-receive, which every pick of the part by that arm deletes); the part then lies there for ?taker alone (may-pick), whose relay-pick-*
 ;; takes it. A task without relays has no hands-over or relay facts: none of these is grounded.
 
 (define (domain pickplan-substep)
@@ -51,7 +55,7 @@
     (ready ?a - arm)                              ; not in the middle of a pick or a drop
     (empty ?a - arm)
     (holding ?a - arm ?p - part)
-    (carried ?a - arm ?p - part)                  ; the arm has picked the part: it is never left for it again
+    (may-receive ?a - arm ?p - part)              ; the part may be left for the arm: it has not had it in hand
     (lying ?p - part)                             ; at its source, its pick not begun
     (may-pick ?a - arm ?p - part ?w - waypoint)   ; the part lies below relay waypoint w, left there for the arm
     (vacant ?w - waypoint)                        ; nothing lies below this target or relay waypoint
@@ -95,7 +99,7 @@
     :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
                        (pick-closed ?x ?p) (source ?p ?w) (can-grip ?x ?w))
     :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
-                 (not (pick-closed ?x ?p)) (holding ?x ?p) (carried ?x ?p) (ready ?x) (vacant ?w)))
+                 (not (pick-closed ?x ?p)) (holding ?x ?p) (not (may-receive ?x ?p)) (ready ?x) (vacant ?w)))
 
   (:action drop-descend
     :parameters (?s ?s2 - substep ?x - arm ?p - part ?w - waypoint)
@@ -122,7 +126,7 @@
     :parameters (?s ?s2 - substep ?x - arm ?p - part ?taker - arm ?w - waypoint)
     :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
                        (ready ?x) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w) (vacant ?w)
-                       (not (carried ?taker ?p)))
+                       (may-receive ?taker ?p))
     :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
                  (not (ready ?x)) (not (vacant ?w)) (drop-descended ?x ?p)))
 
@@ -137,7 +141,7 @@
     :parameters (?s ?s2 - substep ?x - arm ?p - part ?taker - arm ?w - waypoint)
     :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
                        (drop-opened ?x ?p) (holding ?x ?p) (hands-over ?p ?x ?taker) (relay ?x ?taker ?w)
-                       (not (carried ?taker ?p)))
+                       (may-receive ?taker ?p))
     :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
                  (not (drop-opened ?x ?p)) (not (holding ?x ?p)) (empty ?x) (ready ?x) (may-pick ?taker ?p ?w)))
 
@@ -160,8 +164,8 @@
     :precondition (and (current ?s) (chooser ?s ?x) (then ?s ?s2) (at ?x ?w)
                        (pick-closed ?x ?p) (may-pick ?x ?p ?w))
     :effect (and (not (current ?s)) (current ?s2) (next ?x ?w)
-                 (not (pick-closed ?x ?p)) (not (may-pick ?x ?p ?w)) (holding ?x ?p) (carried ?x ?p) (ready ?x)
-                 (vacant ?w)))
+                 (not (pick-closed ?x ?p)) (not (may-pick ?x ?p ?w)) (holding ?x ?p) (not (may-receive ?x ?p))
+                 (ready ?x) (vacant ?w)))
 
   ;; ===== 2. check: one pair of arms at their declared waypoints =====
 
@@ -189,11 +193,12 @@
     :effect (and (not (current ?s)) (current ?s2)))
 
   ;; ===== 3. commit: one arm arrives at its declared waypoint =====
+  ;; (it declared a waypoint other than its own by a move alone, to a neighbour)
 
   (:action commit-move
     :parameters (?s ?s2 - substep ?a - arm ?from ?to - waypoint)
     :precondition (and (current ?s) (committer ?s ?a) (then ?s ?s2)
-                       (at ?a ?from) (next ?a ?to) (not (= ?from ?to)))
+                       (at ?a ?from) (next ?a ?to) (neighbour ?from ?to))
     :effect (and (not (current ?s)) (current ?s2)
                  (not (at ?a ?from)) (not (next ?a ?to)) (at ?a ?to)))
 

@@ -3,7 +3,7 @@
 The output is deterministic (same task, same bytes) and meant to be read:
 every block of facts has a comment naming it. The texts are rendered when first
 read (a planner reading pickplan's own grounding never needs them), and the UP
-Problem is parsed from them on demand, so researchers can hand it to any UP engine.
+Problem is built on demand (pickplan.encodings.up_build), so researchers can hand it to any UP engine.
 """
 
 from __future__ import annotations
@@ -65,6 +65,7 @@ class PddlFiles:
     encoding: str
     render_domain: Callable[[], str] = field(repr=False, compare=False)
     render_problem: Callable[[], str] = field(repr=False, compare=False)
+    build_up: Callable[[str], object] | None = field(default=None, repr=False, compare=False)  # domain text -> Problem
 
     @cached_property
     def domain(self) -> str:
@@ -76,7 +77,10 @@ class PddlFiles:
 
     @cached_property
     def up_problem(self):
-        """The task as a unified_planning Problem (parsed from the rendered text; slow on big tasks)."""
+        """The task as a unified_planning Problem: built with UP's API (pickplan.encodings.up_build),
+        or, for the published encoding, read from the rendered texts by UP's reader (slow on big tasks)."""
+        if self.build_up is not None:
+            return self.build_up(self.domain)
         from unified_planning.io import PDDLReader
 
         return PDDLReader().parse_problem_string(self.domain, self.problem)
@@ -130,7 +134,11 @@ def render(task: Task, encoding: str = "auto") -> PddlFiles:
             .render(version=__version__, encoding=encoding, **context)
         )
 
-    return PddlFiles(encoding, functools.partial(render_domain, encoding, task.mode), problem)
+    from pickplan.encodings.up_build import UP_BUILT, build_up_problem
+
+    build_up = functools.partial(build_up_problem, task, encoding) if encoding in UP_BUILT else None
+    domain = functools.partial(render_domain, encoding, task.mode, swap_ends(task))
+    return PddlFiles(encoding, domain, problem, build_up)
 
 
 TWO_ARMS = ("joint", "factored")  # a step as the first arm's action, then the second's
@@ -168,12 +176,20 @@ def arm_decisions(encoding: str, action: str) -> list[tuple[str, str, list[str]]
     return [(args[2], kind, args[3:])]  # (?a ?wa ?x ...)
 
 
-def render_domain(encoding: str, mode: int | None = None) -> str:
-    """The domain alone, as checked in under domains/. It depends on no task; the published
-    encoding has one domain per navigation mode (its action schemas are the mode's moves)."""
+def swap_ends(task: Task) -> bool:
+    """Whether two arms could end a step at a pair of waypoints by a swap the scene forbids: only
+    then has a domain the actions that keep them from it (and their negative preconditions)."""
+    return any(m.any() for m in task.clear_unless_swap.values())
+
+
+def render_domain(encoding: str, mode: int | None = None, swaps: bool = True) -> str:
+    """The domain alone, as checked in under domains/. It depends on no task but whether swaps
+    must be kept from pairs where they could end (swap_ends: domain.pddl, else
+    domain_no_swaps.pddl); the published encoding has one domain per navigation mode (its action
+    schemas are the mode's moves) and no swap check."""
     template = environment().get_template(f"{encoding}/domain.pddl.j2")
     if encoding != "published":
-        return template.render(version=__version__)
+        return template.render(version=__version__, swaps=swaps)
     if mode not in MOVES_BY_MODE:
         raise InputError(f"mode: the published encoding has a domain per navigation mode 1-4, not {mode}")
     kinds = published_kinds(mode)
@@ -194,6 +210,7 @@ def reference_domains() -> dict[str, str]:
             files.update({f"published/domain_mode{m}.pddl": render_domain(encoding, m) for m in MOVES_BY_MODE})
         else:
             files[f"{encoding}/domain.pddl"] = render_domain(encoding)
+            files[f"{encoding}/domain_no_swaps.pddl"] = render_domain(encoding, swaps=False)
     return files
 
 
@@ -486,6 +503,7 @@ def _relay_context(task: Task) -> dict:
     cells = sorted({int(c) for relays in pairs.values() for c in relays})
     return {
         "hands_over": [f"(hands-over {p} {g} {t})" for p, g, t in hand_overs(task)],
+        "receivers": [f"(may-receive {t} {p})" for t, p in sorted({(t, p) for p, _, t in hand_overs(task)})],
         "relays": [
             {"giver": g, "taker": t, "facts": [f"(relay {g} {t} {waypoint_name(task.grid.cell(c))})" for c in relays]}
             for (g, t), relays in pairs.items()
