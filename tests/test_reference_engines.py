@@ -37,7 +37,7 @@ def solve_both(prepared, scene, db) -> tuple:
     for solution in solutions:
         if solution.plan is not None:
             pickplan.check(solution.plan, scene, db)
-            assert solution.plan.planner.stats["states"] == solution.search.stats["states"] > 0
+            assert solution.plan.planner.stats.model_extra["states"] == solution.search.stats["states"] > 0
     bfs, vi = solutions
     assert bfs.search.stats["states"] <= vi.search.stats["states"]
     return bfs, vi

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from pickplan.files import FromList
 from pickplan.task.task import CellIndex, Task, TaskArm
@@ -50,12 +50,55 @@ class Frame(_Model):
     arms: dict[str, ArmFrame]
 
 
+class _Counts(_Model):
+    """The counts planners are compared by (docs/encodings.md says what each search's states and actions are)."""
+
+    ground_actions: int | None = Field(
+        None,
+        ge=0,
+        description="ground actions of the task as the search read it: the translator's operators (--via files, "
+        "up), pickplan's own grounding's (--via sas), the arm steps pickplan's own searches pair into joint steps "
+        "(one arm's step from one of its states to another: moves, stays, phases of picks and drops)",
+    )
+    expanded: int | None = Field(
+        None,
+        ge=0,
+        description="states whose successors the search generated (null: symbolic search, by sets of states)",
+    )
+    generated: int | None = Field(None, ge=0, description="successor states generated (those met before included)")
+    search_s: float | None = Field(
+        None, ge=0, description="seconds of search (Fast Downward's and SymK's own figure; pickplan's: wall clock)"
+    )
+
+
+class SearchStatistics(_Counts):
+    """One search a strategy ran."""
+
+    search: str = Field(description="which: the engine (and route) or stage of the strategy")
+
+
+class PlannerStats(_Counts):
+    """plan.planner.stats: the totals over the searches that ran (ground actions: the largest task's;
+    the rest summed), each search, and any further counts of the route (allocations, passes, states)."""
+
+    model_config = ConfigDict(extra="allow", populate_by_name=True, allow_inf_nan=False)
+    searches: list[SearchStatistics] = Field(default_factory=list, description="each search, in the order run")
+
+    @model_validator(mode="after")
+    def _totals(self) -> PlannerStats:
+        for name, total in (("ground_actions", max), ("expanded", sum), ("generated", sum), ("search_s", sum)):
+            known = [getattr(s, name) for s in self.searches if getattr(s, name) is not None]
+            if getattr(self, name) is None and known:
+                setattr(self, name, round(total(known), 6) if name == "search_s" else total(known))
+        return self
+
+
 class PlannerInfo(_Model):
     strategy: str | None = Field(None, description="what ran: the registry's choice for the planner, or --engine")
     engine: str = Field(description="the engine whose plan this is (within the strategy), and its route")
     config: str
     time_s: float
-    stats: dict = Field(default_factory=dict)
+    stats: PlannerStats = Field(default_factory=PlannerStats)
 
 
 class JointLimits(_Model):

@@ -22,6 +22,7 @@ from pickplan.errors import InputError
 from pickplan.plan.model import steps_of
 from pickplan.planners.base import Prepared, combined_failure, combined_solution, prepare, time_left
 from pickplan.planners.fast_downward.process import largest_peak
+from pickplan.planners.outcome import searches_of
 from pickplan.planners.prioritized.planner import solve_prioritized
 from pickplan.scene.scene import Arm
 
@@ -72,7 +73,7 @@ def solve_in_batches(prepared: Prepared, size: int, time_limit: float | None = N
                 "batches",
                 batch.search.config,
                 started,
-                {"batches": makespans},
+                {"batches": makespans, "searches": _batch_searches([*searched, batch.search.stats])},
                 batch.search.log,
             )
         steps += steps_of(batch.plan)
@@ -84,6 +85,14 @@ def solve_in_batches(prepared: Prepared, size: int, time_limit: float | None = N
         ]
     narrowed = f", travelling in the bottom {layers} of {task.layers} layers" if layers and layers < task.layers else ""
     config = f"{size} parts per batch{narrowed}, each by prioritized planning"
-    return combined_solution(
-        prepared, steps, "batches", config, started, {"batches": makespans, "order": order} | largest_peak(searched)
-    )
+    stats = {"batches": makespans, "order": order, "searches": _batch_searches(searched)} | largest_peak(searched)
+    return combined_solution(prepared, steps, "batches", config, started, stats)
+
+
+def _batch_searches(searched: list[dict]) -> list[dict]:
+    """Each batch's searches (their stats), named by their batch."""
+    return [
+        entry | {"search": f"batch {n}: {entry['search']}"}
+        for n, stats in enumerate(searched, start=1)
+        for entry in searches_of(stats)
+    ]

@@ -31,13 +31,14 @@ from pickplan.plan.model import PlannerInfo
 from pickplan.planners.allocation.joint_search import AllocationSearch, _ClosedBlocks
 from pickplan.planners.allocation.prove import ArmModels
 from pickplan.planners.base import Prepared, Request, Solution, checked_steps
-from pickplan.planners.outcome import Outcome, SearchResult
+from pickplan.planners.outcome import Outcome, SearchResult, search_entry
 
 # Beyond this many reachable joint states an engine would not finish in the memory of these
 # machines: bfs keeps the states searched and their predecessors (about 100 bytes a state
 # measured), vi every state's successors as well (about 750 bytes a state: 1.35 GB at 1.8
 # million states, the published instance's first 8 parts in mode 1).
 MAX_STATES = {"bfs": 50_000_000, "vi": 10_000_000}
+NONE_SEARCHED = dict(ground_actions=0, expanded=0, generated=0)  # no allocation lets each arm deliver its parts
 
 
 class JointSpace:
@@ -49,6 +50,7 @@ class JointSpace:
         models = ArmModels(task, allocations)
         pairs = [(models(0, d), models(1, d)) for d in np.flatnonzero(np.isfinite(allocations.bounds))]
         self.search = search = AllocationSearch(task, pairs)
+        self.n_steps = models.n_steps  # the arms' steps alone: the ground actions paired into joint steps
         self.n_allocations = len(search.allocations)
         if not self.n_allocations:
             return
@@ -126,15 +128,17 @@ def _limit(engine: str, n_states: int) -> None:
 def _frames(space: JointSpace, engine: str, stop_at_goal: bool):
     """Breadth first from the starts: (keys of all states in the order reached, the frame bounds,
     each state's predecessor's index (-1: a start), the successors (src index, dst key) of every
-    state expanded, or None where stop_at_goal)."""
+    state expanded, or None where stop_at_goal; the states expanded, the successors generated)."""
     keys, bounds, parent = [space.starts], [0, len(space.starts)], [np.full(len(space.starts), -1)]
     seen = _ClosedBlocks(space.first, space.second)
     seen.add(space.starts)
     n_seen = len(space.starts)
     edges = []
     frame = space.starts
+    expanded = generated = 0
     while len(frame) and not (stop_at_goal and space.goal(frame).any()):
         owner, nxt = space.successors(frame)
+        expanded, generated = expanded + len(frame), generated + len(nxt)
         if not stop_at_goal:
             edges.append((owner + bounds[-2], nxt))
         fresh, first = np.unique(nxt, return_index=True)
@@ -146,13 +150,18 @@ def _frames(space: JointSpace, engine: str, stop_at_goal: bool):
         keys.append(frame)
         parent.append(came_from)
         bounds.append(bounds[-1] + len(frame))
-    return np.concatenate(keys), bounds, np.concatenate(parent), edges if not stop_at_goal else None
+    edges = edges if not stop_at_goal else None
+    return np.concatenate(keys), bounds, np.concatenate(parent), edges, (expanded, generated)
 
 
-def _finish(prepared: Prepared, steps: list[dict] | None, engine: str, config: str, started: float, stats: dict):
-    """The proven optimum's checked plan, or the proof that no plan exists (every reachable state searched)."""
+def _finish(
+    prepared: Prepared, steps: list[dict] | None, engine: str, config: str, started: float, stats: dict, work: dict
+):
+    """The proven optimum's checked plan, or the proof that no plan exists (every reachable state
+    searched). work: the search's counts (outcome.COUNTS) but its time."""
     elapsed = time.perf_counter() - started
     timings = dict(prepared.timings) | {"planner_s": elapsed}
+    stats = stats | {"searches": [search_entry(engine, **work, search_s=round(elapsed, 6))]}
     outcome, plan = Outcome.UNSOLVABLE, None
     if steps is not None:
         info = PlannerInfo(engine=engine, config=config, time_s=round(elapsed, 3), stats=stats)
@@ -166,18 +175,19 @@ def breadth_first(prepared: Prepared, request: Request) -> Solution:
     space = JointSpace(prepared)
     config = "breadth first over the reachable joint states"
     if not space.n_allocations:
-        return _finish(prepared, None, "bfs", config, started, {"states": 0})
-    keys, bounds, parent, _ = _frames(space, "bfs", stop_at_goal=True)
+        return _finish(prepared, None, "bfs", config, started, {"states": 0}, NONE_SEARCHED)
+    keys, bounds, parent, _, (expanded, generated) = _frames(space, "bfs", stop_at_goal=True)
     stats = {"states": len(keys), "iterations": len(bounds) - 2, "allocations": space.n_allocations}
+    work = dict(ground_actions=space.n_steps, expanded=expanded, generated=generated)
     last = keys[bounds[-2] :]
     if not len(last) or not space.goal(last).any():
-        return _finish(prepared, None, "bfs", config, started, stats)
+        return _finish(prepared, None, "bfs", config, started, stats, work)
     at = bounds[-2] + int(np.flatnonzero(space.goal(last))[0])
     path = [at]
     while parent[path[-1]] >= 0:
         path.append(int(parent[path[-1]]))
     steps = [space.step(int(keys[i]), int(keys[j])) for i, j in zip(path[:0:-1], path[-2::-1])]
-    return _finish(prepared, steps, "bfs", config, started, stats)
+    return _finish(prepared, steps, "bfs", config, started, stats, work)
 
 
 def value_iteration(prepared: Prepared, request: Request) -> Solution:
@@ -186,8 +196,8 @@ def value_iteration(prepared: Prepared, request: Request) -> Solution:
     space = JointSpace(prepared)
     config = "value iteration over the reachable joint states"
     if not space.n_allocations:
-        return _finish(prepared, None, "vi", config, started, {"states": 0})
-    keys, bounds, _, edges = _frames(space, "vi", stop_at_goal=False)
+        return _finish(prepared, None, "vi", config, started, {"states": 0}, NONE_SEARCHED)
+    keys, bounds, _, edges, (expanded, generated) = _frames(space, "vi", stop_at_goal=False)
     order = np.argsort(keys)
     src = np.concatenate([e[0] for e in edges])  # (ascending: states are expanded in the order reached)
     dst = order[np.searchsorted(keys, np.concatenate([e[1] for e in edges]), sorter=order)]
@@ -206,13 +216,14 @@ def value_iteration(prepared: Prepared, request: Request) -> Solution:
             break
         value = updated
     stats = {"states": n, "iterations": iterations, "transitions": len(src), "allocations": space.n_allocations}
+    work = dict(ground_actions=space.n_steps, expanded=expanded, generated=generated)
     at = int(np.argmin(value[: len(space.starts)]))
     if not np.isfinite(value[at]):
-        return _finish(prepared, None, "vi", config, started, stats)
+        return _finish(prepared, None, "vi", config, started, stats, work)
     steps = []
     while value[at] > 0:  # greedily: a successor one step nearer the goal
         following = dst[begin[at] : begin[at] + counts[at]]
         nxt = int(following[np.flatnonzero(value[following] == value[at] - 1)[0]])
         steps.append(space.step(int(keys[at]), int(keys[nxt])))
         at = nxt
-    return _finish(prepared, steps, "vi", config, started, stats)
+    return _finish(prepared, steps, "vi", config, started, stats, work)

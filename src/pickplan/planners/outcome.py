@@ -5,6 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 
+from pickplan.plan.model import SearchStatistics
+
+# The counts every search reports (plan.model.SearchStatistics), under these keys in SearchResult.stats too.
+COUNTS = ("ground_actions", "expanded", "generated", "search_s")
+
 
 class Outcome(str, Enum):
     SOLVED_OPTIMALLY = "solved-optimally"
@@ -23,5 +28,17 @@ class SearchResult:
     engine: str
     config: str
     time_s: float
-    stats: dict = field(default_factory=dict)  # ground_actions, translate_s (+ _cpu_s), search_s, peaks, expanded
+    # JSON-ready, plan.json's planner.stats (plan.model.PlannerStats): "searches", each search that ran
+    # (search_entry()); the route's own counts: ground_actions, expanded, translate_s (+ _cpu_s), search_s, peaks, ...
+    stats: dict = field(default_factory=dict)
     log: str = ""
+
+
+def search_entry(search: str, **counts) -> dict:
+    """One search's entry of stats["searches"]: the counts of COUNTS it knows."""
+    return SearchStatistics(search=search, **counts).model_dump()
+
+
+def searches_of(*stats: dict) -> list[dict]:
+    """The searches of stages run one after another (their stats), in order."""
+    return [entry for one in stats for entry in one.get("searches", [])]

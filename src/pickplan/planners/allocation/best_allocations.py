@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pickplan.planners.allocation.prove import ArmModels, deal_out, ranked, run_pass
 from pickplan.planners.bounds import Allocations
 from pickplan.planners.fast_downward.process import cores
+from pickplan.planners.outcome import search_entry
 from pickplan.task.task import Task
 
 # Allocations searched together. Neither tour bounds nor work see the interference that
@@ -59,12 +60,17 @@ def search_best_allocations(
     max_bytes = None if memory_limit_mb is None else memory_limit_mb * 2**20
     most = float("inf") if shorter_than is None else shorter_than
     floor, room, steps, stopped, states = lower_bound, 1, None, None, 0
+    expanded = generated = 0
     while steps is None and stopped is None and floor < most:
         bound = min(floor + room, most)
         steps, searches, stopped = run_pass(task, groups, bound, floor, deadline, max_bytes)
         states += sum(s.states for s in searches if s is not None)
+        expanded += sum(s.expanded for s in searches if s is not None)
+        generated += sum(s.generated for s in searches if s is not None)
         if steps is None and not any(s.cut for s in searches if s is not None):
             break  # (searched to the end: these allocations hold no plan)
         floor, room = bound, 2 * room
-    stats = {"allocations": len(chosen), "states": states}
-    return BestAllocationsPlan(steps, time.perf_counter() - started, steps is None and stopped is not None, stats)
+    elapsed = time.perf_counter() - started
+    counts = dict(ground_actions=model.n_steps, expanded=expanded, generated=generated, search_s=round(elapsed, 6))
+    stats = {"allocations": len(chosen), "states": states, "searches": [search_entry("best-allocations", **counts)]}
+    return BestAllocationsPlan(steps, elapsed, steps is None and stopped is not None, stats)

@@ -48,8 +48,8 @@ from pickplan.planners.allocation.prove import AllocationProof
 from pickplan.planners.bounds import Allocations
 from pickplan.planners.fast_downward import watchdog
 from pickplan.planners.fast_downward.configs import ARM_PDBS, CONFIGS
-from pickplan.planners.fast_downward.process import PlannerRun, cores
-from pickplan.planners.outcome import Outcome
+from pickplan.planners.fast_downward.process import PlannerRun, cores, log_stats
+from pickplan.planners.outcome import Outcome, search_entry
 from pickplan.task.task import Task
 
 SEARCH = CONFIGS["fd:arm-pdbs"]
@@ -95,12 +95,17 @@ def prove(
         layer = run.f_layer() if run is not None else None
         return bounds[d] >= best or layer is not None and layer >= COST_PER_STEP * best
 
+    counts = dict(ground_actions=0, expanded=0, generated=0)  # over the searches, each on its allocation's grounding
+
     def settle(d: int, run: PlannerRun) -> None:
         nonlocal log
         run.kill()
         first_layer.discard(d)
         log = run.log()
         stats["search_peak_mb"] = max(stats.get("search_peak_mb", 0), run.peak_mb() or 0)
+        for key, value in log_stats(log).items():  # (one stopped at its f bound: its last progress line)
+            if key in ("expanded", "generated"):
+                counts[key] += value
 
     with watchdog.temporary_folder("pickplan-allocations-") as tmp:
         try:
@@ -141,7 +146,8 @@ def prove(
                         waiting.remove(d)
                         folder = Path(tmp) / f"{d}-{stats['searched']}"
                         left = None if time_limit is None else time_limit - (time.perf_counter() - started)
-                        running[d] = _start(task, allocations, d, best, folder, share, left)
+                        running[d], operators = _start(task, allocations, d, best, folder, share, left)
+                        counts["ground_actions"] += operators
                         first_layer.add(d)
                         stats["searched"] += 1
                         may_start = len(running) + len(parked) < alive_max
@@ -187,9 +193,9 @@ def prove(
                 run.kill()
     makespan = None if best == float("inf") else int(best)
     steps = None if actions is None else steps_from_actions(task, "joint", actions)
-    return AllocationProof(
-        steps, makespan, stats["unsettled"] == 0, time.perf_counter() - started, stats, log, out_of_time
-    )
+    elapsed = time.perf_counter() - started  # (the searches side by side, and paused: no sum of their own times)
+    stats["searches"] = [search_entry("allocation-fd", **counts, search_s=round(elapsed, 6))]
+    return AllocationProof(steps, makespan, stats["unsettled"] == 0, elapsed, stats, log, out_of_time)
 
 
 # A search ends settled when it found its allocation's least plan (below the bound) or showed
@@ -206,7 +212,8 @@ def _start(
     folder: Path,
     memory_limit_mb: int | None,
     time_limit: float | None,
-):
+) -> tuple[PlannerRun, int]:
+    """The search of allocation d, and its task's operators."""
     pickers = {p.name: int(a) for p, a in zip(allocations.parts, allocations.arm_of[d])}
     sas = joint_sas(task, SEARCH.sas_collisions, pickers=pickers)
     bound = "" if best == float("inf") else f", bound={COST_PER_STEP * int(best)}"
@@ -214,4 +221,4 @@ def _start(
     folder.mkdir(parents=True)
     path = folder / "task.sas"
     path.write_text(sas.text)
-    return PlannerRun.start(config, [path], folder / "run", memory_limit_mb, sas, time_limit)
+    return PlannerRun.start(config, [path], folder / "run", memory_limit_mb, sas, time_limit), sas.n_operators

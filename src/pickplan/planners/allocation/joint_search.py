@@ -190,6 +190,14 @@ class ArmStates(ArmSpace):
             self.taken[end] = np.stack([index[k], flat[j]], axis=1)
         self.leave_steps, self.take_steps, self.taken_steps = (_matrix(*pair, n) for pair in (leave, take, taken))
 
+    @property
+    def n_steps(self) -> int:
+        """Its steps alone, every kind: the ground actions a search pairs into joint steps."""
+        if not self.possible:
+            return 0
+        kinds = (self.state_steps, self.gated_steps, self.leave_steps, self.take_steps, self.taken_steps)
+        return sum(m.nnz for m in kinds)
+
     def step(self, frm: int, to: int) -> Step:
         """The arm's step from state `frm` to state `to`."""
         W, m, C = len(self.cells), len(self.parts), self.n_columns
@@ -261,6 +269,7 @@ class AllocationSearch:
     def __init__(self, task: Task, allocations: list[tuple[ArmStates, ArmStates]], max_bytes: int | None = None):
         self.task, self.max_bytes = task, max_bytes
         self.states = 0  # searched by the last run
+        self.expanded = self.generated = 0  # by the last run: the states stepped from, the states a step reached
         self.states_of = np.zeros(len(allocations), np.int64)  # the same per allocation
         self.cut = False  # whether the last run dropped a state for the bound (else it searched all there is)
         self.peak_bytes = 0  # the most the last run held: the arms' steps, the states searched, a step's ways
@@ -295,6 +304,7 @@ class AllocationSearch:
         seen.add(keys)
         frames = [keys]  # frame t: the states t steps reach and no fewer
         self.states, self.cut, self.peak_bytes = len(keys), False, 0
+        self.expanded = self.generated = 0
         self.states_of[:] = 0
         self.states_of[self.allocations] = 1
         fixed = first.n_bytes + second.n_bytes
@@ -311,7 +321,9 @@ class AllocationSearch:
                 raise TimeoutError("allocation search: past the deadline")
             if self.max_bytes is not None and _resident_bytes() > self.max_bytes:
                 raise MemoryError("allocation search: over the memory limit")
+            self.expanded += len(keys)
             keys, ways, cut = self._step(a, b, len(frames), limit)
+            self.generated += len(keys)
             self.cut |= cut
             # (the ways a step counts, as a matrix and as arrays: about three copies of 12 bytes each)
             self.peak_bytes = max(self.peak_bytes, fixed + seen.n_bytes + 8 * self.states + 36 * ways)

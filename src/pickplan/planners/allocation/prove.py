@@ -41,6 +41,7 @@ from pickplan.planners.allocation.joint_search import AllocationSearch, ArmState
 from pickplan.planners.allocation.relay_search import RelaySearch
 from pickplan.planners.bounds import Allocations
 from pickplan.planners.fast_downward.process import cores
+from pickplan.planners.outcome import search_entry
 from pickplan.task.task import Task
 
 # A pass that searched less than this times the states of the one before (the bound barely
@@ -97,6 +98,7 @@ def prove(
     model = ArmModels(task, allocations)
 
     steps, out_of_time, out_of_memory = None, False, False
+    expanded = generated = 0
     work: dict[int, int] = {}  # allocation -> the states its last pass searched
     searched_last, step = None, 1  # the states of the pass before; how far the next one goes beyond
     floor = int(bounds[order[0]]) if order else None  # no plan is shorter (None: no allocation lets the arms deliver)
@@ -112,6 +114,7 @@ def prove(
         for group, search in zip(groups, searches):
             if search is not None:
                 stats["states"] += search.states
+                expanded, generated = expanded + search.expanded, generated + search.generated
                 work.update(zip([d for d, *_ in group], search.states_of.tolist()))
         searches = [search for search in searches if search is not None]
         peak = sum(search.peak_bytes for search in searches) / 2**20  # (the searches of a pass run side by side)
@@ -134,11 +137,14 @@ def prove(
         step = 2 * step if searched_last and searched < SLOW_GROWTH * searched_last else 1
         searched_last, floor, shorter = searched, shorter, min(shorter + step, best)
     makespan = None if best == float("inf") else int(best)
+    elapsed = time.perf_counter() - started
+    counts = dict(ground_actions=model.n_steps, expanded=expanded, generated=generated, search_s=round(elapsed, 6))
+    stats["searches"] = [search_entry("allocation", **counts)]
     return AllocationProof(
         steps,
         makespan,
         stats["unsettled"] == 0,
-        time.perf_counter() - started,
+        elapsed,
         stats,
         out_of_time=out_of_time,
         out_of_memory=out_of_memory,
@@ -159,6 +165,11 @@ class ArmModels:
     def __init__(self, task: Task, allocations: Allocations):
         self.task, self.allocations = task, allocations
         self.models: dict[tuple, ArmStates] = {}
+
+    @property
+    def n_steps(self) -> int:
+        """The arms' steps alone in the models made so far (ArmStates.n_steps)."""
+        return sum(m.n_steps for m in self.models.values())
 
     def __call__(self, arm: int, d: int) -> ArmStates:
         legs = int(self.allocations.leg_bits[arm, d])

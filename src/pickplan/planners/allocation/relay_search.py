@@ -121,6 +121,7 @@ class RelaySearch:
     def __init__(self, task: Task, allocations: list[tuple[ArmStates, ArmStates]], max_bytes: int | None = None):
         self.task, self.max_bytes = task, max_bytes
         self.states, self.cut, self.peak_bytes = 0, False, 0
+        self.expanded = self.generated = 0  # by the last run: the states stepped from, the states a step reached
         self.states_of = np.zeros(len(allocations), np.int64)
         self.allocations = [d for d, (one, other) in enumerate(allocations) if one.possible and other.possible]
         if not self.allocations:
@@ -170,6 +171,7 @@ class RelaySearch:
         seen.add_new(keys)
         frames = [keys]
         self.states, self.cut, self.peak_bytes = len(keys), False, 0
+        self.expanded = self.generated = 0
         self.states_of[:] = 0
         self.states_of[self.allocations] = 1
         while len(keys):
@@ -185,7 +187,9 @@ class RelaySearch:
                 raise TimeoutError("relay search: past the deadline")
             if self.max_bytes is not None and _resident_bytes() > self.max_bytes:
                 raise MemoryError("relay search: over the memory limit")
+            self.expanded += len(keys)
             keys, cut = self._step(relays, a, b, len(frames), limit, deadline)
+            self.generated += len(keys)
             self.cut |= cut
             keys = keys[seen.add_new(keys)]
             frames.append(keys)

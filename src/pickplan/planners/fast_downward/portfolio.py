@@ -12,7 +12,7 @@ from pickplan.errors import InputError
 from pickplan.planners import ROUTES
 from pickplan.planners.fast_downward import watchdog
 from pickplan.planners.fast_downward.configs import SearchConfig
-from pickplan.planners.fast_downward.process import PlannerRun, log_stats, write_input
+from pickplan.planners.fast_downward.process import PlannerRun, log_stats, with_search, write_input
 from pickplan.planners.fast_downward.up_route import run_through_up, up_engine
 from pickplan.planners.outcome import Outcome, SearchResult
 from pickplan.task.task import Task
@@ -49,7 +49,8 @@ def run_planner(
                 f"via: the up route returns only a final plan; {members[0].name} reports plans "
                 "as they are found: use --via sas or files"
             )
-        return run_through_up(up_engine(members[0], memory_limit_mb, time_limit), pddl, members[0], time_limit)
+        result = run_through_up(up_engine(members[0], memory_limit_mb, time_limit), pddl, members[0], time_limit)
+        return _searched(result, f"{members[0].name} (up)")
     share = max(1, int(memory_limit_mb) // len(members)) if memory_limit_mb else None
     if via == "sas" and (sas is None or any(m.sas_collisions not in sas for m in members)):
         forms = ", ".join(sorted({m.sas_collisions for m in members}))
@@ -82,10 +83,19 @@ def run_planner(
                         time_limit,
                     )
                 )
-            return _race(runs, start, time_limit, on_plan, f"{','.join(m.name for m in members)} ({via})", makespan)
+            result = _race(runs, start, time_limit, on_plan, f"{','.join(m.name for m in members)} ({via})", makespan)
+            winner = next(m for m in members if m.name == result.stats["winner"])
+            if via == "sas":  # no translator ran: the task's operators are pickplan's own grounding's
+                result.stats["ground_actions"] = sas[winner.sas_collisions].n_operators
+            return _searched(result, f"{winner.name} ({via})")
         finally:
             for run in runs:
                 run.kill()
+
+
+def _searched(result: SearchResult, search: str) -> SearchResult:
+    result.stats = with_search(result.stats, search)
+    return result
 
 
 # Failures, from the most to the least telling, when no member found a plan.

@@ -42,7 +42,7 @@ from pathlib import Path
 from pickplan.encodings.sas import SasTask
 from pickplan.planners.fast_downward import watchdog
 from pickplan.planners.fast_downward.configs import SearchConfig
-from pickplan.planners.outcome import Outcome
+from pickplan.planners.outcome import COUNTS, Outcome, search_entry
 
 # https://www.fast-downward.org/ExitCodes
 _EXIT_CODES = {
@@ -334,7 +334,8 @@ class PlannerRun:
 _PATTERNS = {
     "ground_actions": (r"Translator operators: (\d+)", int),
     "search_s": (r"Search time: ([\d.]+)s", float),
-    "expanded": (r"Expanded (\d+) state", int),
+    "expanded": (r"Expanded (\d+) state", int),  # (an iterated search's last line: the total)
+    "generated": (r"Generated (\d+) state", int),
     "translator_peak_mb": (r"Translator peak memory: (\d+) KB", lambda kb: int(kb) / 1024),
     "search_peak_mb": (r"Peak memory: (\d+) KB", lambda kb: int(kb) / 1024),
 }
@@ -353,11 +354,16 @@ def largest_peak(stats: list[dict]) -> dict:
 
 
 def log_stats(log: str) -> dict:
+    """The counts a Fast Downward or SymK log reports: ground_actions (the translator's operators),
+    expanded and generated (explicit-state searches; SymK's symbolic ones expand sets of states and
+    count none), search_s, peaks, translate_s."""
     stats = {}
     for key, (pattern, convert) in _PATTERNS.items():
         found = re.findall(pattern, log)
         if found:
             stats[key] = convert(found[-1])
+    if "expanded" not in stats and (progress := re.findall(r", (\d+) expanded", log)):
+        stats["expanded"] = int(progress[-1])  # a search stopped before its end: its last progress line
     # The translator's last "Done!" line (before the driver reports its exit code) is its total.
     translate_part = log.split("translate exit code")[0]
     done = re.findall(r"Done! \[([\d.]+)s CPU, ([\d.]+)s wall-clock\]", translate_part)
@@ -365,3 +371,8 @@ def log_stats(log: str) -> dict:
         stats["translate_s"] = float(done[-1][1])
         stats["translate_cpu_s"] = float(done[-1][0])  # steadier than wall-clock on a shared machine
     return stats
+
+
+def with_search(stats: dict, search: str) -> dict:
+    """stats with its one search's entry (stats["searches"]) made from its counts (COUNTS)."""
+    return stats | {"searches": [search_entry(search, **{k: stats[k] for k in COUNTS if k in stats})]}
