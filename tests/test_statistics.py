@@ -28,13 +28,14 @@ def solved(tmp_path, *options: str) -> Plan:
     return Plan.model_validate_json((out / "plan.json").read_text())
 
 
-def assert_counted(plan: Plan, searches: list[str]) -> None:
-    """Every count known, each search named, and the totals those of the searches."""
+def assert_counted(plan: Plan, last: str) -> None:
+    """Every search counted, the plan's own (`last`) its ground actions too, and the totals those
+    of the searches (a strategy may run others before: prioritized planning's plan to beat)."""
     stats = plan.planner.stats
-    assert [s.search for s in stats.searches] == searches
+    assert stats.searches and stats.searches[-1].search == last and stats.searches[-1].ground_actions > 0
     for s in stats.searches:
-        assert s.ground_actions > 0 and s.expanded > 0 and s.generated >= s.expanded and s.search_s > 0, s
-    assert stats.ground_actions == max(s.ground_actions for s in stats.searches)
+        assert s.expanded > 0 and s.generated >= s.expanded and s.search_s > 0, s
+    assert stats.ground_actions == max(s.ground_actions or 0 for s in stats.searches)
     assert stats.expanded == sum(s.expanded for s in stats.searches)
     assert stats.search_s <= plan.planner.time_s + 1e-3  # (time_s: in ms)
 
@@ -43,7 +44,7 @@ def assert_counted(plan: Plan, searches: list[str]) -> None:
 def test_fast_downward_through_the_rendered_files(tmp_path):
     """--via files: the ground actions are the translator's operators (its SAS file's, made here again)."""
     plan = solved(tmp_path, "--engine", "fd:lama-first", "--via", "files")
-    assert_counted(plan, ["fd:lama-first (files)"])
+    assert_counted(plan, "fd:lama-first (files)")
     prepared = pickplan.prepare(EXAMPLE)
     assert plan.planner.stats.ground_actions == translator_sas(prepared, tmp_path).count("begin_operator")
 
@@ -51,7 +52,7 @@ def test_fast_downward_through_the_rendered_files(tmp_path):
 def test_fast_downward_on_pickplans_grounding(tmp_path):
     """--via sas: the ground actions are pickplan's own grounding's, in the form the search read."""
     plan = solved(tmp_path, "--engine", "fd:lama-first", "--via", "sas")
-    assert_counted(plan, ["fd:lama-first (sas)"])
+    assert_counted(plan, "fd:lama-first (sas)")
     prepared = pickplan.prepare(EXAMPLE)
     form = CONFIGS["fd:lama-first"].sas_collisions
     assert plan.planner.stats.ground_actions == joint_sas(prepared.task, form).n_operators
@@ -61,7 +62,7 @@ def test_fast_downward_on_pickplans_grounding(tmp_path):
 def test_fast_downward_through_unified_planning(tmp_path):
     """--via up: the translator's operators of the PDDL UP writes, the same task's as the rendered files'."""
     plan = solved(tmp_path, "--engine", "fd:lama-first", "--via", "up")
-    assert_counted(plan, ["fd:lama-first (up)"])
+    assert_counted(plan, "fd:lama-first (up)")
     prepared = pickplan.prepare(EXAMPLE)
     assert plan.planner.stats.ground_actions == translator_sas(prepared, tmp_path).count("begin_operator")
 
@@ -78,19 +79,20 @@ def test_symbolic_search_counts_no_states(tmp_path):
 @pytest.mark.parametrize("engine", OWN)
 def test_own_searches(tmp_path, engine):
     plan = solved(tmp_path, "--engine", engine)
-    assert_counted(plan, [engine])
+    assert_counted(plan, engine)
     stats = plan.planner.stats
+    own = stats.searches[-1]
     if engine == "vi":  # every reachable state expanded, each of its transitions generated
-        assert stats.expanded == stats.model_extra["states"] and stats.generated == stats.model_extra["transitions"]
+        assert own.expanded == stats.model_extra["states"] and own.generated == stats.model_extra["transitions"]
     elif engine != "allocation-fd":  # the last frame's states are not expanded
-        assert stats.expanded < stats.model_extra["states"]
+        assert own.expanded < stats.model_extra["states"]
 
 
 def test_the_default_route_counts_its_search(tmp_path):
     """optimal on two arms: the allocation proof's search, the same arms' steps as bfs pairs."""
     plan = solved(tmp_path)
     assert plan.planner.engine == "allocation"
-    assert_counted(plan, ["allocation"])
+    assert_counted(plan, "allocation")
     assert plan.planner.stats.ground_actions == solved(tmp_path / "bfs", "--engine", "bfs").planner.stats.ground_actions
 
 
