@@ -111,7 +111,10 @@ def test_database_file_round_trip_and_rebuild_skipped_when_unchanged(tmp_path):
     assert database_for(changed, out=out).rebuilt
 
 
-@pytest.mark.parametrize("cell", ["yumi", "ur5e_pair"])
+@pytest.mark.parametrize(
+    "cell",
+    ["yumi", "ur5e_pair", "ur5e_trio", *(pytest.param(c, marks=pytest.mark.slow) for c in ("yumi_pair", "yumi_quad"))],
+)
 def test_shipped_databases_are_fresh(cell, yumi):
     """The packaged .npz must be what the shipped models give today (rebuild with `pickplan db build CELL
     -o src/pickplan/robots/CELL.npz` after changing a model)."""

@@ -2,7 +2,9 @@
 
 Per arm, every waypoint of the travel layers and every table point below the
 bottom layer gets one joint configuration: the tool at the point, oriented as
-the cell says (gripper down), joints at least joint_margin_deg inside their
+the arm or else the cell says (gripper down; with tool_yaw free, only the
+tool's z axis is given and the IK keeps the rotation about it from the
+neighbour it starts from), joints at least joint_margin_deg inside their
 limits, no link against the arm itself, the torso, a base or the table.
 Configurations are solved in breadth-first order over the grid from the
 waypoint nearest the arm's home posture, each warm-started from an already
@@ -18,7 +20,10 @@ For every pair of arms and every pair of travel waypoints the database holds
 the minimum distance between the two arms' link shapes (coal), 0 where they
 touch or either waypoint is unreachable (the published convention). Bounding
 spheres in numpy order the link pairs so that coal only measures the few that
-can be the closest.
+can be the closest, and stand in for coal where they are the cell's apart_mm
+or more apart (their gap, a lower bound). Two arms whose spheres stay that far
+apart at every pair of their waypoints are recorded apart (Database.apart):
+one bound for the pair, no table computed.
 """
 
 from __future__ import annotations
@@ -71,6 +76,7 @@ class ArmReport:
 class BuildReport:
     arms: dict[str, ArmReport] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)  # stage -> wall time
+    apart: dict[str, float] = field(default_factory=dict)  # "a/b" -> mm: the pairs recorded apart
 
 
 def build_database(loaded: LoadedCell, progress: bool = False) -> tuple[Database, BuildReport]:
@@ -84,7 +90,7 @@ def build_database(loaded: LoadedCell, progress: bool = False) -> tuple[Database
     grid = Grid(np.array(g.x_mm.values()), np.array(g.y_mm.values()), np.array(g.layers_mm), float(g.table_z_mm))
     # Plane 0 is the table plane, planes 1.. the travel layers.
     points = np.stack(np.meshgrid(grid.xs_mm, grid.ys_mm, [grid.table_z_mm, *grid.zs_mm], indexing="ij"), -1) / 1000
-    rotation = pin.rpy.rpyToMatrix(*np.radians(cell.tool_rpy_deg))
+    specs = {spec.name: spec for spec in cell.arms}
     margin = np.radians(cell.joint_margin_deg)
 
     data: dict[str, ArmData] = {}
@@ -93,7 +99,8 @@ def build_database(loaded: LoadedCell, progress: bool = False) -> tuple[Database
         total=len(arms) * points[..., 0].size, desc="inverse kinematics", unit="point", disable=not progress
     ) as bar:
         for name, arm in arms.items():
-            reach, q = _solve_grid(arm, points, rotation, margin, bar)
+            rpy, yaw = cell.tool(specs[name])
+            reach, q = _solve_grid(arm, points, pin.rpy.rpyToMatrix(*np.radians(rpy)), yaw == "free", margin, bar)
             data[name] = ArmData(
                 name=name,
                 joint_names=arm.joint_names,
@@ -115,17 +122,22 @@ def build_database(loaded: LoadedCell, progress: bool = False) -> tuple[Database
         )
 
     started = time.perf_counter()
+    posed = {name: _Posed.of(arms[name], data[name]) for name in arms}
     names = list(arms)
     pairs = [(a, b) for n, a in enumerate(names) for b in names[n + 1 :]]
-    distances = {}
+    distances, apart = {}, {}
     with tqdm(total=len(pairs) * grid.n_cells, desc="arm-arm distances", unit="waypoint", disable=not progress) as bar:
-        for a, b in pairs:
-            distances[(a, b)] = _pair_distances(arms[a], data[a], arms[b], data[b], bar)
+        for pair in pairs:
+            distances[pair], bound = _pair_distances(posed[pair[0]], posed[pair[1]], grid.n_cells, cell.apart_mm, bar)
+            if bound is not None:
+                apart[pair] = bound
     report.seconds["distances"] = time.perf_counter() - started
-    return Database(grid=grid, arms=data, distances=distances, source=f"computed:{loaded.origin}"), report
+    report.apart = {f"{a}/{b}": bound for (a, b), bound in apart.items()}
+    db = Database(grid=grid, arms=data, distances=distances, source=f"computed:{loaded.origin}", apart=apart)
+    return db, report
 
 
-def _solve_grid(arm: ArmChain, points: np.ndarray, rotation: np.ndarray, margin: float, bar) -> tuple:
+def _solve_grid(arm: ArmChain, points: np.ndarray, rotation: np.ndarray, free_yaw: bool, margin: float, bar) -> tuple:
     shape = points.shape[:3]
     lower, upper = arm.lower + margin, arm.upper - margin
     reach = np.zeros(shape, bool)
@@ -135,7 +147,7 @@ def _solve_grid(arm: ArmChain, points: np.ndarray, rotation: np.ndarray, margin:
 
     within = np.zeros(shape, bool)
     for cell in np.ndindex(shape):
-        within[cell] = arm.can_reach(points[cell])
+        within[cell] = arm.can_reach(points[cell], None if free_yaw else rotation)
 
     def attempt(cell, seeds) -> bool:
         """Solve at cell from the seeds; only a solution on the branch of every solved neighbour counts."""
@@ -149,7 +161,7 @@ def _solve_grid(arm: ArmChain, points: np.ndarray, rotation: np.ndarray, margin:
         allowed = _LARGEST_STEP_RAD_PER_M * np.array([np.linalg.norm(points[c] - points[cell]) for c in solved])
         solutions = []
         for seed in seeds:
-            s = arm.solve_ik(target, seed, lower, upper)
+            s = arm.solve_ik(target, seed, lower, upper, free_yaw)
             if s is None:
                 continue
             s = _nearest_turn(s, anchor, lower, upper)
@@ -206,34 +218,57 @@ def _neighbours(cell, shape):
             yield n
 
 
-def _pair_distances(arm_a: ArmChain, data_a: ArmData, arm_b: ArmChain, data_b: ArmData, bar) -> np.ndarray:
-    """[n_cells, n_cells] minimum distance in mm between the two arms' moving link shapes."""
-    shapes_a, local_a, radii_a = link_shapes(arm_a)
-    shapes_b, local_b, radii_b = link_shapes(arm_b)
-    cells_a, poses_a, centres_a = _posed(arm_a, data_a, local_a)
-    cells_b, poses_b, centres_b = _posed(arm_b, data_b, local_b)
-    n = data_a.reach.size
-    dist = np.zeros((n, n))
-    if not len(cells_a) or not len(cells_b):
-        return dist
+@dataclass
+class _Posed:
+    """An arm's moving link shapes at each travel waypoint it reaches, with their bounding spheres."""
+
+    cells: np.ndarray  # flat cell numbers
+    shapes: list  # coal shapes, ArmChain.moving order
+    poses: list  # per cell, per shape: coal.Transform3s
+    centres: np.ndarray  # [cells, shapes, 3] bounding sphere centres, m
+    radii: np.ndarray  # [shapes]
+
+    @staticmethod
+    def of(arm: ArmChain, data: ArmData) -> _Posed:
+        shapes, local, radii = link_shapes(arm)
+        cells = np.flatnonzero(data.reach.ravel())
+        frames = [arm.link_frames(q) for q in data.q.reshape(-1, data.q.shape[-1])[cells]]
+        centres = np.array([sphere_centres(row, local) for row in frames]).reshape(len(cells), len(shapes), 3)
+        return _Posed(cells, shapes, [transforms(row) for row in frames], centres, radii)
+
+    def sphere(self) -> tuple[np.ndarray, float]:
+        """One sphere (centre, radius; m) holding every link's bounding sphere at every reached waypoint."""
+        centre = self.centres.reshape(-1, 3).mean(axis=0)
+        return centre, float((np.linalg.norm(self.centres - centre, axis=-1) + self.radii).max())
+
+
+def _pair_distances(a: _Posed, b: _Posed, n: int, apart_mm: float, bar) -> tuple[np.ndarray, float | None]:
+    """[n, n] distance in mm between the two arms' moving link shapes (0 where either does not reach):
+    exact where their bounding spheres come within apart_mm, else the least gap between those spheres (a
+    lower bound, at least apart_mm). Where that holds at every pair of their waypoints, the pair is apart:
+    the table is Database.apart_table of the least gap, returned as the second value (else None)."""
+    if not len(a.cells) or not len(b.cells):
+        bar.update(n)
+        return np.zeros((n, n)), None
+    (ca, ra), (cb, rb) = a.sphere(), b.sphere()
+    if (far := (np.linalg.norm(ca - cb) - ra - rb) * 1000) >= apart_mm:
+        bar.update(n)
+        return Database.apart_table(far, n), far  # (the whole reaches apart: no link pair needs a look)
     # Lower bound per link pair: centre distance minus both bounding radii.
-    gap = np.linalg.norm(centres_a[:, None, :, None] - centres_b[None, :, None, :], axis=-1)
-    bound = np.maximum(gap - radii_a[:, None] - radii_b[None, :], 0.0)  # [ca, cb, la, lb]
-    bound = bound.reshape(len(cells_a), len(cells_b), -1)
-    order = np.argsort(bound, axis=-1)
-    for ia, ca in enumerate(cells_a):
-        for ib, cb in enumerate(cells_b):
-            best, _ = least_distance(shapes_a, poses_a[ia], shapes_b, poses_b[ib], bound[ia, ib], order[ia, ib])
-            dist[ca, cb] = max(best, 0.0) * 1000
+    gap = np.linalg.norm(a.centres[:, None, :, None] - b.centres[None, :, None, :], axis=-1)
+    bound = np.maximum(gap - a.radii[:, None] - b.radii[None, :], 0.0)  # [ca, cb, la, lb]
+    bound = bound.reshape(len(a.cells), len(b.cells), -1)
+    least = bound.min(axis=-1) * 1000  # [ca, cb] mm
+    if least.min() >= apart_mm:
+        bar.update(n)
+        return Database.apart_table(float(least.min()), n), float(least.min())
+    dist = np.zeros((n, n))
+    dist[np.ix_(a.cells, b.cells)] = np.where(least >= apart_mm, least, 0.0)
+    for ia, cell_a in enumerate(a.cells):
+        for ib in np.flatnonzero(least[ia] < apart_mm):
+            order = np.argsort(bound[ia, ib])
+            best, _ = least_distance(a.shapes, a.poses[ia], b.shapes, b.poses[ib], bound[ia, ib], order)
+            dist[cell_a, b.cells[ib]] = max(best, 0.0) * 1000
         bar.update(1)
-    bar.update(n - len(cells_a))
-    return dist
-
-
-def _posed(arm: ArmChain, data: ArmData, local: np.ndarray) -> tuple[np.ndarray, list, np.ndarray]:
-    cells = np.flatnonzero(data.reach.ravel())
-    qs = data.q.reshape(-1, data.q.shape[-1])[cells]
-    frames = [arm.link_frames(q) for q in qs]
-    poses = [transforms(row) for row in frames]
-    centres = np.array([sphere_centres(row, local) for row in frames])
-    return cells, poses, centres.reshape(len(cells), len(local), 3)
+    bar.update(n - len(a.cells))
+    return dist, None

@@ -16,7 +16,7 @@ from pickplan.errors import InputError
 from pickplan.files import MAX_SCENE_BYTES, read_bytes
 from pickplan.scene.cell import SHIPPED_CELLS, LoadedCell, canonical_json, load_cell
 
-BUILDER_VERSION = "2"  # part of every inputs hash: bump when the builder's results change
+BUILDER_VERSION = "3"  # part of every inputs hash: bump when the builder's results change
 
 
 @dataclass

@@ -55,8 +55,10 @@ class ArmChain:
     home: np.ndarray
     moving: list[int]  # geometry objects carried by this arm (for arm-arm distances)
 
-    def can_reach(self, point: np.ndarray) -> bool:
-        """False when the point is farther from the first joint than the stretched-out chain: no IK needed."""
+    def can_reach(self, point: np.ndarray, rotation: np.ndarray | None = None) -> bool:
+        """False when the point is farther from the first joint than the stretched-out chain: no IK needed.
+        With the tool's rotation given, the last joint's origin is where that pose puts it, and it must lie
+        within the stretched-out links alone."""
         pin.forwardKinematics(self.model, self.data, self.home)
         first = self.data.oMi[1].translation  # the first joint's origin does not move with the arm
         links = sum(np.linalg.norm(self.model.jointPlacements[j].translation) for j in range(2, self.model.njoints))
@@ -65,8 +67,11 @@ class ArmChain:
             for lo, hi, j in zip(self.lower, self.upper, self.model.joints[1:])
             if "Prismatic" in j.shortname()
         )
-        tool = np.linalg.norm(self.model.frames[self.tool].placement.translation)
-        return bool(np.linalg.norm(point - first) <= links + strokes + tool + 1e-3)
+        tool = self.model.frames[self.tool].placement
+        if rotation is None:
+            return bool(np.linalg.norm(point - first) <= links + strokes + np.linalg.norm(tool.translation) + 1e-3)
+        last = point + rotation @ tool.inverse().translation  # the tool frame is fixed on the last joint
+        return bool(np.linalg.norm(last - first) <= links + strokes + 1e-3)
 
     def tool_pose(self, q: np.ndarray) -> pin.SE3:
         pin.framesForwardKinematics(self.model, self.data, q)
@@ -81,29 +86,39 @@ class ArmChain:
         pin.updateGeometryPlacements(self.model, self.data, self.geom, self.geom_data, q)
         return np.array([self.geom_data.oMg[g].homogeneous for g in self.moving])
 
-    def solve_ik(self, target: pin.SE3, q0: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+    def solve_ik(
+        self, target: pin.SE3, q0: np.ndarray, lower: np.ndarray, upper: np.ndarray, free_yaw: bool = False
+    ) -> np.ndarray | None:
         """Damped least squares on the 6-D tool pose error, clamped to [lower, upper], leaning toward home
-        in the null space; None when it does not converge."""
+        in the null space; None when it does not converge. free_yaw: the target turns about its own z axis
+        to the tool's present rotation at every iteration, so only the tool's position and z axis count."""
         q = np.clip(q0, lower, upper)
         best = np.inf
+        damping = _IK_DAMPING * np.eye(6)
         for iteration in range(_IK_ITERATIONS):
             current = self.tool_pose(q)
+            if free_yaw:
+                target = pin.SE3(
+                    target.rotation @ _nearest_yaw(target.rotation.T @ current.rotation), target.translation
+                )
             error_pose = current.actInv(target)
             err = pin.log6(error_pose).vector
-            if np.linalg.norm(err[:3]) < IK_POSITION_TOL_M and np.linalg.norm(err[3:]) < IK_ROTATION_TOL_RAD:
+            squares = err * err
+            if squares[:3].sum() < IK_POSITION_TOL_M**2 and squares[3:].sum() < IK_ROTATION_TOL_RAD**2:
                 return q
-            size = np.linalg.norm(err)
+            size = np.sqrt(squares.sum())
             if iteration % _IK_STALL_WINDOW == 0:
                 if size > _IK_STALL_RATIO * best:
                     return None  # stuck against a limit or out of reach: no progress over the window
                 best = min(best, size)
             jac = pin.computeFrameJacobian(self.model, self.data, q, self.tool, pin.LOCAL)
             jac = pin.Jlog6(error_pose.inverse()) @ jac
-            jjt = jac @ jac.T + _IK_DAMPING * np.eye(6)
-            step = jac.T @ np.linalg.solve(jjt, err)
-            null = np.eye(len(q)) - jac.T @ np.linalg.solve(jjt, jac)
-            step += null @ (_IK_POSTURE_GAIN * (self.home - q))
-            q = np.clip(q + _limit_step(step), lower, upper)
+            # J^T (J J^T + damping)^-1 err, plus the pull toward home projected into the null space,
+            # (I - J^T (J J^T + damping)^-1 J) pull: one solve for both.
+            solved = np.linalg.solve(jac @ jac.T + damping, np.column_stack((err, jac)))
+            pull = _IK_POSTURE_GAIN * (self.home - q)
+            step = pull + jac.T @ (solved[:, 0] - solved[:, 1:] @ pull)
+            q = np.minimum(np.maximum(q + _limit_step(step), lower), upper)
         return None
 
 
@@ -145,6 +160,13 @@ def least_distance(shapes_a, poses_a, shapes_b, poses_b, bound: np.ndarray, orde
         if d < best:
             best, at = d, int(link_pair)
     return best, at
+
+
+def _nearest_yaw(relative: np.ndarray) -> np.ndarray:
+    """The rotation about z nearest (Frobenius) to `relative`."""
+    yaw = np.arctan2(relative[1, 0] - relative[0, 1], relative[0, 0] + relative[1, 1])
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _limit_step(step: np.ndarray, largest: float = 0.3) -> np.ndarray:

@@ -8,7 +8,7 @@ numpy.ravel_multi_index((i, j, k), grid.shape).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -86,8 +86,16 @@ class Database:
     # on rows, arm b's on columns; stored once per unordered pair.
     distances: dict[tuple[str, str], np.ndarray]
     source: str
+    # (a, b) -> mm: pairs of arms whose bodies never come closer than this, in any posture; their distance
+    # table reads this bound at every cell pair (a read-only broadcast, not computed cell by cell).
+    apart: dict[tuple[str, str], float] = field(default_factory=dict)
 
     def distance(self, a: str, b: str) -> np.ndarray:
         if (a, b) in self.distances:
             return self.distances[(a, b)]
         return self.distances[(b, a)].T
+
+    @staticmethod
+    def apart_table(bound_mm: float, n_cells: int) -> np.ndarray:
+        """The distance table of a pair recorded apart: bound_mm at every cell pair, read-only, no memory."""
+        return np.broadcast_to(np.float64(bound_mm), (n_cells, n_cells))

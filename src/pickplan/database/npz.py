@@ -1,4 +1,8 @@
-"""pickplan's own database file: one .npz (schema pickplan.db/1), written atomically."""
+"""pickplan's own database file: one .npz (schema pickplan.db/1), written atomically.
+
+A pair of arms recorded apart (Database.apart) has no distance array in the file, only its bound in
+the metadata block ("apart": [a, b, mm]); it reads back as Database.apart_table.
+"""
 
 from __future__ import annotations
 
@@ -30,7 +34,8 @@ def save_npz(db: Database, path: Path, inputs_hash: str, report: dict | None = N
             {"name": a.name, "joint_names": list(a.joint_names), "robot": a.robot, "controller": a.controller}
             for a in db.arms.values()
         ],
-        "pairs": [list(pair) for pair in db.distances],
+        "pairs": [list(pair) for pair in db.distances if pair not in db.apart],
+        "apart": [[*pair, bound] for pair, bound in db.apart.items()],
         "report": report or {},
     }
     arrays = {
@@ -41,8 +46,8 @@ def save_npz(db: Database, path: Path, inputs_hash: str, report: dict | None = N
     }
     for n, arm in enumerate(db.arms.values()):
         arrays.update({f"arm{n}_{key}": getattr(arm, key) for key in _ARM_ARRAYS})
-    for n, dist in enumerate(db.distances.values()):
-        arrays[f"distance{n}"] = dist.astype(np.float32)
+    for n, pair in enumerate(meta["pairs"]):
+        arrays[f"distance{n}"] = db.distances[tuple(pair)].astype(np.float32)
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)
     write_files(path.parent, {path.name: buffer.getvalue()})
@@ -77,6 +82,7 @@ def load_npz(path: Path) -> Database:
                     **arrays,
                 )
             distances = {tuple(pair): f[f"distance{n}"].astype(float) for n, pair in enumerate(meta["pairs"])}
+            apart = {(a, b): float(bound) for a, b, bound in meta.get("apart", [])}
         source = meta["source"]
     # (a file is only as good as its weakest field: every way its contents can be wrong is one error)
     except (
@@ -91,11 +97,14 @@ def load_npz(path: Path) -> Database:
         zipfile.BadZipFile,
     ) as exc:
         raise InputError(f"{path}: damaged database file ({type(exc).__name__}: {exc})") from None
-    if any(len(pair) != 2 or not set(pair) <= arms.keys() for pair in distances):
+    if any(len(pair) != 2 or not set(pair) <= arms.keys() for pair in [*distances, *apart]):
         raise InputError(f"{path}: damaged database file (a distance table names no pair of its arms)")
     if not all(np.isfinite(axis).all() for axis in (grid.xs_mm, grid.ys_mm, grid.zs_mm)):
         raise InputError(f"{path}: damaged database file (a grid coordinate is not a finite number)")
-    return Database(grid=grid, arms=arms, distances=distances, source=source)
+    if not all(np.isfinite(bound) and bound > 0 for bound in apart.values()):
+        raise InputError(f"{path}: damaged database file (a pair recorded apart has no positive distance)")
+    distances |= {pair: Database.apart_table(bound, grid.n_cells) for pair, bound in apart.items()}
+    return Database(grid=grid, arms=arms, distances=distances, source=source, apart=apart)
 
 
 @contextmanager

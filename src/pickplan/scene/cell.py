@@ -26,7 +26,7 @@ from pydantic import BaseModel, Field, model_validator
 from pickplan.errors import InputError
 from pickplan.files import MAX_SCENE_BYTES, FromList, Name, Strict, load_model
 
-SHIPPED_CELLS = ("yumi", "ur5e_pair", "yumi_fine")
+SHIPPED_CELLS = ("yumi", "ur5e_pair", "yumi_fine", "yumi_pair", "ur5e_trio", "yumi_quad")
 Vec3 = Annotated[tuple[float, float, float], FromList]
 # A waypoint coordinate, mm: within 100 m of the cell's origin, which no robot arm's reach is near
 # (and which keeps the reach test's distances finite).
@@ -66,6 +66,11 @@ class GridSpec(Strict):
         return self
 
 
+# fixed: the tool keeps tool_rpy_deg at every waypoint. free: only its z axis does; the rotation about it
+# is the IK's, carried on from the neighbouring waypoint (for parts that may turn about the vertical).
+ToolYaw = Literal["fixed", "free"]
+
+
 class ArmSpec(Strict):
     name: Name = Field(description="the arm's name in scenes and plans")
     tool_frame: str = Field(
@@ -83,6 +88,8 @@ class ArmSpec(Strict):
     jerk_deg_s3: list[Rate] | None = Field(
         None, description="joint jerk limits (chain order, deg/s^3), where the controller has them"
     )
+    tool_rpy_deg: Vec3 | None = Field(None, description="this arm's tool orientation (default: the cell's)")
+    tool_yaw: ToolYaw | None = Field(None, description="this arm's tool_yaw (default: the cell's)")
 
     @model_validator(mode="after")
     def _jerk_with_acceleration(self) -> ArmSpec:
@@ -112,7 +119,19 @@ class Cell(Strict):
     tool_rpy_deg: Vec3 = Field(
         (180.0, 0.0, 0.0), description="tool frame orientation at every waypoint (default: z pointing down)"
     )
+    tool_yaw: ToolYaw = Field(
+        "fixed",
+        description="fixed: the tool as tool_rpy_deg says; free: its rotation about its own z axis (the vertical, "
+        "tool down) left to the inverse kinematics, carried on between neighbouring waypoints",
+    )
     joint_margin_deg: float = Field(2.0, ge=0, le=30, description="keep every joint this far inside its limits")
+    apart_mm: float = Field(
+        200.0,
+        gt=0,
+        le=100_000,
+        description="two arms that can never come this close (by spheres around each arm's whole reach) are "
+        "recorded apart: their distance reads as that bound everywhere, not computed waypoint by waypoint",
+    )
 
     @model_validator(mode="after")
     def _unique_arms(self) -> Cell:
@@ -129,6 +148,10 @@ class Cell(Strict):
     @property
     def arms(self) -> list[ArmSpec]:
         return [a for r in self.robots for a in r.arms]
+
+    def tool(self, arm: ArmSpec) -> tuple[Vec3, ToolYaw]:
+        """The arm's tool orientation and tool_yaw: its own where it has them, else the cell's."""
+        return arm.tool_rpy_deg or self.tool_rpy_deg, arm.tool_yaw or self.tool_yaw
 
 
 class LoadedCell(BaseModel):
