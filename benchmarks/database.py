@@ -1,10 +1,12 @@
 """Benchmark the database builder and compare the computed YuMi database with the published one.
 
     python benchmarks/database.py --repeat 3 --scenes 20 --markdown out.md
+    python benchmarks/database.py --repeat 1 --cells yumi_quad --scenes 0   # one cell's build only
 
-1. Build time per stage (models, inverse kinematics, distances) of every shipped cell, median of
-   --repeat builds in this process, wall and CPU time (the process's import of pickplan's database
-   builder, Pinocchio and coal, is reported separately).
+1. Build time per stage (models, inverse kinematics, distances) of every shipped cell (or --cells),
+   median of --repeat builds in this process, wall and CPU time (the process's import of pickplan's
+   database builder, Pinocchio and coal, is reported separately), with the machine's load average
+   before each cell, its arms, and its arm pairs recorded apart (no table computed) of all pairs.
 2. Agreement of the computed YuMi database with the published one at 50 mm (pickplan.database.compare).
 3. Cross-validation: random 2-part scenes of the published database (benchmarks/core.py), solved in
    mode 2 on both databases; each plan is checked against the other database with the step-model
@@ -14,6 +16,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -36,12 +39,14 @@ from core import DATABASE, random_scene  # noqa: E402
 
 def build_times(cell: str, repeat: int) -> dict:
     loaded = load_cell(cell)
-    runs = []
+    runs, load = [], os.getloadavg()[0]
     for _ in range(repeat):
         started, cpu = time.perf_counter(), time.process_time()
-        _, report = build_database(loaded)
+        db, report = build_database(loaded)
         runs.append(report.seconds | {"total": time.perf_counter() - started, "cpu": time.process_time() - cpu})
-    return {stage: statistics.median(r[stage] for r in runs) for stage in runs[0]}
+    pairs = len(db.arms) * (len(db.arms) - 1) // 2
+    times = {stage: statistics.median(r[stage] for r in runs) for stage in runs[0]}
+    return times | {"load": load, "arms": len(db.arms), "apart": f"{len(db.apart)} of {pairs}"}
 
 
 def cross_validate(n_scenes: int, seed: int) -> list[dict]:
@@ -81,25 +86,35 @@ def main() -> None:
     parser.add_argument("--scenes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--markdown", type=Path)
+    parser.add_argument("--cells", nargs="+", choices=SHIPPED_CELLS, default=list(SHIPPED_CELLS))
     args = parser.parse_args()
 
     out = [
-        f"command: `python benchmarks/database.py --repeat {args.repeat} --scenes {args.scenes} --seed {args.seed}`",
+        f"command: `python benchmarks/database.py --repeat {args.repeat} --scenes {args.scenes} --seed {args.seed} "
+        f"--cells {' '.join(args.cells)}`",
         f"import pickplan and its database builder (Pinocchio, coal): {IMPORT_S:.2f} s",
         "",
-        "| cell | models s | inverse kinematics s | distances s | total s | total CPU s |",
-        "|---|---|---|---|---|---|",
+        "| cell | arms | pairs apart | load | models s | inverse kinematics s | distances s | total s | total CPU s |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for cell in SHIPPED_CELLS:
+    for cell in args.cells:
         t = build_times(cell, args.repeat)
         out.append(
-            f"| {cell} | {t['models']:.2f} | {t['inverse kinematics']:.2f} | {t['distances']:.2f} | "
-            f"{t['total']:.2f} | {t['cpu']:.2f} |"
+            f"| {cell} | {t['arms']} | {t['apart']} | {t['load']:.1f} | {t['models']:.2f} | "
+            f"{t['inverse kinematics']:.2f} | {t['distances']:.2f} | {t['total']:.2f} | {t['cpu']:.2f} |"
         )
+    if args.scenes:
+        out += _agreement_and_cross_validation(args.scenes, args.seed)
+    text = "\n".join(out) + "\n"
+    print(text)
+    if args.markdown:
+        args.markdown.write_text(text)
 
+
+def _agreement_and_cross_validation(scenes: int, seed: int) -> list[str]:
     seed_db = pickplan.load_database(DATABASE)
     agreement = compare(seed_db, pickplan.load_database(ComputedDatabase(kind="computed", cell="yumi")), 50)
-    out += [
+    out = [
         "",
         "agreement, published (A) vs computed (B), counts both / only A / only B / neither:",
         "",
@@ -113,7 +128,7 @@ def main() -> None:
     c = agreement.collision
     out.append(f"| collision at 50 mm | {agreement.rate(c):.1%} | {' / '.join(map(str, c))} |")
 
-    rows = cross_validate(args.scenes, args.seed)
+    rows = cross_validate(scenes, seed)
     columns = [
         "case",
         "published makespan",
@@ -128,10 +143,7 @@ def main() -> None:
         out.append(
             f"\n{made} plans on the {other} database: " + ", ".join(f"{k} {v}" for k, v in verdicts.most_common())
         )
-    text = "\n".join(out) + "\n"
-    print(text)
-    if args.markdown:
-        args.markdown.write_text(text)
+    return out
 
 
 if __name__ == "__main__":
