@@ -821,6 +821,9 @@ def _db(args) -> int:
                 f"{arm}: reaches {' / '.join(map(str, r['reachable']))} waypoints per plane (table first); "
                 f"largest joint jump between neighbours {r['largest_jump_deg']:.1f} deg"
             )
+        if built.report.get("apart"):
+            apart = ", ".join(f"{pair} {mm:.0f} mm" for pair, mm in built.report["apart"].items())
+            print(f"arms recorded apart (never closer at any waypoints; no table computed): {apart}")
         stages = ", ".join(f"{k} {v:.1f} s" for k, v in built.report["seconds"].items())
         print(f"wrote {args.out} ({stages})")
         return 0
