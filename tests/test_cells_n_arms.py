@@ -131,6 +131,14 @@ def test_the_third_robot_inside_another_is_named(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_an_arm_that_reaches_no_waypoint_is_named(tmp_path, capsys):
+    out = tmp_path / "db.npz"
+    _one_line_exit_2(
+        capsys, ["db", "build", _three_urs(tmp_path, [500, 3000, 0]), "-o", str(out)], "arm n reaches no waypoint"
+    )
+    assert not out.exists()
+
+
 def test_robots_sharing_link_names_are_told_to_take_prefixes(tmp_path, capsys):
     path = Path(_three_urs(tmp_path, [500, 900, 0]))
     data = yaml.safe_load(path.read_text())

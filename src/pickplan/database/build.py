@@ -120,6 +120,12 @@ def build_database(loaded: LoadedCell, progress: bool = False) -> tuple[Database
         raise InputError(
             f"{loaded.origin}: no arm reaches any waypoint of the grid: check grid, base_mm and tool_rpy_deg"
         )
+    idle = next((name for name, arm in data.items() if not arm.reach.any()), None)
+    if idle:
+        raise InputError(
+            f"{loaded.origin}: arm {idle} reaches no waypoint of the grid: check its robot's base_mm, the grid "
+            "and its tool orientation"
+        )
 
     started = time.perf_counter()
     posed = {name: _Posed.of(arms[name], data[name]) for name in arms}
