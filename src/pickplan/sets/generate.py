@@ -31,7 +31,14 @@ from pickplan.files import MAX_DATABASE_BYTES, parse_mapping, read_bytes, read_t
 from pickplan.planners.outcome import Outcome
 from pickplan.scene.cell import SHIPPED_CELLS
 from pickplan.scene.scene import ComputedDatabase, FileDatabase, PublishedDatabase, Scene, scene_yaml
-from pickplan.sets.instances import MIN_DISTANCE_MM, MODES, PUBLISHED_SIZES, published_scene, random_scene
+from pickplan.sets.instances import (
+    MIN_DISTANCE_MM,
+    MODES,
+    PUBLISHED_PARTS_MM,
+    PUBLISHED_SIZES,
+    published_scene,
+    random_scene,
+)
 from pickplan.version import __version__
 
 SET_SCHEMA = "pickplan.benchmark-set/1"
@@ -88,6 +95,8 @@ def published_set(
 ) -> SetParameters:
     """The published instance's sizes (by default the 24 of the published results: modes 1-4 x
     2, 4, 6, 8, 9, 10 parts)."""
+    if any(p > len(PUBLISHED_PARTS_MM) for p in parts):
+        raise InputError(f"--parts: the published instance has 1 to {len(PUBLISHED_PARTS_MM)} parts, not {max(parts)}")
     return _checked(
         SetParameters(
             PUBLISHED, PUBLISHED, *_sizes(modes, parts), None, None, encoding, MIN_DISTANCE_MM, optimum_time_limit_s
@@ -171,7 +180,7 @@ def cell_database(cell: str) -> tuple[Database, object, dict[str, bytes]]:
 
 
 def instances(params: SetParameters, db: Database, spec) -> list[Instance]:
-    """The set's scenes, sizes in the order given, every mode of one draw together."""
+    """The set's scenes in the order of their names (mode, parts, draw); one draw serves every mode."""
     found = []
     for parts in params.parts:
         if params.kind == PUBLISHED:
@@ -187,7 +196,7 @@ def instances(params: SetParameters, db: Database, spec) -> list[Instance]:
                 record = {"name": name, "mode": mode, "parts": parts, "arms": len(scene.arms)}
                 record |= {} if n is None else {"draw": n, "rng": [params.seed, parts, n]}
                 found.append(Instance(name, scene.model_copy(update={"mode": mode}), record))
-    return sorted(found, key=lambda inst: inst.name)  # (mode, parts, draw: as the names sort)
+    return sorted(found, key=lambda inst: inst.name)
 
 
 def build_set(
@@ -273,7 +282,7 @@ def _earlier_manifest(out: Path, params: SetParameters) -> dict | None:
         return None
     refusal = f"{out}: not empty and no benchmark set of these parameters"
     if not (out / MANIFEST).is_file():
-        raise InputError(f"{refusal} (no {MANIFEST}); choose an empty or new folder")
+        raise InputError(f"{refusal} (no {MANIFEST}); choose another folder")
     try:
         manifest = parse_mapping(out / MANIFEST, read_text(out / MANIFEST, "manifest", 1 << 26))
     except InputError as exc:
@@ -281,7 +290,7 @@ def _earlier_manifest(out: Path, params: SetParameters) -> dict | None:
     theirs = manifest.get("parameters") if manifest.get("schema") == SET_SCHEMA else None
     if theirs != params.json():
         differ = [k for k, v in params.json().items() if theirs.get(k) != v] if isinstance(theirs, dict) else ["schema"]
-        raise InputError(f"{refusal} ({MANIFEST} differs in {', '.join(differ)}); choose an empty or new folder")
+        raise InputError(f"{refusal} ({MANIFEST} differs in {', '.join(differ)}); choose another folder")
     return manifest
 
 
