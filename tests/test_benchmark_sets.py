@@ -199,16 +199,16 @@ def test_two_arm_draws_are_the_benchmarks_instances():
     assert [p.pick_mm for p in crowded.parts][:2] == [(600, 50), (200, -350)]
 
 
-def line_of_arms(arms: int) -> Database:
-    """Arms standing in a row along X, 200 mm apart, each reaching the waypoints within 300 mm of
-    it along X; two arms' bodies as far apart as their grippers, less 60 mm."""
+def line_of_arms(arms: int, reach_mm: float = 300) -> Database:
+    """Arms standing in a row along X, 200 mm apart, each reaching the waypoints within reach_mm
+    of it along X; two arms' bodies as far apart as their grippers, less 60 mm."""
     xs, ys, zs = 100.0 * np.arange(2 * arms + 2), 100.0 * np.arange(4), np.array([180.0, 310.0])
     grid = Grid(xs, ys, zs, 110.0)
     cells = np.stack(np.meshgrid(xs, ys, zs, indexing="ij"), axis=-1).reshape(-1, 3)
     names = [f"a{n}" for n in range(arms)]
     data = {}
     for n, name in enumerate(names):
-        reach = np.abs(xs - (200.0 * n + 100))[:, None, None] <= 300 + np.zeros(grid.shape)
+        reach = np.abs(xs - (200.0 * n + 100))[:, None, None] <= reach_mm + np.zeros(grid.shape)
         data[name] = ArmData(
             name, ("j1",), reach, np.zeros((*grid.shape, 1)), reach[:, :, 0], np.zeros((*grid.shape[:2], 1)),
             "none", "none", np.array([-1.0]), np.array([1.0]), np.array([1.0]),
@@ -218,9 +218,10 @@ def line_of_arms(arms: int) -> Database:
     return Database(grid, data, distances, f"synthetic: {arms} arms in a row")
 
 
-@pytest.mark.parametrize("arms", [3, 4, 8])
-def test_random_instances_of_any_number_of_arms(arms):
-    db = line_of_arms(arms)
+@pytest.mark.parametrize("arms, reach_mm", [(3, 300), (4, 300), (8, 300), (8, 100)])
+def test_random_instances_of_any_number_of_arms(arms, reach_mm):
+    """(8 arms reaching 100 mm: a part drawn at random is servable one time in five: drawn one by one.)"""
+    db = line_of_arms(arms, reach_mm)
     for n in range(3):
         scene = random_scene(db, 10, np.random.default_rng([1, 10, n]), FileDatabase(kind="file", path="db.npz"))
         task = pickplan.build_task(scene, db)
