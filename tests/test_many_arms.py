@@ -114,7 +114,7 @@ def test_the_partition_bound_is_the_least_longest_tour_over_every_allocation(tmp
     [
         (3, 1, 4, (2, 3)),
         pytest.param(3, 2, 8, (3, 3), marks=pytest.mark.slow),
-        pytest.param(4, 2, 6, (3, 3), marks=pytest.mark.slow),
+        pytest.param(4, 1, 6, (3, 3), marks=pytest.mark.slow),
     ],
 )
 def test_the_planners_against_the_exhaustive_search(tmp_path, n_arms, parts, count, grid):

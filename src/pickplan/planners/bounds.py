@@ -514,6 +514,10 @@ def _distances(task: Task, arm: int, parts: list[TaskPart]):
 
     def least(rows: list[list[int]], cols: list[list[int]]) -> np.ndarray:  # [row set, col set]: the least moves
         out = np.full((len(rows), len(cols)), np.inf)
+        if all(len(a) <= 1 for a in rows + cols):  # (one cell each, or none: a table lookup)
+            r, c = [n for n, a in enumerate(rows) if a], [k for k, b in enumerate(cols) if b]
+            out[np.ix_(r, c)] = d[np.ix_([column[rows[n][0]] for n in r], [column[cols[k][0]] for k in c])]
+            return out
         for n, a in enumerate(rows):
             for k, b in enumerate(cols):
                 if a and b:

@@ -459,6 +459,33 @@ def _moves(grid: Grid, mode: int, usable: np.ndarray) -> np.ndarray:
     return moves[np.lexsort((moves[:, 1], moves[:, 0]))]
 
 
+def without_blocked_waypoints(task: Task) -> Task:
+    """The task without the waypoints where an arm's body meets another arm's wherever that arm
+    may be (the other arm is always somewhere, so no plan has the arm there): they leave the arm's
+    usable waypoints and its grip, and the pair tables, until no arm has one left (each may leave
+    another arm's waypoint with no partner). Its plans are the task's; the arms' starts stay (they
+    are apart pairwise). Prioritized planning plans on it: an arm planned first does not pass
+    where no arm planned after it could be."""
+    arms = [replace(a, usable=a.usable.copy(), grip=a.grip.copy()) for a in task.arms]
+    free = {pair: task.free(*pair) for pair in task.clear}
+    blocked = True
+    while blocked:
+        blocked = False
+        for (a, b), both in free.items():
+            for arm, other, rows in ((arms[a], arms[b], both), (arms[b], arms[a], both.T)):
+                lost = arm.usable & ~rows[:, other.usable].any(axis=1)
+                if lost.any():
+                    arm.usable[lost] = arm.grip[lost] = False
+                    blocked = True
+    usable = {pair: np.outer(arms[pair[0]].usable, arms[pair[1]].usable) for pair in task.clear}
+    return replace(
+        task,
+        arms=tuple(arms),
+        clear={pair: m & usable[pair] for pair, m in task.clear.items()},
+        clear_unless_swap={pair: m & usable[pair] for pair, m in task.clear_unless_swap.items()},
+    )
+
+
 def arms_reversed(task: Task) -> Task:
     """The same task with the two arms in the other order (the joint encoding's first arm
     acts first in each step, and the SAS task can tie only the second to a tour)."""

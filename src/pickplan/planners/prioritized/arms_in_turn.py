@@ -1,6 +1,10 @@
 """Prioritized planning for any number of arms (`--engine prioritized` beyond two arms): the
 arms planned one at a time, each around the joint plan of those before it.
 
+The arms are planned on the task without the waypoints an arm can never be at (its body meets
+another arm's wherever that one is: pickplan.task.task.without_blocked_waypoints), so that an arm
+planned first does not pass where no arm after it could be.
+
 1. Every part goes to one arm (pickplan.planners.bounds.candidate_allocations: the allocation
    of the least longest tour, the partition bound's, where the parts are few enough; the
    balanced one by the arms' work), and each arm's least tour over its parts alone comes from
@@ -9,12 +13,16 @@ arms planned one at a time, each around the joint plan of those before it.
    others fit around it), arms without parts last (they only keep out of the way).
 3. The first arm follows its tour; each next arm's least plan is made around the joint plan
    of the arms before it (pickplan.planners.prioritized.around: those arms follow their
-   plan together and wait together wherever none is in the middle of a pick or drop), first
+   plan together and wait together wherever none is in the middle of a pick or drop; a drop
+   of theirs onto a part this arm picks waits for its pick, and one onto a part of an arm
+   planned later is left for that arm's turn), first
    with its parts in the order of its own tour, then, if that plan is longer than both the
-   plan so far and its own tour and it has at most around.MAX_ANY_ORDER_PARTS parts, with
-   the order free. The plan with it is the next arm's leader.
+   plan so far and its own tour and it has at most ANY_ORDER_PARTS parts, with the order
+   free. The plan with it is the next arm's leader.
 4. Where an arm has no plan around the others (they never leave it room), it is moved to the
-   front of the ranking and the arms are planned again, up to RANKINGS_TRIED rankings.
+   front of the ranking and the arms are planned again, up to RANKINGS_TRIED rankings; where
+   none has a plan, the same again with every arm going back to its start at the end (an arm
+   that ends its tour where it blocks the parts of the arms after it then leaves).
 
 Arms that never meet (no waypoint pair of theirs too close: every pair free) do not slow each
 other down here: each plan around the others is then its own least. The plan is checked
@@ -26,23 +34,27 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 from pickplan.errors import InputError
 from pickplan.planners.base import Prepared, Solution, combined_failure, combined_solution
 from pickplan.planners.bounds import MAX_TOUR_PARTS, Candidate, candidate_allocations
 from pickplan.planners.outcome import Outcome
 from pickplan.planners.prioritized.around import (
-    MAX_ANY_ORDER_PARTS,
     around_in_any_order,
     around_in_order,
     joint_tour,
     one_blas_thread,
 )
 from pickplan.planners.prioritized.planner import _legs, _order, _tour
+from pickplan.task.task import Task, without_blocked_waypoints
 
 # Rankings of the arms tried per allocation: the first by tour length, then each arm that found
 # no plan around the arms before it moved to the front.
 RANKINGS_TRIED = 4
+# The order-free search around the arms before: up to this many parts of the arm (its rows grow
+# with every set of the arm's parts: 28,672 loads at 12).
+ANY_ORDER_PARTS = 12
 # Allocations planned, the shortest plan kept: the partition bound's (the least longest tour)
 # and the balanced one (the busiest arm's work the least).
 ALLOCATIONS_TRIED = 2
@@ -65,6 +77,7 @@ def solve_arms_in_turn(
     started = time.perf_counter()
     deadline = None if time_limit is None else started + time_limit
     allocations = candidate_allocations(task, allocations_tried or ALLOCATIONS_TRIED, prepared.allocations)
+    planned = without_blocked_waypoints(task)
     best: list[dict] | None = None
     how = ""
     limit = float("inf") if shorter_than is None else shorter_than
@@ -78,7 +91,7 @@ def solve_arms_in_turn(
             if allocation.bound is not None and allocation.bound >= bound():
                 continue
             try:
-                steps, ranking = _plan_allocation(prepared, allocation, bound, deadline)
+                steps, ranking = _plan_allocation(planned, allocation, bound, deadline)
             except TimeoutError:
                 timed_out = True
                 break
@@ -101,11 +114,10 @@ def _config(how: str) -> str:
 
 
 def _plan_allocation(
-    prepared: Prepared, allocation: Candidate, bound: Callable[[], float], deadline: float | None
+    task: Task, allocation: Candidate, bound: Callable[[], float], deadline: float | None
 ) -> tuple[list[dict] | None, list[int]]:
     """Steps 2-4 of the module text for one allocation: the joint steps and the ranking that made
     them (None: no ranking tried has a plan shorter than bound())."""
-    task = prepared.task
     legs = _legs(task, allocation)
     for n, arm in enumerate(task.arms):
         if len(legs[n]) > MAX_TOUR_PARTS:
@@ -113,20 +125,29 @@ def _plan_allocation(
                 f"prioritized planning: at most {MAX_TOUR_PARTS} parts per arm, and its allocation of the parts "
                 f"gives {arm.name} {len(legs[n])}"
             )
-    tours = [_tour(task, n, legs[n]) for n in range(len(task.arms))]
-    if any(t is None for t in tours):
-        return None, []  # (an arm cannot deliver its parts alone)
-    ranking = sorted(range(len(task.arms)), key=lambda n: (not legs[n], -len(tours[n]), n))
-    tried = []
-    while len(tried) < RANKINGS_TRIED and ranking not in tried:
-        tried.append(ranking)
-        steps, stuck = _plan_ranking(task, ranking, legs, tours, bound, deadline)
-        if steps is not None:
-            return steps, ranking
-        if stuck is None:
-            return None, ranking  # (no shorter plan: another ranking would not beat the bound either)
-        ranking = [stuck, *(n for n in ranking if n != stuck)]
+    ranking: list[int] = []
+    for variant in (task, _homed(task)):
+        tours = [_tour(variant, n, legs[n]) for n in range(len(task.arms))]
+        if any(t is None for t in tours):
+            return None, []  # (an arm cannot deliver its parts alone)
+        ranking = sorted(range(len(task.arms)), key=lambda n: (not legs[n], -len(tours[n]), n))
+        tried = []
+        while len(tried) < RANKINGS_TRIED and ranking not in tried:
+            tried.append(ranking)
+            steps, stuck = _plan_ranking(variant, ranking, legs, tours, bound, deadline)
+            if steps is not None:
+                return steps, ranking
+            if stuck is None:
+                break  # (no shorter plan: another ranking would not beat the bound either)
+            ranking = [stuck, *(n for n in ranking if n != stuck)]
     return None, ranking
+
+
+def _homed(task: Task) -> Task:
+    """The task with every arm that may end anywhere ending where it starts: an arm planned
+    before others then leaves the waypoints it ends at, where it may block their parts, and
+    goes back to where they found it."""
+    return replace(task, arms=tuple(a if a.park is not None else replace(a, park=a.start) for a in task.arms))
 
 
 def _plan_ranking(
@@ -140,12 +161,13 @@ def _plan_ranking(
     plan = joint_tour(task, first, tours[first])
     for k, follower in enumerate(ranking[1:], start=1):
         leaders = ranking[:k]
+        later = frozenset(leg.name for n in ranking[k + 1 :] for leg in legs[n])
         order = _order(legs[follower], tours[follower])
-        found = around_in_order(task, leaders, plan, follower, order, bound, deadline)
-        if (found is None or len(found) > max(len(plan), len(tours[follower]))) and 1 < len(
-            legs[follower]
-        ) <= MAX_ANY_ORDER_PARTS:
-            freed = around_in_any_order(task, leaders, plan, follower, legs[follower], bound, deadline)
+        found = around_in_order(task, leaders, plan, follower, order, bound, deadline, later)
+        longer = found is None or len(found) > max(len(plan), len(tours[follower]))
+        if longer and 1 < len(legs[follower]) <= ANY_ORDER_PARTS:
+            beat = bound if found is None else lambda found=found: min(bound(), len(found))  # (only a shorter one)
+            freed = around_in_any_order(task, leaders, plan, follower, legs[follower], beat, deadline, later)
             if freed is not None and (found is None or len(freed) < len(found)):
                 found = freed
         if found is None:

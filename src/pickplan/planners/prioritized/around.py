@@ -96,12 +96,15 @@ def around_in_order(
     order: list[TaskPart],
     shorter_than: Bound = float("inf"),
     deadline: float | None = None,
+    later: frozenset[str] = frozenset(),
 ) -> list[dict] | None:
     """The joint steps (arm name -> (kind, phase, part, cell after the step)) of the least
     makespan in which the leaders follow `tour` (such steps, one entry per leader) and the
     follower delivers `order`, one after another; None if there is none of fewer than
-    `shorter_than` steps. Raises TimeoutError once time.perf_counter() has passed `deadline`."""
-    return _Search(task, leaders, tour, follower, order, in_order=True).run(shorter_than, deadline)
+    `shorter_than` steps. Raises TimeoutError once time.perf_counter() has passed `deadline`.
+    `later`: the parts of arms planned after these, whose picks neither the leaders' drops nor
+    the follower's wait for yet (their arms' turns make the arms before them wait)."""
+    return _Search(task, leaders, tour, follower, order, True, later).run(shorter_than, deadline)
 
 
 def around_in_any_order(
@@ -112,12 +115,13 @@ def around_in_any_order(
     parts: list[TaskPart],
     shorter_than: Bound = float("inf"),
     deadline: float | None = None,
+    later: frozenset[str] = frozenset(),
 ) -> list[dict] | None:
     """The same with the follower's parts (at most MAX_ANY_ORDER_PARTS) in any order: the
     least makespan around the tour."""
     if len(parts) > MAX_ANY_ORDER_PARTS:
         raise ValueError(f"around_in_any_order: {len(parts)} parts, at most {MAX_ANY_ORDER_PARTS}")
-    return _Search(task, leaders, tour, follower, parts, in_order=False).run(shorter_than, deadline)
+    return _Search(task, leaders, tour, follower, parts, False, later).run(shorter_than, deadline)
 
 
 class _Search(ArmSpace):
@@ -125,11 +129,18 @@ class _Search(ArmSpace):
     the order free, those along the order else) and the leaders' tour."""
 
     def __init__(
-        self, task: Task, leaders: list[int], tour: list[dict], follower: int, parts: list[TaskPart], in_order: bool
+        self,
+        task: Task,
+        leaders: list[int],
+        tour: list[dict],
+        follower: int,
+        parts: list[TaskPart],
+        in_order: bool,
+        later: frozenset[str],
     ):
         grid = task.grid
         super().__init__(task, follower, parts, in_order)
-        self.task, self.tour = task, tour
+        self.task, self.tour, self.later = task, tour, later
         self.leader_names = [task.arms[n].name for n in leaders]
         starts = [grid.flat(task.arms[n].start) for n in leaders]
         along = [starts, *([grid.flat(step[name][3]) for name in self.leader_names] for step in tour)]
@@ -177,7 +188,7 @@ class _Search(ArmSpace):
         may_drop, others = self.drops_alone(self.task)
         self.may_drop = np.broadcast_to(may_drop, (self.n_steps, self.n_loads)).copy()
         for k, lying in enumerate(others):
-            if lying is None:
+            if lying is None or lying in self.later:
                 continue
             if lying not in risen:
                 return False
@@ -194,7 +205,7 @@ class _Search(ArmSpace):
         self.may_lead[-1] = False  # (the tour's end)
         for i, kind, phase, part, cell in events:
             lying = lies_at.get(cell) if kind == "drop" and phase == 1 else None
-            if lying is None or lying == part or risen.get(lying, self.n_steps) <= i:
+            if lying is None or lying == part or lying in self.later or risen.get(lying, self.n_steps) <= i:
                 continue
             if lying not in own:
                 return False
