@@ -758,7 +758,7 @@ def _export(args) -> int:
         print(
             f"cycle time {motion.cycle_time_s:g} s (timing {args.timing}); makespan {motion.plan.makespan} x "
             f"{motion.plan.step_duration_s:g} s = {motion.nominal_s:g} s; "
-            f"wrote {', '.join(p.name for p in result.files)} to {args.out}"
+            f"wrote {', '.join(str(p.relative_to(args.out)) for p in result.files)} to {args.out}"
         )
     return 0
 

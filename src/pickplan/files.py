@@ -212,7 +212,8 @@ def first_error(exc: ValidationError) -> str:
 def write_files(outdir: str | Path, files: dict[str, str | bytes]) -> list[Path]:
     """Write every file or none of them. Each is staged in outdir under a fresh name, created
     exclusively (so a link planted there is never followed), then renamed onto its name: a rename
-    replaces a link there instead of writing through it, and never leaves a half-written file."""
+    replaces a link there instead of writing through it, and never leaves a half-written file. A name
+    may lead through subfolders (one controller's programs): they are made as needed, never through a link."""
     outdir = Path(outdir)
     staged: list[tuple[Path, Path]] = []
     try:
@@ -220,10 +221,15 @@ def write_files(outdir: str | Path, files: dict[str, str | bytes]) -> list[Path]
         for name in files:
             if (outdir / name).is_dir() and not (outdir / name).is_symlink():
                 raise InputError(f"{outdir / name}: is a folder; cannot write {name} there")
+            for folder in reversed((outdir / name).relative_to(outdir).parents[:-1]):
+                if (outdir / folder).is_symlink():  # a subfolder's link would be followed
+                    raise InputError(f"{outdir / folder}: is a link; cannot write {name} there")
+                (outdir / folder).mkdir(exist_ok=True)
         for name, content in files.items():
-            tmp = outdir / f".{name}.{secrets.token_hex(8)}.tmp"
+            final = outdir / name
+            tmp = final.parent / f".{final.name}.{secrets.token_hex(8)}.tmp"
             handle = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # O_EXCL: never through a link
-            staged.append((tmp, outdir / name))
+            staged.append((tmp, final))
             with open(handle, "wb") as f:
                 f.write(content.encode() if isinstance(content, str) else content)
         for tmp, final in staged:
