@@ -11,11 +11,12 @@ is where the return keeps it), so the return passes through nothing the plan doe
 plan whose start is a cycle's start (every arm at its start, empty, gripper open) returns; a plan
 from a moment (a part in hand, a pick under way) runs once.
 
-Drift. Where nothing holds two controllers in step (UR arms without a handshake), one arm may be k
-steps ahead of the other. The least body distance between two arms at step ends with the first
-at frame i and the second at frame i + k (clamped: an arm waits at its start before, at its end
-after), over the whole run and every |k| <= drift, is read from the database's pair table, at
-the travel waypoints (as the validator reads it); 0 where both would be at one waypoint.
+Drift. Where nothing holds two controllers in step (UR arms, or YuMis, without a handshake), one arm
+may be k steps ahead of the other; the two arms of one YuMi never are. The least body distance
+between two arms at step ends with the first at frame i and the second at frame i + k (clamped: an
+arm waits at its start before, at its end after), over the whole run and every |k| <= drift, is
+read from the database's pair table, at the travel waypoints (as the validator reads it); 0 where
+both would be at one waypoint.
 """
 
 from __future__ import annotations
@@ -109,8 +110,10 @@ class Drift:
     at: str  # where it occurs, for the header
 
 
-def drift_clearance(motion: Motion, db: Database) -> list[Drift]:
-    """The least body distance between any two arms with the arms up to 0, 1, 2 steps apart (module docstring)."""
+def drift_clearance(motion: Motion, db: Database, controllers: dict[str, str] | None = None) -> list[Drift]:
+    """The least body distance between any two arms with the arms up to 0, 1, 2 steps apart (module docstring).
+    `controllers`: arm -> the controller that moves it; two arms of one controller stay in step (one YuMi's
+    synchronised moves), so only arms of different controllers drift apart. None: every arm its own."""
     cells = run_cells(motion)
     names = list(cells)
     n = len(next(iter(cells.values())))
@@ -122,7 +125,8 @@ def drift_clearance(motion: Motion, db: Database) -> list[Drift]:
                 fa = np.ravel_multi_index(cells[a].T, db.grid.shape)
                 fb = np.ravel_multi_index(cells[b].T, db.grid.shape)
                 table = db.distance(a, b)
-                for k in range(-drift, drift + 1):
+                apart = controllers is None or controllers[a] != controllers[b]
+                for k in range(-drift, drift + 1) if apart else (0,):
                     j = np.clip(np.arange(n) + k, 0, n - 1)
                     d = np.where(fa == fb[j], 0.0, table[fa, fb[j]])
                     m = int(np.argmin(d))

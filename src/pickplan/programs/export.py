@@ -4,7 +4,9 @@ Formats (which controller each needs, from plan.json arms[].controller):
 - rapid (abb, the dual-arm YuMi): T_ROB_R.mod and T_ROB_L.mod, one module per arm task:
   start checks, a jointtarget per frame, synchronised moves (SyncMoveOn, \\ID = step; MoveL
   for the descents and rises of picks and drops), the checked SmartGripper, the return to
-  the start, error handling (templates/export/rapid.mod.j2);
+  the start, error handling (templates/export/rapid.mod.j2); a cell of several YuMis gets one
+  folder per YuMi controller (W/T_ROB_R.mod, ...), held in step by a start gate and step
+  handshakes over digital I/O between the controllers;
 - urscript (ur): ARM.script per arm: start checks, a start gate and step handshakes over
   digital I/O, movej / movel in radians with t= and r= from the step timing, the checked
   gripper, the return to the start (templates/export/urscript.script.j2);
@@ -49,6 +51,10 @@ from pickplan.version import __version__
 
 TRAJECTORY_SCHEMA = "pickplan.trajectory/1"
 YUMI_TASKS = {"right": "T_ROB_R", "left": "T_ROB_L"}  # arm -> RAPID task, right first (the published order)
+YUMI_SIDES = {"r": "T_ROB_R", "l": "T_ROB_L"}  # a YuMi joint's side (yumi_joint_N_r) -> the task of its arm
+# A YuMi joint as a cell names it: the robot's prefix (w_ for the YuMi of arms w_right, w_left), axis, side.
+YUMI_JOINT = re.compile(r"(.*)yumi_joint_([1-7])_([lr])")
+RAPID_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,15}")  # a controller's name in folder and signal names
 # RAPID's predefined zonedata (TCP zone radius in mm); a blend gets the largest one that fits.
 RAPID_ZONES = (1, 5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200)
 UR_JOINTS = 6
@@ -71,6 +77,9 @@ class Format:
     render: Callable[[Job], dict[str, str]]
     robot: str | None = None  # the robot model every arm must be, where the program is robot-specific
     arms: tuple[str, ...] | None = None  # the exact arm names, where the program has one task per named arm
+    fits: Callable[[Plan], str | None] | None = None  # why the plan's arms do not fit the program, or None
+    # arm -> its controller, where one controller moves several arms in step (for the drift clearance)
+    controllers: Callable[[Motion], dict[str, str]] | None = None
     # a robot program: it moves onto the start first, acts a gripper before the step's move and returns to
     # the start, and its cycle counts all three; a trajectory is the plan's steps alone
     program: bool = False
@@ -132,7 +141,8 @@ def render_export(
     _check_partners(program, motion)
     job = Job(motion=motion, settings=program)
     if scene is not None:
-        job = Job(motion, program, drift_clearance(motion, db), scene.min_distance_mm)
+        together = spec.controllers(motion) if spec.controllers is not None else None
+        job = Job(motion, program, drift_clearance(motion, db, together), scene.min_distance_mm)
     return spec.render(job), motion
 
 
@@ -155,7 +165,7 @@ def _exporter_gap(plan: Plan, spec: Format) -> str | None:
             return f"arms[{i}] ('{arm.name}') has {len(arm.joint_names)} joints, a UR arm has {UR_JOINTS}"
     if spec.arms is not None and sorted(a.name for a in plan.arms) != sorted(spec.arms):
         return f"arms are {[a.name for a in plan.arms]}, this program needs exactly {list(spec.arms)}"
-    return None
+    return spec.fits(plan) if spec.fits is not None else None
 
 
 def _check_exporter(plan: Plan, format: str, spec: Format, where: str) -> None:
@@ -312,15 +322,15 @@ def _part_line(p) -> str:
 
 
 def _abb_axis_order(arm: ArmMotion) -> list[int]:
-    """Chain positions of ABB axes 1..7 (a YuMi joint yumi_joint_N_* is ABB axis N)."""
+    """Chain positions of ABB axes 1..7 (a YuMi joint [PREFIX]yumi_joint_N_* is ABB axis N)."""
     axis = {}
     for position, name in enumerate(arm.joint_names):
-        m = re.fullmatch(r"yumi_joint_([1-7])_[lr]", name)
+        m = YUMI_JOINT.fullmatch(name)
         if m is None:
             raise InputError(
                 f"arm {arm.name}: joint '{name}' is not a YuMi joint (yumi_joint_N_r/l); cannot map it to an ABB axis"
             )
-        axis[int(m.group(1))] = position
+        axis[int(m.group(2))] = position
     if sorted(axis) != list(range(1, 8)):
         raise InputError(f"arm {arm.name}: joints {list(arm.joint_names)} are not the YuMi's axes 1..7")
     return [axis[n] for n in range(1, 8)]
@@ -336,16 +346,115 @@ def _rapid_zone(radius_mm: float) -> str:
     return f"z{fitting[-1]}" if fitting else "fine"
 
 
+@dataclass(frozen=True)
+class YuMi:
+    """One YuMi of the plan, on its own controller: its two arms by RAPID task, T_ROB_R first."""
+
+    name: str  # its joints' prefix without the '_' (w for w_yumi_joint_1_r); '' where unprefixed
+    tasks: dict[str, str]  # task -> arm
+
+
+def _yumis(arms: list[tuple[str, tuple[str, ...]]]) -> list[YuMi] | str:
+    """The plan's YuMis in plan order, from (arm, joint names), or why the arms do not form YuMis. A cell
+    prefixes every joint of a robot with that robot's prefix (w_yumi_joint_1_r), and a YuMi's right arm's
+    joints end in _r, its left arm's in _l: so the arms whose joints share a prefix are one YuMi, one
+    controller, and the side gives each arm its task."""
+    found: dict[str, dict[str, str]] = {}
+    for name, joints in arms:
+        keys = {(m.group(1), m.group(3)) if (m := YUMI_JOINT.fullmatch(j)) else None for j in joints}
+        if None in keys or len(keys) != 1:
+            return f"arm {name}'s joints {list(joints)} are not one YuMi arm's (PREFIXyumi_joint_N_r, or _l)"
+        prefix, side = keys.pop()
+        robot = found.setdefault(prefix, {})
+        if YUMI_SIDES[side] in robot:
+            return f"arms {robot[YUMI_SIDES[side]]} and {name} are both the {side} arm of YuMi '{prefix}'"
+        robot[YUMI_SIDES[side]] = name
+    yumis = [
+        YuMi(prefix.rstrip("_"), {t: robot[t] for t in YUMI_SIDES.values() if t in robot})
+        for prefix, robot in found.items()
+    ]
+    for y in yumis:
+        if len(y.tasks) != 2:
+            return f"YuMi '{y.name}' has one arm in this plan ({', '.join(y.tasks.values())}); its program needs both"
+        if len(yumis) > 1 and not RAPID_NAME.fullmatch(y.name):
+            return f"YuMi '{y.name}' (arms {', '.join(y.tasks.values())}): a controller's name must be a RAPID name"
+    if len({y.name for y in yumis}) != len(yumis):
+        return f"two YuMis share the name {sorted(y.name for y in yumis)}"
+    return yumis
+
+
+def _yumi_fit(plan: Plan) -> str | None:
+    found = _yumis([(a.name, tuple(a.joint_names)) for a in plan.arms])
+    return found if isinstance(found, str) else None
+
+
+def _motion_yumis(motion: Motion) -> list[YuMi]:
+    found = _yumis([(a.name, tuple(a.joint_names)) for a in motion.arms.values()])
+    assert not isinstance(found, str), found  # render_export checked the plan's arms (_yumi_fit)
+    return found
+
+
+def _yumi_controllers(motion: Motion) -> dict[str, str]:
+    return {arm: y.name for y in _motion_yumis(motion) for arm in y.tasks.values()}
+
+
 def _rapid(job: Job) -> dict[str, str]:
+    """One folder per YuMi controller (its name), or with one YuMi its two modules alone."""
+    yumis = _motion_yumis(job.motion)
+    if len(yumis) == 1:
+        return _rapid_yumi(job, yumis[0], None)
+    links = _rapid_links(job, yumis)
+    return {f"{y.name}/{name}": text for y in yumis for name, text in _rapid_yumi(job, y, links[y.name]).items()}
+
+
+def _rapid_links(job: Job, yumis: list[YuMi]) -> dict[str, dict]:
+    """Per YuMi controller, what its T_ROB_R module says and does to hold it in step with the others."""
+    settings = job.settings
+    names = [y.name for y in yumis]
+    given = settings.rapid_partner_inputs
+    if given is not None and sorted(given) != sorted(names):
+        raise InputError(
+            f"program settings: rapid_partner_inputs: names {sorted(given)}, "
+            f"it needs every YuMi controller: {sorted(names)}"
+        )
+    inputs = given or {n: (f"pp_di_ready_{n}", f"pp_di_step_{n}") for n in names}
+    outputs = (settings.rapid_ready_output, settings.rapid_step_output)
+    signals = [s for pair in inputs.values() for s in pair]
+    if len(set(signals)) != len(signals) or set(signals) & set(outputs) or len(set(outputs)) != 2:
+        raise InputError(
+            "program settings: rapid_partner_inputs, rapid_ready_output, rapid_step_output: a controller would "
+            "read two lines on one signal (every name must differ)"
+        )
+    arms = {y.name: ", ".join(y.tasks.values()) for y in yumis}
+    links = {}
+    for y in yumis:
+        others = [n for n in names if n != y.name]
+        links[y.name] = {
+            "controller": y.name,
+            "cell": "; ".join(f"{n} ({arms[n]})" for n in names),
+            "ready_output": outputs[0],
+            "step_output": outputs[1],
+            "partners_ready": " AND ".join(f"{inputs[n][0]} = 1" for n in others),
+            "partners_step": " AND ".join(f"{inputs[n][1]} = level" for n in others),
+            "reads": [f"{inputs[n][0]}, {inputs[n][1]}: {n}'s {outputs[0]}, {outputs[1]}" for n in others],
+            "feeds": [f"{n}'s {inputs[y.name][0]}, {inputs[y.name][1]}" for n in others],
+        }
+    return links
+
+
+def _rapid_yumi(job: Job, yumi: YuMi, link: dict | None) -> dict[str, str]:
+    """The two modules of one YuMi; `link`: how its controller keeps in step with the others (None: alone)."""
     motion, settings = job.motion, job.settings
     env = environment()
-    arms = [motion.arms[name] for name in YUMI_TASKS]
+    arms = [motion.arms[name] for name in yumi.tasks.values()]
+    stepwise = link is not None and settings.sync == "step"
     # Moves with the same \\ID run together; both tasks get the same zone so the pair ends alike
-    # (fine as soon as either arm must stop there).
-    blend = [min(arm.blend_mm[t] for arm in arms) for t in range(motion.plan.makespan + 1)]
+    # (fine as soon as either arm must stop there, and everywhere a handshake follows: it waits in position).
+    blend = [0.0 if stepwise else min(arm.blend_mm[t] for arm in arms) for t in range(motion.plan.makespan + 1)]
     back = return_steps(motion)
     files = {}
-    for arm in arms:
+    for task, arm in zip(yumi.tasks, arms, strict=True):
+        drives = link is not None and task == "T_ROB_R"  # one task per controller drives its I/O lines
         targets = []
         for t, frame in enumerate(arm.frames):
             degrees = _abb_degrees(arm, t)
@@ -370,6 +479,7 @@ def _rapid(job: Job) -> dict[str, str]:
                     "gripper": gripper,
                     "linear": _linear(arm, t),
                     "zone": _rapid_zone(blend[t]),
+                    "handshake": _rapid_level(t) if drives and stepwise and t > 1 else None,
                 }
             )
         tool = tool_for(arm.robot, settings)
@@ -379,15 +489,28 @@ def _rapid(job: Job) -> dict[str, str]:
                 "step": r.step,
                 "target": r.targets[arm.name],
                 "duration": _seconds(r.duration_s),
+                "after": f"step {motion.plan.makespan}" if i == 1 else f"its return step {i - 1}",
+                "handshake": _rapid_level(motion.plan.makespan + i) if drives and stepwise else None,
             }
             for i, r in enumerate(back, start=1)
         ]
-        files[f"{YUMI_TASKS[arm.name]}.mod"] = env.get_template("export/rapid.mod.j2").render(
+        link_words: dict = {"link": None, "drives": False}
+        if link is not None:
+            link_words = {
+                "link": link,
+                "drives": drives,
+                "sync": settings.sync,
+                "gate_timeout": _num(settings.gate_timeout_s),
+                "handshake_timeout": _num(settings.handshake_timeout_s),
+                **_clearance_words(job),
+            }
+        files[f"{task}.mod"] = env.get_template("export/rapid.mod.j2").render(
             **_header(motion),
             **_program_words(job, arm, tool),
-            task=YUMI_TASKS[arm.name],
-            other=[t for a, t in YUMI_TASKS.items() if a != arm.name][0],
-            task_list=", ".join(f'["{t}"]' for t in YUMI_TASKS.values()),
+            **link_words,
+            task=task,
+            other=[t for t in yumi.tasks if t != task][0],
+            task_list=", ".join(f'["{t}"]' for t in yumi.tasks),
             targets=targets,
             linear=[f"jt_{s['t']}" for s in steps if s["linear"]],
             steps=steps,
@@ -400,6 +523,11 @@ def _rapid(job: Job) -> dict[str, str]:
             calibrate="TRUE" if settings.calibrate else "FALSE",
         )
     return files
+
+
+def _rapid_level(exchange: int) -> str:
+    """_level as a RAPID dionum."""
+    return "1" if exchange % 2 else "0"
 
 
 def _linear(arm: ArmMotion, t: int) -> bool:
@@ -493,7 +621,14 @@ def _urscript(job: Job) -> dict[str, str]:
             )
             here = there
         tool = tool_for(arm.robot, settings)
-        ready, step = zip(*_partner_lines(settings, motion, arm.name))
+        lines = _partner_lines(settings, motion, arm.name)
+        ready, step = zip(*lines)
+        others = [a for a in motion.arms if a != arm.name]
+        # with one other arm the docs' pair wiring says it all; with more, each script lists its inputs
+        inputs = [
+            f"standard digital inputs {r}, {st}: {other}'s outputs {settings.ready_output}, {settings.step_output}"
+            for other, (r, st) in zip(others, lines, strict=True)
+        ]
         files[f"{arm.name}.script"] = env.get_template("export/urscript.script.j2").render(
             **_header(motion),
             **_program_words(job, arm, tool),
@@ -511,6 +646,7 @@ def _urscript(job: Job) -> dict[str, str]:
             gripper_wait=_num(settings.gripper_wait_s),
             ready_output=settings.ready_output,
             step_output=settings.step_output,
+            inputs=inputs if len(others) > 1 else [],
             partners_ready=" and ".join(f"get_standard_digital_in({n})" for n in ready),
             partners_step_high=" and ".join(f"get_standard_digital_in({n})" for n in step),
             partners_step_low=" and ".join(f"not get_standard_digital_in({n})" for n in step),
@@ -705,7 +841,14 @@ def _joint_trajectory(job: Job) -> dict[str, str]:
 
 
 EXPORTERS: dict[str, Format] = {
-    "rapid": Format(controller="abb", robot="abb_yumi", arms=tuple(YUMI_TASKS), render=_rapid, program=True),
+    "rapid": Format(
+        controller="abb",
+        robot="abb_yumi",
+        fits=_yumi_fit,
+        controllers=_yumi_controllers,
+        render=_rapid,
+        program=True,
+    ),
     "urscript": Format(controller="ur", render=_urscript, program=True),
     "robotstudio": Format(controller="abb", robot="abb_yumi", arms=tuple(YUMI_TASKS), render=_robotstudio),
     "csv": Format(controller=None, render=_csv),

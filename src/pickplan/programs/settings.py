@@ -1,5 +1,5 @@
 """What a robot program needs beyond the plan: the tool and the loads it carries, the checks of the
-start and of the gripper, and the digital I/O that holds the controllers of a UR cell in step
+start and of the gripper, and the digital I/O that holds the controllers of a cell in step (UR arms, several YuMis)
 (docs/export.md, "Program settings", gives every field, its default and why).
 
 The tool point and the gripper's load come from the robot model where pickplan knows them
@@ -25,6 +25,8 @@ Vec3 = Annotated[tuple[float, float, float], FromList]
 Seconds = Annotated[float, Field(gt=0, le=3600)]
 StandardIO = Annotated[int, Field(ge=0, le=7)]  # a UR controller's standard digital in/outputs 0..7
 ToolIO = Annotated[int, Field(ge=0, le=1)]  # a UR tool flange's digital in/outputs 0..1
+# a RAPID signal name as the controller's I/O configuration declares it (an identifier, at most 32 characters)
+RapidSignal = Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]{0,31}$")]
 Rate = Annotated[float, Field(gt=0, le=10_000_000)]  # a joint's acceleration or jerk limit, deg/s^2 or deg/s^3
 
 
@@ -115,6 +117,18 @@ class ProgramSettings(Strict):
         None,
         description="per other arm, the standard digital inputs its ready and step outputs are wired to "
         "(default: the other arms in plan order on inputs 0 and 1, 2 and 3, ...)",
+    )
+    # holding the YuMi controllers of a cell of several YuMis in step (rapid)
+    rapid_ready_output: RapidSignal = Field(
+        "pp_do_ready", description="digital output of each YuMi controller: high while its arms wait at their start"
+    )
+    rapid_step_output: RapidSignal = Field(
+        "pp_do_step", description="digital output of each YuMi controller: toggled at every handshake"
+    )
+    rapid_partner_inputs: dict[Name, tuple[RapidSignal, RapidSignal]] | None = Field(
+        None,
+        description="per YuMi controller (w for arms w_right, w_left), the digital inputs its ready and step "
+        "outputs are wired to on every other controller (default: pp_di_ready_W, pp_di_step_W)",
     )
     gate_timeout_s: Seconds = Field(60.0, description="how long an arm waits at its start for the others")
     handshake_timeout_s: Seconds = Field(
