@@ -102,7 +102,7 @@ def test_rapid_controllers_pass_a_start_gate_and_a_handshake_before_every_step(p
         right, left = (rapid_routines(files[f"{y}/{task}.mod"]) for task in ("T_ROB_R", "T_ROB_L"))
         main = right["main"]["body"]
         first = next(i for i, s in enumerate(main) if s.startswith(("MoveAbsJ", "MoveL")))
-        assert main[0] == "SetDO pp_do_ready, 0;", "not ready before the checks"
+        assert main[:2] == ["SetDO pp_do_ready, 0;", "SetDO pp_do_step, 0;"], "no line high before the checks"
         assert main.index("pp_check_start;") < first and main.index("pp_gripper_start;") < first
         assert main[first + 1] == "pp_gate;", "the gate right after the move onto jt_0, before step 1"
         gate = right["pp_gate"]["body"]
