@@ -651,7 +651,8 @@ def _benchmark(args) -> int:
     elif done.up_to_date:
         print(f"{args.out}: holds this set already (same parameters, files unchanged); nothing written")
     else:
-        print(f"wrote {len(done.manifest['instances'])} instances, {len(done.files)} files to {args.out}")
+        n = len(done.manifest["instances"])
+        print(f"wrote {n} instance{'s' * (n != 1)}, {len(done.files)} files to {args.out}")
     return 0
 
 
