@@ -4,6 +4,8 @@ parts handed over, a pick under way and parks; and a planner reached through UP 
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from conformance.bench import load_case
 from conformance.cases import BY_NAME
@@ -65,3 +67,22 @@ def test_up_route_solves_the_built_problem(tmp_path):
     solution = pickplan.solve(prepared, engine="fd:blind", via="up")
     assert solution.outcome == pickplan.Outcome.SOLVED_OPTIMALLY
     assert solution.plan.makespan == loaded.case.optimum
+
+
+@pytest.mark.parametrize("encoding", UP_BUILT)
+def test_every_fact_names_declared_objects(tmp_path, encoding):
+    """On the computed YuMi cell in mode 4 (waypoints no arm reaches, between others): the problem's
+    facts name only the objects it declares, so the built Problem has every fact of the text."""
+    import yaml
+    from conftest import REPO
+
+    fields = yaml.safe_load((REPO / "examples" / "yumi_2parts.yaml").read_text()) | {"mode": 4}
+    (tmp_path / "scene.yaml").write_text(yaml.safe_dump(fields))
+    pddl = pickplan.prepare(tmp_path / "scene.yaml", encoding=encoding).pddl
+    text = re.sub(r";[^\n]*", "", pddl.problem)
+    objects = set(text[text.index("(:objects") : text.index("(:init")].split()) - {"-", "(:objects", ")"}
+    named = {w for fact in re.findall(r"\(([^()]*)\)", text[text.index("(:init") :]) for w in fact.split()[1:]}
+    assert named <= objects, sorted(named - objects)[:5]
+    assert len(pddl.up_problem.explicit_initial_values) == len(
+        re.findall(r"\([^()]*\)", text[text.index("(:init") : text.index("(:goal")])
+    )

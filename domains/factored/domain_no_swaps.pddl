@@ -78,15 +78,13 @@
     :precondition (and (first-turn) (first ?x) (at ?x ?from)
                        (ready ?x) (neighbour ?from ?to) (reachable ?x ?to))
     :effect (and (not (first-turn)) (second-turn)
-                 (not (at ?x ?from)) (at ?x ?to)
-                 ))
+                 (not (at ?x ?from)) (at ?x ?to)))
 
   (:action first-stay
     :parameters (?x - arm ?w - waypoint)
     :precondition (and (first-turn) (first ?x) (at ?x ?w)
                        (ready ?x))
-    :effect (and (not (first-turn)) (second-turn)
-                 ))
+    :effect (and (not (first-turn)) (second-turn)))
 
   (:action first-pick-descend
     :parameters (?x - arm ?p - part ?w - waypoint)
@@ -183,16 +181,14 @@
                        (not (exists (?a - arm ?wa - waypoint) (and (at ?a ?wa) (collides ?a ?wa ?x ?to))))
                        (ready ?x) (neighbour ?from ?to) (reachable ?x ?to))
     :effect (and (not (second-turn)) (first-turn)
-                 (not (at ?x ?from)) (at ?x ?to)
-                 ))
+                 (not (at ?x ?from)) (at ?x ?to)))
 
   (:action second-stay
     :parameters (?x - arm ?w - waypoint)
     :precondition (and (second-turn) (second ?x) (at ?x ?w)
                        (not (exists (?a - arm ?wa - waypoint) (and (at ?a ?wa) (collides ?a ?wa ?x ?w))))
                        (ready ?x))
-    :effect (and (not (second-turn)) (first-turn)
-                 ))
+    :effect (and (not (second-turn)) (first-turn)))
 
   (:action second-pick-descend
     :parameters (?x - arm ?p - part ?w - waypoint)

@@ -521,6 +521,8 @@ def _problem_context(task: Task, encoding: str) -> dict:
     with_cycle = encoding == "substep"
     names = np.array([waypoint_name(grid.cell(f)) for f in range(grid.n_cells)], dtype=object)
     used = task.used_cells()
+    occupied = np.zeros(grid.n_cells, bool)  # the waypoint objects: a move between others is no fact
+    occupied[used] = True
     arm_names = [a.name for a in task.arms]
     cycle = substep_cycle(arm_names)
     cycle_facts = []
@@ -568,7 +570,7 @@ def _problem_context(task: Task, encoding: str) -> dict:
         "vacant": [waypoint_name(c) for c in task.initially_vacant_targets()],
         "goal_parts": [p.name for p in task.pending],
         "goal_parks": [f"(at {a.name} {waypoint_name(a.park)})" for a in task.arms if a.park is not None],
-        "neighbours": [f"(neighbour {names[a]} {names[b]})" for a, b in task.moves],
+        "neighbours": [f"(neighbour {names[a]} {names[b]})" for a, b in task.moves if occupied[a] and occupied[b]],
         "reach": [
             {
                 "arm": a.name,

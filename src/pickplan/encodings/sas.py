@@ -37,9 +37,11 @@ facts, and facts that others imply folded into them:
 Operator names are the PDDL ground actions (with grouped cells, a second-arm
 operator names the first arm's column or pillar where the PDDL names a waypoint),
 so plans decode the same way, and tests check that both routes give the same
-optimal makespans. Both start from the scene's start state (pickplan.encodings.pddl, "the
-start state"): the values of a part in a hand, a pick or drop under way, parts already placed;
-an arm with a park ends there (its pos in the goal).
+optimal makespans. With collisions="axioms" the task is, operator for operator, the one Fast
+Downward's translator makes of the "factored" encoding's PDDL (its second-arm operators name no
+first-arm waypoint there; tests/test_factored.py). Both start from the scene's start state
+(pickplan.encodings.pddl, "the start state"): the values of a part in a hand, a pick or drop under
+way, parts already placed; an arm with a park ends there (its pos in the goal).
 """
 
 from __future__ import annotations
