@@ -145,7 +145,7 @@ def test_optimal_and_fast_take_prioritized_planning_s_plan_at_the_lower_bound(tm
     assert pickplan.solve(scene, engine="prioritized").plan.makespan == 19  # guard: alone it stops above the bound
     optimal = pickplan.solve(scene, planner="optimal", time_limit=120)
     assert optimal.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and optimal.plan.makespan == 18
-    assert optimal.plan.lower_bound == 18 and optimal.search.stats == {"plan to beat": 18}
+    assert optimal.plan.lower_bound == 18 and optimal.search.stats["plan to beat"] == 18
     assert optimal.search.config == "prioritized's plan, as short as the lower bound"
     fast = pickplan.solve(scene, planner="fast", time_limit=120)
     assert fast.outcome == pickplan.Outcome.SOLVED_OPTIMALLY and fast.plan.makespan == 18

@@ -115,3 +115,16 @@ def test_the_schema_shows_the_counts(capsys):
     assert set(COUNTS) <= set(defs["PlannerStats"]["properties"]) and "searches" in defs["PlannerStats"]["properties"]
     assert set(COUNTS) | {"search"} == set(defs["SearchStatistics"]["properties"])
     assert re.search(r"translator", defs["SearchStatistics"]["properties"]["ground_actions"]["description"])
+
+
+def test_fast_counts_each_stage(tmp_path):
+    """fast on few parts: prioritized planning's plan to beat, then the allocation proof: both counted."""
+    plan = solved(tmp_path, "--planner", "fast")
+    assert [s.search for s in plan.planner.stats.searches] == ["prioritized", "allocation"]
+    assert_counted(plan, "allocation")
+
+
+def test_prioritized_counts_its_searches(tmp_path):
+    plan = solved(tmp_path, "--engine", "prioritized")
+    (search,) = plan.planner.stats.searches
+    assert search.search == "prioritized" and search.expanded > 0 and search.search_s > 0

@@ -39,6 +39,7 @@ from pickplan.planners.bounds import allocation_bounds, makespan_lower_bound
 from pickplan.planners.fast_downward.configs import CONFIGS, SearchConfig
 from pickplan.planners.fast_downward.portfolio import ground_forms, run_planner
 from pickplan.planners.fast_downward.process import largest_peak
+from pickplan.planners.outcome import searches_of
 from pickplan.planners.prioritized.planner import solve_prioritized
 
 # fast on two arms: prioritized planning of all the parts up to this many; beyond, batches of
@@ -209,9 +210,8 @@ def portfolio(
         report if request.on_plan else None,
         makespan,
     )
-    winner = CONFIGS.get(result.stats.get("winner"))
-    if winner is not None and winner.sas_collisions in grounded:
-        result.stats["ground_actions"] = grounded[winner.sas_collisions].n_operators
+    if head is not None:  # the head start's searches, then the portfolio's
+        result.stats["searches"] = searches_of(head.search.stats, result.stats)
     timings["planner_s"] = spent + result.time_s
     plan = None
     if result.actions is not None:
@@ -494,6 +494,7 @@ def _allocation_proof(
         config = f"{beat} to beat, then {how} over {searched} ({module}){unfinished}"
         stats = proof.stats | {"plan to beat": to_beat}
     stats |= largest_peak([head.search.stats, proof.stats if proof else {}])  # the plan to beat's and the proof's
+    stats["searches"] = searches_of(head.search.stats, proof.stats if proof else {})
     elapsed = time.perf_counter() - started
     timings["planner_s"] = elapsed
     if proof is None:  # the plan to beat is the proof: its engine's plan

@@ -46,7 +46,7 @@ from pickplan.planners.prioritized.around import (
     joint_tour,
     one_blas_thread,
 )
-from pickplan.planners.prioritized.planner import _legs, _order, _tour
+from pickplan.planners.prioritized.planner import _legs, _order, _tour, searched
 from pickplan.task.task import Task, without_blocked_waypoints
 
 # Rankings of the arms tried per allocation: the first by tour length, then each arm that found
@@ -82,6 +82,7 @@ def solve_arms_in_turn(
     how = ""
     limit = float("inf") if shorter_than is None else shorter_than
     timed_out = False
+    counts: dict = {}  # the searches' states expanded and generated
 
     def bound() -> float:  # a plan counts below this many steps
         return limit if best is None else min(limit, len(best))
@@ -91,7 +92,7 @@ def solve_arms_in_turn(
             if allocation.bound is not None and allocation.bound >= bound():
                 continue
             try:
-                steps, ranking = _plan_allocation(planned, allocation, bound, deadline)
+                steps, ranking = _plan_allocation(planned, allocation, bound, deadline, counts)
             except TimeoutError:
                 timed_out = True
                 break
@@ -99,7 +100,7 @@ def solve_arms_in_turn(
                 best, how = steps, f"the arms in turn ({', '.join(task.arms[a].name for a in ranking)})"
                 if on_plan is not None:
                     on_plan(combined_solution(prepared, best, "prioritized", _config(how), started, {}).plan)
-    stats = {"allocations tried": len(allocations)}
+    stats = {"allocations tried": len(allocations), "searches": [searched([counts], started)]}
     if best is None:
         outcome = Outcome.TIMEOUT if timed_out else Outcome.NO_PLAN
         shorter = "" if shorter_than is None else f" shorter than {shorter_than}"
@@ -114,7 +115,7 @@ def _config(how: str) -> str:
 
 
 def _plan_allocation(
-    task: Task, allocation: Candidate, bound: Callable[[], float], deadline: float | None
+    task: Task, allocation: Candidate, bound: Callable[[], float], deadline: float | None, counts: dict
 ) -> tuple[list[dict] | None, list[int]]:
     """Steps 2-4 of the module text for one allocation: the joint steps and the ranking that made
     them (None: no ranking tried has a plan shorter than bound())."""
@@ -134,7 +135,7 @@ def _plan_allocation(
         tried = []
         while len(tried) < RANKINGS_TRIED and ranking not in tried:
             tried.append(ranking)
-            steps, stuck = _plan_ranking(variant, ranking, legs, tours, bound, deadline)
+            steps, stuck = _plan_ranking(variant, ranking, legs, tours, bound, deadline, counts)
             if steps is not None:
                 return steps, ranking
             if stuck is None:
@@ -151,7 +152,13 @@ def _homed(task: Task) -> Task:
 
 
 def _plan_ranking(
-    task, ranking: list[int], legs: list[list], tours: list[list], bound: Callable[[], float], deadline: float | None
+    task: Task,
+    ranking: list[int],
+    legs: list[list],
+    tours: list[list],
+    bound: Callable[[], float],
+    deadline: float | None,
+    counts: dict,
 ) -> tuple[list[dict] | None, int | None]:
     """The arms planned in the ranking's order: the joint steps, or None and the first arm that has no
     plan around those before it (None where the plan so far is no shorter than the bound)."""
@@ -163,11 +170,11 @@ def _plan_ranking(
         leaders = ranking[:k]
         later = frozenset(leg.name for n in ranking[k + 1 :] for leg in legs[n])
         order = _order(legs[follower], tours[follower])
-        found = around_in_order(task, leaders, plan, follower, order, bound, deadline, later)
+        found = around_in_order(task, leaders, plan, follower, order, bound, deadline, later, counts)
         longer = found is None or len(found) > max(len(plan), len(tours[follower]))
         if longer and 1 < len(legs[follower]) <= ANY_ORDER_PARTS:
             beat = bound if found is None else lambda found=found: min(bound(), len(found))  # (only a shorter one)
-            freed = around_in_any_order(task, leaders, plan, follower, legs[follower], beat, deadline, later)
+            freed = around_in_any_order(task, leaders, plan, follower, legs[follower], beat, deadline, later, counts)
             if freed is not None and (found is None or len(freed) < len(found)):
                 found = freed
         if found is None:

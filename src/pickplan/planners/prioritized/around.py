@@ -97,14 +97,16 @@ def around_in_order(
     shorter_than: Bound = float("inf"),
     deadline: float | None = None,
     later: frozenset[str] = frozenset(),
+    counts: dict | None = None,
 ) -> list[dict] | None:
     """The joint steps (arm name -> (kind, phase, part, cell after the step)) of the least
     makespan in which the leaders follow `tour` (such steps, one entry per leader) and the
     follower delivers `order`, one after another; None if there is none of fewer than
     `shorter_than` steps. Raises TimeoutError once time.perf_counter() has passed `deadline`.
     `later`: the parts of arms planned after these, whose picks neither the leaders' drops nor
-    the follower's wait for yet (their arms' turns make the arms before them wait)."""
-    return _Search(task, leaders, tour, follower, order, True, later).run(shorter_than, deadline)
+    the follower's wait for yet (their arms' turns make the arms before them wait). `counts`, if
+    given, gains the states expanded and generated."""
+    return _Search(task, leaders, tour, follower, order, True, later).run(shorter_than, deadline, counts)
 
 
 def around_in_any_order(
@@ -116,12 +118,13 @@ def around_in_any_order(
     shorter_than: Bound = float("inf"),
     deadline: float | None = None,
     later: frozenset[str] = frozenset(),
+    counts: dict | None = None,
 ) -> list[dict] | None:
     """The same with the follower's parts (at most MAX_ANY_ORDER_PARTS) in any order: the
     least makespan around the tour."""
     if len(parts) > MAX_ANY_ORDER_PARTS:
         raise ValueError(f"around_in_any_order: {len(parts)} parts, at most {MAX_ANY_ORDER_PARTS}")
-    return _Search(task, leaders, tour, follower, parts, False, later).run(shorter_than, deadline)
+    return _Search(task, leaders, tour, follower, parts, False, later).run(shorter_than, deadline, counts)
 
 
 class _Search(ArmSpace):
@@ -219,7 +222,9 @@ class _Search(ArmSpace):
                 self.may_lead[i] &= self.has(legs[part])  # (its drop at the relay cell has ended)
         return True
 
-    def run(self, shorter_than: Bound, deadline: float | None) -> list[dict] | None:
+    def run(self, shorter_than: Bound, deadline: float | None, counts: dict | None = None) -> list[dict] | None:
+        """counts, if given, gains the states expanded and generated (outcome.COUNTS' keys)."""
+        counts = {} if counts is None else counts
         if not self.possible:
             return None
         bound = shorter_than if callable(shorter_than) else lambda: shorter_than
@@ -240,7 +245,9 @@ class _Search(ArmSpace):
             limit = bound()
             if len(frames) >= limit:
                 return None
+            counts["expanded"] = counts.get("expanded", 0) + int(bits.sum())
             keys, bits = self._next_frame(keys, bits)
+            counts["generated"] = counts.get("generated", 0) + int(bits.sum())
             t = len(frames)  # steps to reach the new frame
             led, loads = np.divmod(keys, n_loads)
             bits &= t + np.maximum(self.n_steps - 1 - led[:, None], self.left_at(loads)) < limit

@@ -34,7 +34,7 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -49,7 +49,7 @@ from pickplan.planners.bounds import (
     tour_order,
 )
 from pickplan.planners.fast_downward.process import cores
-from pickplan.planners.outcome import Outcome
+from pickplan.planners.outcome import Outcome, search_entry
 from pickplan.planners.prioritized.around import (
     MAX_ANY_ORDER_PARTS,
     around_in_any_order,
@@ -151,7 +151,7 @@ def solve_prioritized(
     which = {0: "none planned: every allocation's bound too high", 1: "one allocation"}.get(
         len(tries), f"the best of {len(tries)} allocations"
     )
-    stats = {"allocations tried": len(tries)}
+    stats = {"allocations tried": len(tries), "searches": [searched([t.counts for t in tries], started)]}
     if not planned:
         if any(t.timed_out for t in tries):
             return combined_failure(
@@ -200,6 +200,7 @@ class _Attempt:
     how: str
     tours: list[int | None]  # each arm's tour (None: it cannot deliver its parts alone)
     timed_out: bool = False  # a search around a tour stopped at the deadline
+    counts: dict = field(default_factory=dict)  # its searches around a tour: states expanded and generated
 
 
 def _plan_allocation(
@@ -231,6 +232,7 @@ def _plan_allocation(
     # it should be or none exists, the other arm leads as well, and the shorter plan wins.
     if None in tours:
         return _Attempt(None, "", lengths)  # an arm cannot deliver its parts alone (no plan follows)
+    counts: dict = {}
     busier = int(allocation.work[1] > allocation.work[0])
     for leader in (busier, 1 - busier):
         follower = 1 - leader
@@ -248,21 +250,35 @@ def _plan_allocation(
                     _order(legs[follower], tours[follower]),
                     lambda: shortest.steps,
                     deadline,
+                    counts=counts,
                 ),
                 f"{around}, its parts in the order it would take alone",
             )
             if (steps is None or len(steps) > max(lengths)) and len(legs[follower]) <= MAX_ANY_ORDER_PARTS:
                 found(
                     around_in_any_order(
-                        task, [leader], leading, follower, legs[follower], lambda: shortest.steps, deadline
+                        task,
+                        [leader],
+                        leading,
+                        follower,
+                        legs[follower],
+                        lambda: shortest.steps,
+                        deadline,
+                        counts=counts,
                     ),
                     f"{around}, its parts in the best order",
                 )
         except TimeoutError:
-            return _Attempt(steps, how, lengths, timed_out=True)
+            return _Attempt(steps, how, lengths, timed_out=True, counts=counts)
         if steps is not None and len(steps) <= LEADER_SLACK * max(len(tours[leader]), prepared.lower_bound):
             break
-    return _Attempt(steps, how, lengths)
+    return _Attempt(steps, how, lengths, counts=counts)
+
+
+def searched(counted: list[dict], started: float) -> dict:
+    """Prioritized planning's statistics entry: the states its searches around a tour expanded and generated."""
+    work = {k: sum(c.get(k, 0) for c in counted) for k in ("expanded", "generated")}
+    return search_entry("prioritized", **work, search_s=round(time.perf_counter() - started, 6))
 
 
 def _legs(task: Task, allocation: Candidate) -> list[list]:
