@@ -59,6 +59,9 @@ FAST_PROOF_S = 1.0
 # LAMA's is twice the optimum (docs/performance.md, "fast").
 FAST_JOINT_SLACK = 1.1
 FAST_JOINT_S = 1.0
+# ... on at most this many parts: beyond, one frame of its search (every set of each arm's legs)
+# can take longer than FAST_JOINT_S, which it checks between frames.
+FAST_JOINT_PARTS = 12
 # optimal and fast first ask prioritized planning for a plan as short as the lower bound (then
 # nothing is searched) over this many allocations. Two: the balanced allocation and the one of
 # the least tour bound, which is where a plan at the bound lies when there is one.
@@ -290,7 +293,11 @@ def _fast_plan_of(prepared: Prepared, time_limit: float | None, memory_limit_mb:
         time_limit = time_left(time_limit, started)
     solution = _prioritized_or_batches(prepared, time_limit, on_plan)
     plan = solution.plan
-    if prepared.allocations is None or (plan is not None and plan.makespan <= FAST_JOINT_SLACK * prepared.lower_bound):
+    if (
+        prepared.allocations is None
+        or len(prepared.task.pending) > FAST_JOINT_PARTS
+        or (plan is not None and plan.makespan <= FAST_JOINT_SLACK * prepared.lower_bound)
+    ):
         return solution
     if _prioritized_alone(prepared, solution):
         return solution
