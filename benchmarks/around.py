@@ -46,7 +46,7 @@ def tours_of(prepared, allocations: int):
     task = prepared.task
     for n, allocation in enumerate(candidate_allocations(task, allocations, prepared.allocations)):
         parts = [[name for name, arm in allocation.arm_of.items() if arm == a] for a in (0, 1)]
-        tours = [prioritized._tour(task, a, parts[a]) for a in (0, 1)]
+        tours = [prioritized.tour_alone(task, a, parts[a]) for a in (0, 1)]
         if None in tours:
             continue
         for leader in (0, 1):
@@ -101,7 +101,7 @@ def measure(args, db, rows: list[dict]) -> None:
                         "leader": leader,
                         "tour": len(tour),
                     }
-                    order = prioritized._order(task, own)
+                    order = prioritized.delivery_order(task, own)
                     joint = joint_tour(task, leader, tour)
                     for name, plan in (
                         ("in order", partial(around_in_order, task, [leader], joint, 1 - leader, order)),

@@ -53,7 +53,7 @@ def tours_of_the_first_allocation(prepared):
     task = prepared.task
     allocation = candidate_allocations(task, 1, prepared.allocations)[0]
     parts = [[p for p in task.parts if allocation.arm_of.get(p.name) == n] for n in (0, 1)]
-    return [prioritized._tour(task, n, parts[n]) for n in (0, 1)]
+    return [prioritized.tour_alone(task, n, parts[n]) for n in (0, 1)]
 
 
 def named(task, *names):
@@ -75,7 +75,7 @@ def test_in_any_order_and_in_a_stars_the_search_gives_a_stars_optimum_and_in_ano
     by_name = {p.name: p for p in task.parts}
     a_stars_order = [by_name[s["left"][2]] for s in planned if s["left"][:2] == ("pick", 1)]
     swept = in_order(task, 0, tours[0], a_stars_order)
-    alone = in_order(task, 0, tours[0], prioritized._order(task.parts, tours[1]))
+    alone = in_order(task, 0, tours[0], prioritized.delivery_order(task.parts, tours[1]))
     best = any_order(task, 0, tours[0], a_stars_order[::-1])  # (the order given does not matter)
     assert len(swept) == len(best) == len(planned) == 41 and len(alone) == 58
     for steps in (swept, alone, best):
@@ -96,7 +96,7 @@ def test_in_any_order_the_search_gives_a_stars_makespan_around_every_tour(tmp_pa
     compared = 0
     for allocation in candidate_allocations(task, 3, prepared.allocations):
         parts = [[p for p in task.parts if allocation.arm_of[p.name] == n] for n in (0, 1)]
-        tours = [prioritized._tour(task, n, parts[n]) for n in (0, 1)]
+        tours = [prioritized.tour_alone(task, n, parts[n]) for n in (0, 1)]
         for leader in (0, 1):
             planned, result = reference_around(task, leader, tours[leader], 120, None)
             assert result.outcome in (pickplan.Outcome.SOLVED_OPTIMALLY, pickplan.Outcome.UNSOLVABLE)
@@ -143,8 +143,8 @@ def test_the_follower_never_mirrors_the_leaders_move_where_swaps_are_forbidden(t
         )
         prepared = pickplan.prepare(path)
         task = prepared.task
-        tours = [prioritized._tour(task, 0, named(task, "a")), prioritized._tour(task, 1, named(task, "b"))]
-        order = prioritized._order(task.parts, tours[1])
+        tours = [prioritized.tour_alone(task, 0, named(task, "a")), prioritized.tour_alone(task, 1, named(task, "b"))]
+        order = prioritized.delivery_order(task.parts, tours[1])
         for search in (in_order, any_order):
             steps = search(task, 0, tours[0], order)
             checked(prepared, steps)  # (the check rejects a swap where the scene forbids them)
@@ -171,9 +171,9 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
     )
     prepared = pickplan.prepare(path)
     task = prepared.task
-    tours = [prioritized._tour(task, 0, named(task, "a", "c")), prioritized._tour(task, 1, named(task, "b"))]
+    tours = [prioritized.tour_alone(task, 0, named(task, "a", "c")), prioritized.tour_alone(task, 1, named(task, "b"))]
     for leader, search in itertools.product((0, 1), (in_order, any_order)):
-        steps = search(task, leader, tours[leader], prioritized._order(task.parts, tours[1 - leader]))
+        steps = search(task, leader, tours[leader], prioritized.delivery_order(task.parts, tours[1 - leader]))
         plan = checked(prepared, steps)  # (the check rejects a drop onto a part that still lies there)
 
         def end_of(arm, kind, part, phase, plan=plan):
@@ -187,7 +187,7 @@ def test_a_drop_onto_a_part_the_other_arm_picks_waits_for_that_pick(tmp_path):
         assert end_of("left", "drop", "b", 1) > end_of("right", "pick", "c", 3)
     # the left arm with b and c: b's drop onto c, which it picks only later, is no plan
     by_name = {p.name: p for p in task.parts}
-    a_alone = prioritized._tour(task, 0, named(task, "a"))
+    a_alone = prioritized.tour_alone(task, 0, named(task, "a"))
     assert in_order(task, 0, a_alone, [by_name["b"], by_name["c"]]) is None
     c_first = in_order(task, 0, a_alone, [by_name["c"], by_name["b"]])
     assert len(any_order(task, 0, a_alone, [by_name["b"], by_name["c"]])) == len(c_first)

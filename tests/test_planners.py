@@ -279,13 +279,13 @@ def test_prioritized_planning_skips_only_tours_that_no_plan_can_follow(tmp_path,
     tour, and one around the others."""
     from reference.around_astar import reference_around
 
-    from pickplan.planners.prioritized.planner import _leaves_room, _tour
+    from pickplan.planners.prioritized.planner import _leaves_room, tour_alone
 
     task = pickplan.prepare(write_scene(tmp_path / "s.yaml", seed_db, mode=2, **PLACES_AT_A_START)).task
     skipped = followed = 0
     for leader in (0, 1):
         for parts in ([], ["p0"], ["p1"], ["p0", "p1"]):  # the leader's
-            tour = _tour(task, leader, [p for p in task.parts if p.name in parts])
+            tour = tour_alone(task, leader, [p for p in task.parts if p.name in parts])
             if tour is None:
                 continue
             others = [p for p in task.parts if p.name not in parts]
@@ -558,7 +558,7 @@ def test_prioritized_planning_tours_are_each_arms_least_tour_alone(tmp_path, see
 
     from pickplan.encodings.decode import steps_from_actions
     from pickplan.planners.fast_downward.portfolio import ground_forms, run_planner
-    from pickplan.planners.prioritized.planner import _tour
+    from pickplan.planners.prioritized.planner import tour_alone
     from pickplan.task.task import arm_moves
 
     if which.startswith("published"):
@@ -573,7 +573,7 @@ def test_prioritized_planning_tours_are_each_arms_least_tour_alone(tmp_path, see
         carried = [p.name for p in task.parts if spec.name in p.carriers]
         for size in range(1, len(carried) + 1):
             for parts in itertools.combinations(carried, size):
-                steps = _tour(task, arm, [pieces[name] for name in parts])
+                steps = tour_alone(task, arm, [pieces[name] for name in parts])
                 here, held, picked, dropped = spec.start, None, [], []
                 for kind, phase, part, cell in steps:
                     if kind == "move":

@@ -15,10 +15,9 @@ planned first does not pass where no arm after it could be.
    of the arms before it (pickplan.planners.prioritized.around: those arms follow their
    plan together and wait together wherever none is in the middle of a pick or drop; a drop
    of theirs onto a part this arm picks waits for its pick, and one onto a part of an arm
-   planned later is left for that arm's turn), first
-   with its parts in the order of its own tour, then, if that plan is longer than both the
-   plan so far and its own tour and it has at most ANY_ORDER_PARTS parts, with the order
-   free. The plan with it is the next arm's leader.
+   planned later is left for that arm's turn), first with its parts in the order of its own
+   tour, then, if that plan is longer than both the plan so far and its own tour and it has at
+   most ANY_ORDER_PARTS parts, with the order free. The plan with it is the next arm's leader.
 4. Where an arm has no plan around the others (they never leave it room), it is moved to the
    front of the ranking and the arms are planned again, up to RANKINGS_TRIED rankings; where
    none has a plan, the same again with every arm going back to its start at the end (an arm
@@ -46,7 +45,7 @@ from pickplan.planners.prioritized.around import (
     joint_tour,
     one_blas_thread,
 )
-from pickplan.planners.prioritized.planner import _legs, _order, _tour, searched
+from pickplan.planners.prioritized.planner import allocation_legs, delivery_order, searched, tour_alone
 from pickplan.task.task import Task, without_blocked_waypoints
 
 # Rankings of the arms tried per allocation: the first by tour length, then each arm that found
@@ -119,7 +118,7 @@ def _plan_allocation(
 ) -> tuple[list[dict] | None, list[int]]:
     """Steps 2-4 of the module text for one allocation: the joint steps and the ranking that made
     them (None: no ranking tried has a plan shorter than bound())."""
-    legs = _legs(task, allocation)
+    legs = allocation_legs(task, allocation)
     for n, arm in enumerate(task.arms):
         if len(legs[n]) > MAX_TOUR_PARTS:
             raise InputError(
@@ -128,7 +127,7 @@ def _plan_allocation(
             )
     ranking: list[int] = []
     for variant in (task, _homed(task)):
-        tours = [_tour(variant, n, legs[n]) for n in range(len(task.arms))]
+        tours = [tour_alone(variant, n, legs[n]) for n in range(len(task.arms))]
         if any(t is None for t in tours):
             return None, []  # (an arm cannot deliver its parts alone)
         ranking = sorted(range(len(task.arms)), key=lambda n: (not legs[n], -len(tours[n]), n))
@@ -169,7 +168,7 @@ def _plan_ranking(
     for k, follower in enumerate(ranking[1:], start=1):
         leaders = ranking[:k]
         later = frozenset(leg.name for n in ranking[k + 1 :] for leg in legs[n])
-        order = _order(legs[follower], tours[follower])
+        order = delivery_order(legs[follower], tours[follower])
         found = around_in_order(task, leaders, plan, follower, order, bound, deadline, later, counts)
         longer = found is None or len(found) > max(len(plan), len(tours[follower]))
         if longer and 1 < len(legs[follower]) <= ANY_ORDER_PARTS:

@@ -107,7 +107,7 @@ def solve_prioritized(
         allocations = candidate_allocations(task, allocations_tried or ALLOCATIONS_TRIED, prepared.allocations)
     for allocation in allocations:
         for n, arm in enumerate(task.arms):
-            if (count := len(_legs(task, allocation)[n])) > MAX_TOUR_PARTS:
+            if (count := len(allocation_legs(task, allocation)[n])) > MAX_TOUR_PARTS:
                 raise InputError(
                     f"prioritized planning: at most {MAX_TOUR_PARTS} parts per arm, and its allocation of "
                     f"the parts gives {arm.name} {count}"
@@ -214,8 +214,8 @@ def _plan_allocation(
     on once it has shown that it cannot beat `shortest`, or past the deadline);
     report(steps, how, tours) gets each plan it makes that is shorter than its plans before."""
     task = prepared.task
-    legs = _legs(task, allocation)
-    tours = [_tour(task, n, legs[n]) for n in range(len(task.arms))]
+    legs = allocation_legs(task, allocation)
+    tours = [tour_alone(task, n, legs[n]) for n in range(len(task.arms))]
     tours = [tour if tour is None else _step_aside(task, n, tour, legs[n]) for n, tour in enumerate(tours)]
     lengths = [None if t is None else len(t) for t in tours]
     steps, how = None, ""
@@ -247,7 +247,7 @@ def _plan_allocation(
                     [leader],
                     leading,
                     follower,
-                    _order(legs[follower], tours[follower]),
+                    delivery_order(legs[follower], tours[follower]),
                     lambda: shortest.steps,
                     deadline,
                     counts=counts,
@@ -281,20 +281,20 @@ def searched(counted: list[dict], started: float) -> dict:
     return search_entry("prioritized", **work, search_s=round(time.perf_counter() - started, 6))
 
 
-def _legs(task: Task, allocation: Candidate) -> list[list]:
+def allocation_legs(task: Task, allocation: Candidate) -> list[list]:
     """Each arm's parts (or legs, where parts are handed over) in the allocation."""
     if allocation.legs is not None:
         return allocation.legs
     return [[p for p in task.parts if allocation.arm_of.get(p.name) == n] for n in range(len(task.arms))]
 
 
-def _order(legs: list, tour: list[Step]) -> list:
+def delivery_order(legs: list, tour: list[Step]) -> list:
     """The arm's parts (legs) in the order its tour delivers them."""
     by_name = {leg.name: leg for leg in legs}
     return [by_name[part] for kind, phase, part, _ in tour if kind == "drop" and phase == PHASE_STEPS]
 
 
-def _tour(task: Task, arm: int, parts: list) -> list[Step] | None:
+def tour_alone(task: Task, arm: int, parts: list) -> list[Step] | None:
     """The arm's least tour over its parts (or legs) alone (the steps an optimal search on its
     task alone would find, the other arm parked and no collisions, without the search), as
     steps: to each part's pick, the pick's three phases, on to its place, the drop's. None if
