@@ -160,3 +160,15 @@ def trade_places_scene(folder: Path) -> Path:
             {"name": "b", "pick_mm": db.xy(0, 2), "place_mm": db.xy(0, 1)},
         ],
     )
+
+
+def one_line_exit_2(capsys, argv, *fragments):
+    """The CLI on argv exits 2 with a one-line error holding every fragment."""
+    from pickplan.cli import main
+
+    code = main(argv)
+    err = capsys.readouterr().err.strip()
+    assert code == 2, err
+    assert len(err.splitlines()) == 1, err
+    for fragment in fragments:
+        assert fragment in err, err

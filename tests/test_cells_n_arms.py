@@ -12,7 +12,6 @@ import pytest
 import yaml
 
 from pickplan.api import solve
-from pickplan.cli import main
 from pickplan.database.build import build_database
 from pickplan.database.computed import inputs_hash, shipped_database
 from pickplan.database.kinematics import IK_POSITION_TOL_M, IK_ROTATION_TOL_RAD, link_shapes, load_arms, transforms
@@ -21,6 +20,7 @@ from pickplan.plan.validate import check
 from pickplan.scene.cell import load_cell
 from pickplan.scene.scene import ComputedDatabase
 from pickplan.sets.instances import random_scene
+from tests.conftest import one_line_exit_2
 
 ROBOTS = Path(__file__).resolve().parents[1] / "src/pickplan/robots"
 
@@ -112,18 +112,9 @@ def test_a_turned_robot_reaches_as_far_with_its_own_tool_orientation_or_a_free_y
     assert np.ptp(yaws) > 5, "the yaw is the IK's own, not the cell's"
 
 
-def _one_line_exit_2(capsys, argv, *fragments):
-    code = main(argv)
-    err = capsys.readouterr().err.strip()
-    assert code == 2, err
-    assert len(err.splitlines()) == 1, err
-    for fragment in fragments:
-        assert fragment in err, err
-
-
 def test_the_third_robot_inside_another_is_named(tmp_path, capsys):
     out = tmp_path / "db.npz"
-    _one_line_exit_2(
+    one_line_exit_2(
         capsys,
         ["db", "build", _three_urs(tmp_path, [950, 50, 0]), "-o", str(out)],
         "robots[1] (ur_e) and robots[2] (ur_n) are placed inside each other",
@@ -133,7 +124,7 @@ def test_the_third_robot_inside_another_is_named(tmp_path, capsys):
 
 def test_an_arm_that_reaches_no_waypoint_is_named(tmp_path, capsys):
     out = tmp_path / "db.npz"
-    _one_line_exit_2(
+    one_line_exit_2(
         capsys, ["db", "build", _three_urs(tmp_path, [500, 3000, 0]), "-o", str(out)], "arm n reaches no waypoint"
     )
     assert not out.exists()
@@ -145,7 +136,7 @@ def test_robots_sharing_link_names_are_told_to_take_prefixes(tmp_path, capsys):
     data["robots"][2]["prefix"] = "e_"
     data["robots"][2]["arms"][0]["tool_frame"] = "e_tool0"
     path.write_text(yaml.safe_dump(data))
-    _one_line_exit_2(
+    one_line_exit_2(
         capsys,
         ["db", "build", str(path), "-o", str(tmp_path / "db.npz")],
         "robots[2] (ur_n) repeats the link or joint name 'e_base_link' of robots[1] (ur_e)",

@@ -20,6 +20,7 @@ from pickplan.database.npz import load_npz, npz_meta
 from pickplan.database.seed_csv import export_seed_csv, load_seed_csv
 from pickplan.plan.validate import check
 from pickplan.scene.cell import SHIPPED_CELLS, load_cell
+from tests.conftest import one_line_exit_2
 
 ROBOTS = Path(__file__).resolve().parents[1] / "src/pickplan/robots"
 
@@ -246,29 +247,20 @@ def test_bad_cells_are_rejected(tmp_path, capsys, edit, fragments):
     assert not out.exists() and not list(tmp_path.glob(".*.tmp"))
 
 
-def _one_line_exit_2(capsys, argv, *fragments):
-    code = main(argv)
-    err = capsys.readouterr().err.strip()
-    assert code == 2, err
-    assert len(err.splitlines()) == 1, err
-    for fragment in fragments:
-        assert fragment in err, err
-
-
 def test_damaged_database_files_and_bad_outputs_are_rejected(tmp_path, capsys):
     truncated = tmp_path / "cut.npz"
     truncated.write_bytes(shipped_database("yumi").read_bytes()[:20000])
-    _one_line_exit_2(
+    one_line_exit_2(
         capsys,
         ["db", "export", str(truncated), "--format", "seed-csv", "-o", str(tmp_path / "o")],
         "cut.npz",
         "not a pickplan database file",
     )
-    _one_line_exit_2(capsys, ["db", "compare", str(tmp_path / "missing.npz"), "yumi"], "no such database file")
-    _one_line_exit_2(capsys, ["db", "build", "yumi", "-o", str(tmp_path / "db.bin")], "must end in .npz")
+    one_line_exit_2(capsys, ["db", "compare", str(tmp_path / "missing.npz"), "yumi"], "no such database file")
+    one_line_exit_2(capsys, ["db", "build", "yumi", "-o", str(tmp_path / "db.bin")], "must end in .npz")
     blocker = tmp_path / "afile"
     blocker.write_text("keep me")
-    _one_line_exit_2(capsys, ["db", "export", "yumi", "--format", "seed-csv", "-o", str(blocker)], "afile")
+    one_line_exit_2(capsys, ["db", "export", "yumi", "--format", "seed-csv", "-o", str(blocker)], "afile")
     assert blocker.read_text() == "keep me"
     assert not (tmp_path / "o").exists()
 
@@ -288,7 +280,7 @@ def test_inline_cell_errors_name_the_cells_own_field(tmp_path, capsys):
             }
         )
     )
-    _one_line_exit_2(capsys, ["pddl", str(scene), "-o", str(tmp_path / "out")], "robots[0].colour: unknown field")
+    one_line_exit_2(capsys, ["pddl", str(scene), "-o", str(tmp_path / "out")], "robots[0].colour: unknown field")
 
 
 @pytest.mark.parametrize("cell", SHIPPED_CELLS)
