@@ -156,10 +156,17 @@ def test_a_memory_limit_hit_is_recorded(tmp_path):
 
 
 def test_a_case_still_running_past_its_time_limit_is_stopped_with_every_process_it_started(tmp_path, monkeypatch):
-    """A database build keeps no limit of its own: the batch stops it KILL_AFTER_S after the limit."""
+    """A database build keeps no limit of its own: the batch stops it KILL_AFTER_S after the limit.
+    The cell is yumi_fine on a grid of four times its waypoints (25 mm apart), whose build takes
+    far longer than the limit and KILL_AFTER_S together."""
     token = uuid.uuid4().hex
     monkeypatch.setenv(MARK, token)
-    report = run_batch(build_cases(["yumi_fine"], time_limit_s=1), tmp_path / "results")
+    cell = yaml.safe_load((REPO / "src/pickplan/robots/yumi_fine.cell.yaml").read_text())
+    cell["name"] = "yumi_dense"
+    cell["grid"] |= {"x_mm": {"start": 175, "step": 25, "count": 20}, "y_mm": {"start": -475, "step": 25, "count": 40}}
+    dense = tmp_path / "yumi_dense.cell.yaml"
+    dense.write_text(yaml.safe_dump(cell, sort_keys=False))
+    report = run_batch(build_cases([str(dense)], time_limit_s=1), tmp_path / "results")
     [row] = table(tmp_path / "results")
     assert report.statuses == {"timeout": 1} and row["kind"] == "build"
     assert row["error"] == f"still running {KILL_AFTER_S:g} s after the time limit of 1 s: stopped"
